@@ -1,0 +1,43 @@
+"""The ``palooza`` command line: one group, one module per command.
+
+Bad input (:class:`palooza.PaloozaError`) becomes a one-line message on stderr and
+exit status 2; nothing is written.
+"""
+
+import sys
+
+import click
+from rich.console import Console
+
+from palooza.errors import PaloozaError
+
+stderr = Console(stderr=True, highlight=False)
+
+
+@click.group()
+@click.version_option(package_name="palooza")
+def cli():
+    """Procedural animation and limit-surface tools for OpenUSD shots."""
+
+
+def _register():
+    from palooza.cli import roll
+
+    for module in (roll,):
+        cli.add_command(module.command)
+
+
+def main(argv=None):
+    """Entry point: run the command line and map bad input to a one-line error."""
+    _register()
+    try:
+        cli.main(args=argv, prog_name="palooza", standalone_mode=False)
+    except PaloozaError as exc:
+        stderr.print(f"[bold red]error:[/] {exc}")
+        sys.exit(2)
+    except click.exceptions.Abort:
+        stderr.print("[bold red]error:[/] aborted")
+        sys.exit(130)
+    except click.ClickException as exc:
+        stderr.print(f"[bold red]error:[/] {exc.format_message()}")
+        sys.exit(exc.exit_code)

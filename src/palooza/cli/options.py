@@ -1,0 +1,44 @@
+"""Parsing helpers shared by the commands: frame ranges, vectors, progress."""
+
+import numpy as np
+from rich.progress import track as rich_track
+
+from palooza.errors import PaloozaError
+
+
+def parse_ranges(text, frames):
+    """Mask over ``frames`` of the frames listed in ``text`` such as ``"30-45,80-90,100"``."""
+    mask = np.zeros(len(frames), dtype=bool)
+    if not text:
+        return mask
+    for part in text.split(","):
+        part = part.strip()
+        try:
+            lo, _, hi = part.partition("-")
+            lo = float(lo)
+            hi = float(hi) if hi else lo
+        except ValueError:
+            raise PaloozaError(f"bad frame range {part!r}: expected A-B or A") from None
+        if hi < lo:
+            raise PaloozaError(f"bad frame range {part!r}: end before start")
+        mask |= (frames >= lo) & (frames <= hi)
+    return mask
+
+
+def parse_vector(text, name):
+    """A 3-vector from ``"x,y,z"``."""
+    try:
+        v = np.array([float(x) for x in text.split(",")])
+    except ValueError:
+        v = np.array([])
+    if v.shape != (3,) or not np.all(np.isfinite(v)):
+        raise PaloozaError(f"{name} must be three finite numbers x,y,z (got {text!r})")
+    return v
+
+
+def track(sequence, description):
+    """Progress bar on stderr for long per-frame loops (quiet when not a terminal)."""
+    from palooza.cli import stderr
+
+    return rich_track(sequence, description=description, console=stderr, transient=True,
+                      disable=not stderr.is_terminal)

@@ -1,0 +1,1 @@
+"""Shared math over numpy arrays: quaternions, frames and sphere coordinates."""

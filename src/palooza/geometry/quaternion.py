@@ -1,0 +1,184 @@
+"""Unit quaternions as (..., 4) arrays in (w, x, y, z) order.
+
+Composition follows the Hamilton product; ``multiply(a, b)`` applies ``b`` first,
+then ``a`` (as with rotation matrices, ``R(a) @ R(b)``).
+"""
+
+import numpy as np
+
+IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
+
+
+def multiply(a, b):
+    """Hamilton product ``a * b`` of broadcastable (..., 4) arrays."""
+    aw, ax, ay, az = np.moveaxis(np.asarray(a, dtype=float), -1, 0)
+    bw, bx, by, bz = np.moveaxis(np.asarray(b, dtype=float), -1, 0)
+    return np.stack(
+        (
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ),
+        axis=-1,
+    )
+
+
+def conjugate(q):
+    """Inverse of a unit quaternion."""
+    return np.asarray(q, dtype=float) * np.array([1.0, -1.0, -1.0, -1.0])
+
+
+def normalize(q):
+    """Scale quaternions to unit length; zero quaternions become the identity."""
+    q = np.asarray(q, dtype=float)
+    n = np.linalg.norm(q, axis=-1, keepdims=True)
+    safe = np.where(n > 0.0, n, 1.0)
+    return np.where(n > 0.0, q / safe, IDENTITY)
+
+
+def from_axis_angle(axis, angle):
+    """Rotation of ``angle`` radians about the unit ``axis`` (right-hand rule).
+
+    axis: (..., 3) unit vectors; angle: (...) radians. A zero axis gives the identity.
+    """
+    half = 0.5 * np.asarray(angle, dtype=float)
+    axis = np.asarray(axis, dtype=float)
+    return np.concatenate((np.cos(half)[..., None], np.sin(half)[..., None] * axis), axis=-1)
+
+
+def rotate(q, v):
+    """Rotate (..., 3) vectors ``v`` by unit quaternions ``q`` (broadcast)."""
+    q = np.asarray(q, dtype=float)
+    v = np.asarray(v, dtype=float)
+    w = q[..., :1]
+    u = q[..., 1:]
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
+
+
+def between(a, b):
+    """Shortest rotation taking unit vector ``a`` onto unit vector ``b``.
+
+    Opposite vectors rotate by pi about any axis perpendicular to ``a``.
+    """
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    a, b = np.broadcast_arrays(a, b)
+    w = 1.0 + np.einsum("...i,...i->...", a, b)
+    xyz = np.cross(a, b)
+    opposite = w < 1e-12
+    if np.any(opposite):
+        perp = np.cross(a, np.array([1.0, 0.0, 0.0]))
+        weak = np.linalg.norm(perp, axis=-1) < 1e-6
+        perp = np.where(weak[..., None], np.cross(a, np.array([0.0, 0.0, 1.0])), perp)
+        xyz = np.where(opposite[..., None], perp, xyz)
+        w = np.where(opposite, 0.0, w)
+    return normalize(np.concatenate((w[..., None], xyz), axis=-1))
+
+
+def to_matrix(q):
+    """(..., 3, 3) rotation matrices of unit quaternions (column vectors: ``R @ v``)."""
+    w, x, y, z = np.moveaxis(np.asarray(q, dtype=float), -1, 0)
+    return np.stack(
+        (
+            np.stack((1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)), -1),
+            np.stack((2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)), -1),
+            np.stack((2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)), -1),
+        ),
+        axis=-2,
+    )
+
+
+def from_matrix(m):
+    """Unit quaternion of a (3, 3) column-vector rotation matrix (Shepperd's method)."""
+    m = np.asarray(m, dtype=float)
+    trace = np.trace(m)
+    diag = np.diag(m)
+    k = int(np.argmax(np.r_[trace, diag]))
+    if k == 0:
+        s = 2.0 * np.sqrt(1.0 + trace)
+        q = [0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s]
+    else:
+        i = k - 1
+        j, h = (i + 1) % 3, (i + 2) % 3
+        s = 2.0 * np.sqrt(1.0 + m[i, i] - m[j, j] - m[h, h])
+        q = np.empty(4)
+        q[0] = (m[h, j] - m[j, h]) / s
+        q[1 + i] = 0.25 * s
+        q[1 + j] = (m[j, i] + m[i, j]) / s
+        q[1 + h] = (m[h, i] + m[i, h]) / s
+    q = np.asarray(q)
+    return normalize(q if q[0] >= 0 else -q)
+
+
+def angle(q):
+    """Rotation angle in [0, pi] of unit quaternions."""
+    q = np.asarray(q, dtype=float)
+    return 2.0 * np.arctan2(np.linalg.norm(q[..., 1:], axis=-1), np.abs(q[..., 0]))
+
+
+def chain_blocks(steps, start, block):
+    """World-space running product of per-step rotations, vectorised in blocks.
+
+    Returns ``(local, anchors)``: frame i = ``multiply(local[i], anchors[i // block])``,
+    where ``local[i]`` is the product ``steps[i] * ... * steps[b*block]`` inside frame i's
+    block (each new step applied after, i.e. on the left of, the earlier ones) and
+    ``anchors[b]`` is the orientation at the end of block b-1 (``start`` for block 0).
+
+    The scan is sequential over the ``block`` steps of a block, vectorised across all
+    blocks, then sequential over the few block anchors: O(N) work in about
+    ``block + N / block`` numpy calls instead of N. The association order is fixed by
+    the block layout, so recomputing any tail (see :func:`chain_blocks_from`) gives
+    bit-identical results.
+    """
+    steps = np.asarray(steps, dtype=float)
+    local = np.empty_like(steps)
+    n = len(steps)
+    nblocks = -(-n // block)
+    padded = np.tile(IDENTITY, (nblocks * block, 1))
+    padded[:n] = steps
+    grid = padded.reshape(nblocks, block, 4)
+    out = np.empty_like(grid)
+    out[:, 0] = grid[:, 0]
+    for j in range(1, block):
+        out[:, j] = multiply(grid[:, j], out[:, j - 1])
+    local[:] = out.reshape(-1, 4)[:n]
+    anchors = _anchors(local, start, block, nblocks)
+    return local, anchors
+
+
+def _anchors(local, start, block, nblocks, first=0, anchors=None):
+    """Orientation entering each block from ``first`` on, chained from block ``first``'s."""
+    if anchors is None:
+        anchors = np.empty((nblocks, 4))
+        anchors[0] = normalize(start)
+    ends = local[np.minimum(np.arange(nblocks) * block + block - 1, len(local) - 1)]
+    for b in range(first + 1, nblocks):
+        anchors[b] = normalize(multiply(ends[b - 1], anchors[b - 1]))
+    return anchors
+
+
+def chain_blocks_from(steps, local, anchors, block, k):
+    """Recompute :func:`chain_blocks` results in place for frames >= k after ``steps`` changed.
+
+    Work is proportional to the frames from k on; results are bit-identical to a full
+    :func:`chain_blocks` of the new ``steps``.
+    """
+    n = len(steps)
+    b0 = k // block
+    nblocks = len(anchors)
+    # Finish frame k's own block sequentially, from its unchanged frames.
+    stop = min((b0 + 1) * block, n)
+    i0 = k
+    if k == b0 * block:
+        local[k] = steps[k]
+        i0 = k + 1
+    for i in range(i0, stop):
+        local[i] = multiply(steps[i], local[i - 1])
+    # Later blocks: vectorised across blocks as in chain_blocks.
+    if stop < n:
+        tail_local, _ = chain_blocks(steps[stop:], IDENTITY, block)
+        local[stop:] = tail_local
+    _anchors(local, None, block, nblocks, first=b0, anchors=anchors)
+    return local, anchors

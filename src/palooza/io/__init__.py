@@ -1,0 +1,1 @@
+"""File output that never leaves a half-written file behind."""

@@ -1,0 +1,79 @@
+"""Writing results non-destructively: a new layer that sublayers the input shot.
+
+The output layer holds only palooza's opinions (overs); opening it shows the shot with
+the results applied, and the input file stays byte-for-byte the same. The file is
+written to a temporary path and renamed, so a failure leaves nothing behind.
+"""
+
+import contextlib
+import os
+from pathlib import Path
+
+import numpy as np
+from pxr import Gf, Sdf, Usd, UsdGeom
+
+from palooza.errors import PaloozaError
+from palooza.geometry.quaternion import to_matrix
+from palooza.io.atomic import atomic_path
+
+
+@contextlib.contextmanager
+def override_stage(input_path, output_path):
+    """Yield a stage whose root layer sublayers ``input_path``; save it to ``output_path``.
+
+    The sublayer is referenced relative to the output's folder so the pair can move
+    together. Nothing is written if the body raises.
+    """
+    input_path = Path(input_path).resolve()
+    output_path = Path(output_path)
+    if output_path.resolve() == input_path:
+        raise PaloozaError(f"{output_path}: output would overwrite the input")
+    if output_path.suffix not in (".usd", ".usda", ".usdc"):
+        raise PaloozaError(f"{output_path}: output must end in .usda, .usdc or .usd")
+    layer = Sdf.Layer.CreateAnonymous(".usda")
+    rel = os.path.relpath(input_path, output_path.resolve().parent)
+    layer.subLayerPaths.append(rel)
+    stage = Usd.Stage.Open(layer)
+    _copy_stage_metadata(Sdf.Layer.FindOrOpen(str(input_path)), layer)
+    yield stage
+    with atomic_path(output_path) as tmp:
+        if not layer.Export(str(tmp)):
+            raise PaloozaError(f"{output_path}: could not write the layer")
+
+
+def _copy_stage_metadata(source, layer):
+    """Root-layer metadata is not inherited from sublayers: carry the shot's over."""
+    for key in ("upAxis", "metersPerUnit", "timeCodesPerSecond", "framesPerSecond",
+                "startTimeCode", "endTimeCode", "defaultPrim"):
+        if source.pseudoRoot.HasInfo(key):
+            layer.pseudoRoot.SetInfo(key, source.pseudoRoot.GetInfo(key))
+
+
+def author_world_pose(prim, times, positions, orientations=None, parents=None, scale=None):
+    """Override ``prim``'s transform so its world pose follows the given samples.
+
+    positions: (N, 3) world origin per time; orientations: (N, 4) world (w, x, y, z)
+    or None; parents: (N, 4, 4) parent-to-world matrices (USD row-vector convention),
+    identity when None; scale: (3,) local scale kept on the prim, or None. Authors a
+    translate op and, with orientations, an orient op (quatf), both time-sampled, and
+    replaces the prim's xformOpOrder with them.
+    """
+    xf = UsdGeom.Xformable(prim)
+    n = len(times)
+    world = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()
+    if orientations is not None:
+        world[:, :3, :3] = np.swapaxes(to_matrix(orientations), 1, 2)
+    world[:, 3, :3] = positions
+    local = world if parents is None else world @ np.linalg.inv(parents)
+    xf.ClearXformOpOrder()
+    t_op = xf.AddTranslateOp(opSuffix="palooza")
+    r_op = xf.AddOrientOp(opSuffix="palooza") if orientations is not None else None
+    if scale is not None:
+        xf.AddScaleOp(opSuffix="palooza").Set(Gf.Vec3f(*map(float, scale)))
+    for i, t in enumerate(times):
+        code = Usd.TimeCode(float(t))
+        m = Gf.Matrix4d(local[i].tolist())
+        t_op.Set(Gf.Vec3d(*m.ExtractTranslation()), code)
+        if r_op is not None:
+            q = m.RemoveScaleShear().ExtractRotationQuat()
+            r_op.Set(Gf.Quatf(q), code)

@@ -1,0 +1,140 @@
+"""Reading shots: opening stages, finding prims, sampling animated world transforms.
+
+Time is measured in the stage's time codes; up axis and units come from the stage's
+own metadata (``upAxis``, ``timeCodesPerSecond``, ``metersPerUnit``).
+"""
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pxr import Sdf, Tf, Usd, UsdGeom
+
+from palooza.errors import PaloozaError
+
+
+@dataclass(frozen=True)
+class StageInfo:
+    """The stage metadata palooza respects."""
+
+    up: np.ndarray
+    up_axis: str
+    time_codes_per_second: float
+    meters_per_unit: float
+
+
+def open_stage(path):
+    """Open a USD file read-only in spirit (nothing is ever saved back to it)."""
+    path = Path(path)
+    if not path.is_file():
+        raise PaloozaError(f"{path}: no such file")
+    try:
+        layer = Sdf.Layer.FindOrOpen(str(path))
+    except Tf.ErrorException as exc:
+        raise PaloozaError(f"{path}: not a readable USD file ({_first_line(exc)})") from None
+    if layer is None:
+        raise PaloozaError(f"{path}: not a readable USD file")
+    try:
+        stage = Usd.Stage.Open(layer)
+    except Tf.ErrorException as exc:
+        raise PaloozaError(f"{path}: cannot open stage ({_first_line(exc)})") from None
+    return stage
+
+
+def _first_line(exc):
+    text = str(exc).strip().splitlines()
+    return text[-1].strip() if text else type(exc).__name__
+
+
+def stage_info(stage):
+    """Up vector, time codes per second and meters per unit of a stage."""
+    axis = UsdGeom.GetStageUpAxis(stage)
+    up = np.array([0.0, 0.0, 1.0]) if axis == UsdGeom.Tokens.z else np.array([0.0, 1.0, 0.0])
+    return StageInfo(
+        up=up,
+        up_axis=str(axis),
+        time_codes_per_second=float(stage.GetTimeCodesPerSecond()),
+        meters_per_unit=float(UsdGeom.GetStageMetersPerUnit(stage)),
+    )
+
+
+def require_prim(stage, path, kind=UsdGeom.Xformable, what="an Xformable"):
+    """The prim at ``path``, which must exist and be of schema ``kind``."""
+    try:
+        sdf_path = Sdf.Path(path)
+    except Tf.ErrorException:
+        sdf_path = Sdf.Path()
+    if sdf_path.isEmpty or not sdf_path.IsAbsolutePath():
+        raise PaloozaError(f"{path!r} is not an absolute prim path")
+    prim = stage.GetPrimAtPath(sdf_path)
+    if not prim or not prim.IsValid():
+        raise PaloozaError(f"no prim at {path}")
+    if kind is not None and not prim.IsA(kind):
+        raise PaloozaError(f"{path} is a {prim.GetTypeName() or 'typeless prim'}, not {what}")
+    return prim
+
+
+def transform_times(prim):
+    """Sorted time codes at which the prim's world transform is authored.
+
+    The union of the time samples of every xform op on the prim and its ancestors.
+    """
+    times = set()
+    p = prim
+    while p and not p.IsPseudoRoot():
+        xf = UsdGeom.Xformable(p)
+        if xf:
+            for op in xf.GetOrderedXformOps():
+                times.update(op.GetAttr().GetTimeSamples())
+        p = p.GetParent()
+    return sorted(times)
+
+
+def frame_range(prim):
+    """Every whole frame from the first to the last authored transform sample."""
+    times = transform_times(prim)
+    if not times:
+        raise PaloozaError(f"{prim.GetPath()} has no time samples on its transform")
+    first, last = math.floor(times[0]), math.ceil(times[-1])
+    return np.arange(first, last + 1, dtype=float)
+
+
+def world_matrices(prim, times):
+    """(N, 4, 4) local-to-world matrices, USD row-vector convention (``p @ M``)."""
+    xf = UsdGeom.Xformable(prim)
+    cache = UsdGeom.XformCache()
+    out = np.empty((len(times), 4, 4))
+    for i, t in enumerate(times):
+        cache.SetTime(Usd.TimeCode(float(t)))
+        out[i] = np.array(cache.GetLocalToWorldTransform(xf.GetPrim()))
+    return out
+
+
+def parent_matrices(prim, times):
+    """(N, 4, 4) parent-to-world matrices of ``prim`` (identity for root prims)."""
+    parent = prim.GetParent()
+    if not parent or parent.IsPseudoRoot() or not parent.IsA(UsdGeom.Xformable):
+        return np.broadcast_to(np.eye(4), (len(times), 4, 4)).copy()
+    return world_matrices(parent, times)
+
+
+def world_positions(prim, times):
+    """(N, 3) world-space origin of ``prim`` at each time; NaN is reported as bad input."""
+    pos = world_matrices(prim, times)[:, 3, :3]
+    bad = ~np.isfinite(pos).all(axis=1)
+    if bad.any():
+        t = times[int(np.argmax(bad))]
+        raise PaloozaError(f"{prim.GetPath()} has a non-finite position at time {t:g}")
+    return pos
+
+
+def sphere_radii(prim, times):
+    """(N,) world-space radius of a ``UsdGeom.Sphere``: its radius times its world scale."""
+    sphere = UsdGeom.Sphere(prim)
+    if not sphere:
+        raise PaloozaError(f"{prim.GetPath()} is not a UsdGeom.Sphere: pass --radius")
+    attr = sphere.GetRadiusAttr()
+    r = np.array([attr.Get(Usd.TimeCode(float(t))) for t in times], dtype=float)
+    scale = np.linalg.norm(world_matrices(prim, times)[:, :3, :3], axis=2).mean(axis=1)
+    return r * scale
