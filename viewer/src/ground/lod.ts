@@ -1,0 +1,106 @@
+// Adaptive tessellation levels: each visible patch gets the grid resolution that keeps
+// its screen-space error under a pixel target, and each patch edge a power-of-two level
+// computed once per shared edge, so both neighbours place identical vertices on it.
+import * as THREE from "three";
+
+export const MAX_LEVEL = 64;
+
+/** The ground's stitching tables (palooza.viewer.stitching). */
+export interface EdgeTables {
+  /** (n, 4) key of the shared edge each patch edge (t=0, s=1, t=1, s=0) lies on. */
+  edgeKey: Int32Array;
+  /** (n, 4) log2 of the key edge's length over the patch edge's length. */
+  edgeShift: Int32Array;
+  keyCount: number;
+}
+
+export interface LevelView {
+  eye: THREE.Vector3;
+  /** Unit view direction. */
+  forward: THREE.Vector3;
+  /** Pixels per world unit at depth 1: (viewport height / 2) / tan(fov / 2). */
+  focal: number;
+  near: number;
+  errorPx: number;
+}
+
+/**
+ * Grid resolution so that a patch's piecewise-linear tessellation stays within
+ * `errorPx` pixels: the interpolation error of an n x n grid is at most
+ * (Mss + 2 Mst + Mtt) / (8 n^2) (Filip, Magedson & Markot 1986, "Surface algorithms
+ * using bounds on derivatives"), projected at the patch's nearest depth.
+ */
+export function patchLevel(curvature: number, cx: number, cy: number, cz: number, r: number,
+  view: LevelView): number {
+  const depth = (cx - view.eye.x) * view.forward.x + (cy - view.eye.y) * view.forward.y
+    + (cz - view.eye.z) * view.forward.z - r;
+  const z = Math.max(depth, view.near);
+  const n = Math.ceil(Math.sqrt((curvature * view.focal) / (8 * view.errorPx * z)));
+  return Math.min(MAX_LEVEL, Math.max(1, n));
+}
+
+/** Levels of every patch and patch edge for one view; scratch arrays are kept. */
+export class LevelSolver {
+  readonly tessLevel: Int32Array;
+  readonly edgeLevel: Int32Array;
+  private readonly keyLog: Int32Array;
+  private readonly keyMinLog: Int32Array;
+  private readonly keyMaxLog: Int32Array;
+
+  constructor(private readonly tables: EdgeTables) {
+    const n = tables.edgeKey.length / 4;
+    this.tessLevel = new Int32Array(n);
+    this.edgeLevel = new Int32Array(4 * n);
+    this.keyLog = new Int32Array(tables.keyCount);
+    // Every patch edge on a key gets at least one segment, and none more than MAX_LEVEL.
+    this.keyMinLog = new Int32Array(tables.keyCount);
+    this.keyMaxLog = new Int32Array(tables.keyCount).fill(1 << 30);
+    const maxLog = Math.log2(MAX_LEVEL);
+    for (let e = 0; e < 4 * n; e++) {
+      const k = tables.edgeKey[e], shift = tables.edgeShift[e];
+      this.keyMinLog[k] = Math.max(this.keyMinLog[k], shift);
+      this.keyMaxLog[k] = Math.min(this.keyMaxLog[k], shift + maxLog);
+    }
+  }
+
+  /**
+   * Fill tessLevel (0 for hidden patches) and edgeLevel for the visible patches.
+   * Each key edge takes the finer of its patches' needs (rounded up to a power of
+   * two), each patch's grid is at least as fine as its edges, and edge vertices of a
+   * finer grid snap to the edge's lattice in the shader. Returns the largest level any
+   * visible patch needs, the level uniform subdivision would need everywhere.
+   */
+  solve(curvature: Float32Array, bounds: Float32Array, visible: Uint8Array, view: LevelView): number {
+    const { edgeKey, edgeShift } = this.tables;
+    const { tessLevel, edgeLevel, keyLog, keyMinLog, keyMaxLog } = this;
+    const n = visible.length;
+    keyLog.set(keyMinLog);
+    let uniform = 0;
+    for (let p = 0; p < n; p++) {
+      if (!visible[p]) {
+        tessLevel[p] = 0;
+        continue;
+      }
+      const need = patchLevel(curvature[p], bounds[4 * p], bounds[4 * p + 1], bounds[4 * p + 2],
+        bounds[4 * p + 3], view);
+      tessLevel[p] = need;
+      if (need > uniform) uniform = need;
+      const log = Math.ceil(Math.log2(need));
+      for (let e = 4 * p; e < 4 * p + 4; e++) {
+        const k = edgeKey[e], want = Math.min(log + edgeShift[e], keyMaxLog[k]);
+        if (want > keyLog[k]) keyLog[k] = want;
+      }
+    }
+    for (let p = 0; p < n; p++) {
+      if (!tessLevel[p]) continue;
+      let level = tessLevel[p];
+      for (let e = 4 * p; e < 4 * p + 4; e++) {
+        const m = 1 << (keyLog[edgeKey[e]] - edgeShift[e]);
+        edgeLevel[e] = m;
+        if (m > level) level = m;
+      }
+      tessLevel[p] = level;
+    }
+    return uniform;
+  }
+}
