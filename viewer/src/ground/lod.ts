@@ -43,7 +43,9 @@ export function patchLevel(curvature: number, cx: number, cy: number, cz: number
 export class LevelSolver {
   readonly tessLevel: Int32Array;
   readonly edgeLevel: Int32Array;
-  private readonly keyLog: Int32Array;
+  private readonly keyNeed: Float64Array;
+  /** Keys whose patch edges all have the same length take any integer level. */
+  private readonly keyUniform: Uint8Array;
   private readonly keyMinLog: Int32Array;
   private readonly keyMaxLog: Int32Array;
 
@@ -51,7 +53,7 @@ export class LevelSolver {
     const n = tables.edgeKey.length / 4;
     this.tessLevel = new Int32Array(n);
     this.edgeLevel = new Int32Array(4 * n);
-    this.keyLog = new Int32Array(tables.keyCount);
+    this.keyNeed = new Float64Array(tables.keyCount);
     // Every patch edge on a key gets at least one segment, and none more than MAX_LEVEL.
     this.keyMinLog = new Int32Array(tables.keyCount);
     this.keyMaxLog = new Int32Array(tables.keyCount).fill(1 << 30);
@@ -61,20 +63,24 @@ export class LevelSolver {
       this.keyMinLog[k] = Math.max(this.keyMinLog[k], shift);
       this.keyMaxLog[k] = Math.min(this.keyMaxLog[k], shift + maxLog);
     }
+    this.keyUniform = new Uint8Array(tables.keyCount);
+    for (let k = 0; k < tables.keyCount; k++) this.keyUniform[k] = this.keyMaxLog[k] - maxLog === this.keyMinLog[k] ? 1 : 0;
   }
 
   /**
    * Fill tessLevel (0 for hidden patches) and edgeLevel for the visible patches.
-   * Each key edge takes the finer of its patches' needs (rounded up to a power of
-   * two), each patch's grid is at least as fine as its edges, and edge vertices of a
-   * finer grid snap to the edge's lattice in the shader. Returns the largest level any
-   * visible patch needs, the level uniform subdivision would need everywhere.
+   * A patch's grid follows its own need; each shared edge takes the coarser of its
+   * visible patches' needs, the same number for both, and the finer grid's edge
+   * vertices snap to it in the shader. Where patches of different sizes meet along an
+   * edge (T-junctions of the adaptive patch table) the edge level is a power of two per
+   * unit of the key edge, so every patch edge on it holds whole segments. Returns the
+   * largest level any visible patch needs: the level uniform subdivision would need.
    */
   solve(curvature: Float32Array, bounds: Float32Array, visible: Uint8Array, view: LevelView): number {
     const { edgeKey, edgeShift } = this.tables;
-    const { tessLevel, edgeLevel, keyLog, keyMinLog, keyMaxLog } = this;
+    const { tessLevel, edgeLevel, keyNeed, keyUniform, keyMinLog, keyMaxLog } = this;
     const n = visible.length;
-    keyLog.set(keyMinLog);
+    keyNeed.fill(Infinity);
     let uniform = 0;
     for (let p = 0; p < n; p++) {
       if (!visible[p]) {
@@ -85,17 +91,23 @@ export class LevelSolver {
         bounds[4 * p + 3], view);
       tessLevel[p] = need;
       if (need > uniform) uniform = need;
-      const log = Math.ceil(Math.log2(need));
       for (let e = 4 * p; e < 4 * p + 4; e++) {
-        const k = edgeKey[e], want = Math.min(log + edgeShift[e], keyMaxLog[k]);
-        if (want > keyLog[k]) keyLog[k] = want;
+        const k = edgeKey[e], density = need * (1 << edgeShift[e]);
+        if (density < keyNeed[k]) keyNeed[k] = density;
       }
     }
     for (let p = 0; p < n; p++) {
       if (!tessLevel[p]) continue;
       let level = tessLevel[p];
       for (let e = 4 * p; e < 4 * p + 4; e++) {
-        const m = 1 << (keyLog[edgeKey[e]] - edgeShift[e]);
+        const k = edgeKey[e];
+        let m: number;
+        if (keyUniform[k]) {
+          m = keyNeed[k] / (1 << edgeShift[e]);
+        } else {
+          const log = Math.min(keyMaxLog[k], Math.max(keyMinLog[k], Math.floor(Math.log2(keyNeed[k]))));
+          m = 1 << (log - edgeShift[e]);
+        }
         edgeLevel[e] = m;
         if (m > level) level = m;
       }

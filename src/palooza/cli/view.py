@@ -1,0 +1,52 @@
+"""``palooza view``: the interactive limit-surface viewer in the browser, served locally."""
+
+import tempfile
+import webbrowser
+from pathlib import Path
+
+import click
+from rich.console import Console
+
+from palooza.viewer.scene import export_scene
+from palooza.viewer.server import ViewerServer, bundle_files
+
+
+def _demo_shot(directory):
+    """The demo scene's shot, written into ``directory``."""
+    from palooza.demo import build_demo_shot
+
+    return build_demo_shot(Path(directory))
+
+
+@click.command("view")
+@click.argument("shot", required=False, type=click.Path(dir_okay=False))
+@click.option("--ground", default="/World/Ground", show_default=True,
+              help="Prim path of the ground UsdGeom.Mesh, drawn as its limit surface.")
+@click.option("--ball", default="/World/Ball", show_default=True,
+              help="Prim path of the ball (skipped if the stage has none).")
+@click.option("--character", default="/World/Rhino", show_default=True,
+              help="Prim path of the character stand-in (skipped if the stage has none).")
+@click.option("--contact", "contacts", multiple=True,
+              help="Prim whose lowest point should touch the ground (repeatable); "
+                   "default: the character's prims named like feet.")
+@click.option("--port", type=click.IntRange(0, 65535), default=0, help="Port; default: a free one.")
+@click.option("--no-browser", is_flag=True, help="Print the URL instead of opening a browser.")
+def command(shot, ground, ball, character, contacts, port, no_browser):
+    """Show SHOT's ground as its Catmull-Clark limit surface (default: the demo scene)."""
+    out = Console(highlight=False)
+    bundle = bundle_files()
+    with tempfile.TemporaryDirectory(prefix="palooza-view-") as tmp:
+        path = shot if shot else _demo_shot(tmp)
+        scene = export_scene(path, ground=ground, ball=ball, character=character,
+                             contacts=list(contacts)).files()
+    server = ViewerServer(bundle, scene, port=port)
+    out.print(f"palooza view: serving {path if shot else 'the demo scene'} at {server.url}"
+              " (Ctrl-C to stop)", soft_wrap=True)
+    if not no_browser:
+        webbrowser.open(server.url)
+    try:
+        server.serve_forever()
+    except KeyboardInterrupt:
+        out.print("palooza view: stopped")
+    finally:
+        server.close()

@@ -1,0 +1,172 @@
+"""Export a shot for the viewer: the ground's patch table and control vertices per frame,
+its polygon stand-in, the ball and character prims with their world matrices, and the
+contact gaps between them and the ground's limit surface.
+"""
+
+import numpy as np
+from pxr import Usd, UsdGeom
+
+from palooza.errors import PaloozaError
+from palooza.subdiv.mesh import Mesh
+from palooza.usd.stage import open_stage, require_prim, stage_info, transform_times, world_matrices
+from palooza.viewer.contact import contact_targets, limit_gaps
+from palooza.viewer.package import ScenePackage
+from palooza.viewer.patch_bounds import (
+    bounding_spheres,
+    curvature_bounds,
+    normal_cones,
+    patch_controls,
+)
+from palooza.viewer.stitching import edge_tables
+
+ISOLATION_LEVEL = 2
+GPRIMS = {"Mesh": "mesh", "Sphere": "sphere", "Cube": "cube", "Capsule": "capsule",
+          "Cylinder": "cylinder", "Cone": "cone"}
+
+
+def shot_frames(stage, prims):
+    """Whole frames spanned by the prims' transform samples, else the stage's range."""
+    times = sorted({t for p in prims for t in transform_times(p)})
+    if times:
+        return np.arange(np.floor(times[0]), np.ceil(times[-1]) + 1)
+    start, end = stage.GetStartTimeCode(), stage.GetEndTimeCode()
+    if not stage.HasAuthoredTimeCodeRange():
+        return np.array([0.0])
+    return np.arange(np.floor(start), np.ceil(end) + 1)
+
+
+def _transform_points(points, matrix):
+    return np.asarray(points, dtype=float) @ matrix[:3, :3] + matrix[3, :3]
+
+
+def _fan_triangles(counts, indices):
+    """(t, 3) fan triangulation of polygons (counts, indices)."""
+    counts = np.asarray(counts, dtype=np.int64)
+    start = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    fan = np.repeat(start, counts - 2)
+    k = np.arange(len(fan)) - np.repeat(np.cumsum(counts - 2) - (counts - 2), counts - 2)
+    indices = np.asarray(indices, dtype=np.int64)
+    return np.stack([indices[fan], indices[fan + k + 1], indices[fan + k + 2]], axis=1)
+
+
+def _unique_edges(counts, indices):
+    counts = np.asarray(counts, dtype=np.int64)
+    indices = np.asarray(indices, dtype=np.int64)
+    start = np.repeat(np.concatenate([[0], np.cumsum(counts)[:-1]]), counts)
+    local = np.arange(len(indices)) - start
+    nxt = start + (local + 1) % np.repeat(counts, counts)
+    return np.unique(np.sort(np.stack([indices, indices[nxt]], axis=1), axis=1), axis=0)
+
+
+def _ground_points(prim, frames):
+    """(F, n, 3) world-space ground points; F is 1 unless points or transform animate."""
+    mesh = UsdGeom.Mesh(prim)
+    animated = mesh.GetPointsAttr().GetNumTimeSamples() > 1 or len(transform_times(prim)) > 1
+    times = frames if animated else frames[:1]
+    matrices = world_matrices(prim, times)
+    points = [_transform_points(mesh.GetPointsAttr().Get(Usd.TimeCode(float(t))), m)
+              for t, m in zip(times, matrices, strict=True)]
+    return np.stack(points), animated
+
+
+def _export_ground(pkg, prim, frames):
+    mesh_prim = UsdGeom.Mesh(prim)
+    counts = np.asarray(mesh_prim.GetFaceVertexCountsAttr().Get(), dtype=np.int64)
+    indices = np.asarray(mesh_prim.GetFaceVertexIndicesAttr().Get(), dtype=np.int64)
+    points, animated = _ground_points(prim, frames)
+    times = frames if animated else frames[:1]
+    meshes = [Mesh.from_usd(prim, Usd.TimeCode(float(t))) for t in times]
+    table = meshes[0].patch_table(ISOLATION_LEVEL)
+    if len(table) == 0:
+        raise PaloozaError(f"{prim.GetPath()} has no limit surface to draw")
+    left = mesh_prim.GetOrientationAttr().Get() == UsdGeom.Tokens.leftHanded
+    sign = -1.0 if left else 1.0
+    cv = np.stack([table.control_vertices(p) for p in points])
+    ctrl = [patch_controls(table.cvs, c) for c in cv]
+    edge_key, edge_shift, key_count = edge_tables(table, counts, indices)
+    pkg.add("ground.cvIndex", table.cvs)
+    pkg.add("ground.cvFrames", cv)
+    pkg.add("ground.bounds", np.stack([bounding_spheres(c) for c in ctrl]))
+    pkg.add("ground.cones", np.stack([normal_cones(c, sign) for c in ctrl]))
+    pkg.add("ground.curvature", np.stack([curvature_bounds(c) for c in ctrl]))
+    pkg.add("ground.edgeKey", edge_key)
+    pkg.add("ground.edgeShift", edge_shift)
+    pkg.add("standin.points", points)
+    pkg.add("standin.edges", _unique_edges(counts, indices).reshape(-1))
+    pkg.add("standin.triangles", _fan_triangles(counts, indices).reshape(-1))
+    pkg.meta["ground"] = {
+        "path": str(prim.GetPath()), "patchCount": len(table), "cvCount": cv.shape[1],
+        "keyCount": key_count, "normalSign": sign, "animated": bool(animated),
+    }
+    return meshes, table, np.concatenate([points.min(axis=(0, 1)), points.max(axis=(0, 1))])
+
+
+def _color(prim, default):
+    attr = UsdGeom.Gprim(prim).GetDisplayColorAttr()
+    value = attr.Get() if attr and attr.HasAuthoredValue() else None
+    return [float(x) for x in value[0]] if value else list(default)
+
+
+def _export_shape(pkg, prim, frames, key, default_color):
+    kind = GPRIMS[prim.GetTypeName()]
+    spec = {"path": str(prim.GetPath()), "kind": kind, "color": _color(prim, default_color),
+            "matrices": pkg.add(f"{key}.matrices", world_matrices(prim, frames).reshape(len(frames), 16))}
+    t = Usd.TimeCode(float(frames[0]))
+    attrs = {name: prim.GetAttribute(name).Get(t) for name in ("radius", "height", "size", "axis")}
+    if kind == "mesh":
+        m = UsdGeom.Mesh(prim)
+        spec["points"] = pkg.add(f"{key}.points", np.asarray(m.GetPointsAttr().Get(t), dtype=float))
+        tris = _fan_triangles(m.GetFaceVertexCountsAttr().Get(t), m.GetFaceVertexIndicesAttr().Get(t))
+        if m.GetOrientationAttr().Get() == UsdGeom.Tokens.leftHanded:
+            tris = tris[:, ::-1]
+        spec["triangles"] = pkg.add(f"{key}.triangles", tris.reshape(-1))
+    spec.update({k: (str(v) if k == "axis" else float(v)) for k, v in attrs.items() if v is not None})
+    return spec
+
+
+def _gprims(prim):
+    return [p for p in Usd.PrimRange(prim) if p.GetTypeName() in GPRIMS and
+            UsdGeom.Imageable(p).ComputeVisibility() != UsdGeom.Tokens.invisible]
+
+
+def export_scene(shot, ground="/World/Ground", ball="/World/Ball", character="/World/Rhino",
+                 contacts=None):
+    """Everything the viewer draws for SHOT, as a :class:`ScenePackage`.
+
+    ground: path of the UsdGeom.Mesh drawn as its Catmull-Clark limit surface.
+    ball, character: prim paths drawn with their animation (skipped when absent from
+    the stage); contacts: prim paths whose lowest point should touch the ground,
+    default: the character's prims named like feet.
+    """
+    stage = open_stage(shot)
+    ground_prim = require_prim(stage, ground, UsdGeom.Mesh, "a UsdGeom.Mesh")
+    actors = [stage.GetPrimAtPath(p) for p in (ball, character) if p]
+    actors = [p for p in actors if p and p.IsValid()]
+    ball_prim = stage.GetPrimAtPath(ball) if ball else None
+    frames = shot_frames(stage, actors)
+    info = stage_info(stage)
+    pkg = ScenePackage({
+        "name": str(shot), "upAxis": info.up_axis, "frames": frames.tolist(),
+        "timeCodesPerSecond": info.time_codes_per_second,
+    })
+    meshes, table, box = _export_ground(pkg, ground_prim, frames)
+    shapes = []
+    for actor, color in zip(actors, ([0.85, 0.75, 0.35], [0.55, 0.55, 0.62]), strict=False):
+        for prim in _gprims(actor):
+            shapes.append(_export_shape(pkg, prim, frames, f"shape.{len(shapes)}", color))
+    pkg.meta["shapes"] = shapes
+    ground_matrices = world_matrices(ground_prim, frames)
+    character_prim = stage.GetPrimAtPath(character) if character else None
+    targets = contact_targets(stage, frames, ball_prim, character_prim, contacts, info.up)
+    contact_specs = []
+    for k, contact in enumerate(targets):
+        point, surface, gap = limit_gaps(meshes, table, ground_matrices, contact, info.up)
+        contact_specs.append({
+            "name": contact.name,
+            "point": pkg.add(f"contact.{k}.point", point),
+            "surface": pkg.add(f"contact.{k}.surface", surface),
+            "gap": pkg.add(f"contact.{k}.gap", gap),
+        })
+    pkg.meta["contacts"] = contact_specs
+    pkg.meta["bounds"] = {"min": box[:3].tolist(), "max": box[3:].tolist()}
+    return pkg
