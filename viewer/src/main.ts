@@ -157,6 +157,7 @@ async function main() {
     setStitching(on: boolean) { ground.stitch = on; return renderNow(); },
     setDisplay,
     renderNow,
+    levelHistogram: () => ground.levelHistogram(),
     /** Mean milliseconds and frames per second over `frames` synchronous frames. */
     benchmark(frames: number) {
       const start = performance.now();

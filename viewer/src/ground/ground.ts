@@ -53,6 +53,18 @@ export class Ground {
     if (this.data.json.ground.animated) updateCvTexture(this.cvTex, this.data.frameSlice("ground.cvFrames", frame));
   }
 
+  /** How many drawn patches use each grid level, and patch edges each edge level. */
+  levelHistogram(): { grid: Record<number, number>; edge: Record<number, number> } {
+    const grid: Record<number, number> = {}, edge: Record<number, number> = {};
+    const { tessLevel, edgeLevel } = this.solver;
+    for (let p = 0; p < tessLevel.length; p++) {
+      if (!tessLevel[p]) continue;
+      grid[tessLevel[p]] = (grid[tessLevel[p]] ?? 0) + 1;
+      for (let e = 4 * p; e < 4 * p + 4; e++) edge[edgeLevel[e]] = (edge[edgeLevel[e]] ?? 0) + 1;
+    }
+    return { grid, edge };
+  }
+
   /** Cull and choose levels for `camera` at `errorPx`, then regroup the draws. */
   view(camera: THREE.PerspectiveCamera, viewportHeight: number, errorPx: number): GroundStats {
     const start = performance.now();
