@@ -1,0 +1,246 @@
+"""Feature-adaptive Catmull-Clark refinement producing stencils (OpenSubdiv's Far layer).
+
+Each level is a (partial) quad mesh whose points are sparse stencils over the base
+points. Only faces near irregular features (extraordinary vertices, semi-sharp creases
+and corners, irregular sharp features, non-quads) are refined, as in OpenSubdiv's
+``TopologyRefiner::RefineAdaptive``; regular faces stop and become B-spline patches.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from palooza.subdiv.rules import (
+    CORNER,
+    CREASE,
+    SHARPNESS_INFINITE,
+    decay,
+    edge_masks,
+    fractional_weight,
+    vertex_masks,
+    vertex_rule,
+)
+from palooza.subdiv.topology import build_topology
+
+SMOOTH_TRIANGLE_WEIGHT = 0.470  # Sdc's "smooth triangle" face weight in edge masks
+_CORNER_OFFSETS = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=float)
+
+
+@dataclass(frozen=True)
+class Level:
+    """One refinement level: topology, sharpness, and points as base-point stencils.
+
+    topo: half-edge :class:`Topology`; edge_sharpness (E,), vertex_sharpness (V,);
+    stencil: (V, n_base) sparse, level points = ``stencil @ base points``;
+    valid: (V,) the point is exact (its whole subdivision mask lay inside the level);
+    true_boundary: (E,) a boundary of the surface (not the rim of the refined region);
+    ptex, depth, origin: per face its ptex face, quadtree depth and ptex (u, v) corner
+    (faces are ordered so their first vertex sits at ``origin`` and the second along u);
+    hole: (F,) no limit surface; target: (F,) still to be covered by patches.
+    smooth_triangles: apply the "smooth triangle" edge rule (base level only).
+    """
+
+    topo: object
+    edge_sharpness: np.ndarray
+    vertex_sharpness: np.ndarray
+    stencil: sp.csr_matrix
+    valid: np.ndarray
+    true_boundary: np.ndarray
+    ptex: np.ndarray
+    depth: np.ndarray
+    origin: np.ndarray
+    hole: np.ndarray
+    target: np.ndarray
+    smooth_triangles: bool = False
+
+
+def vertex_regular(level):
+    """(V,) vertices around which a quad is a regular B-spline patch (Vtr's tags).
+
+    Irregular: extraordinary valence, semi-sharp vertex or incident semi-sharp edge,
+    and inf-sharp features other than a straight crease (a boundary or an interior
+    pair of opposite inf-sharp edges) or a corner whose edges are all inf-sharp.
+    """
+    t = level.topo
+    nv = t.n_vertices
+    nf, ne = t.vertex_faces(), t.vertex_edges()
+    es, vs = level.edge_sharpness, level.vertex_sharpness
+    ends = t.edges.ravel()
+    inf_e = np.bincount(ends, np.repeat(es >= SHARPNESS_INFINITE, 2), minlength=nv)
+    semi_e = np.bincount(ends, np.repeat((es > 0) & (es < SHARPNESS_INFINITE), 2), minlength=nv)
+    boundary = np.bincount(ends, np.repeat(t.edge_faces == 1, 2), minlength=nv) > 0
+    inf_v = vs >= SHARPNESS_INFINITE
+    corner = (nf == 1) & (ne == 2) & inf_v
+    xord = ~corner & np.where(boundary, nf != 2, nf != 4)
+    inf_rule = vertex_rule(np.where(inf_v, vs, 0.0), inf_e)
+    # an interior crease is regular when no face corner has both its edges inf-sharp
+    h_inf = es[t.edge] >= SHARPNESS_INFINITE
+    folded = np.bincount(t.vert, h_inf & h_inf[t.prev], minlength=nv) > 0
+    crease_ok = ~xord & (boundary | ~folded)
+    corner_ok = (inf_e == ne) & ((ne > 2) | inf_v)
+    inf_regular = np.select([inf_e == 0, inf_rule == CREASE, inf_rule == CORNER],
+                            [~inf_v, crease_ok, corner_ok], False)
+    semi_v = (vs > 0) & ~inf_v
+    return ~xord & inf_regular & ~semi_v & (semi_e == 0)
+
+
+def face_regular(level):
+    """(F,) quads whose four vertices are all :func:`vertex_regular`."""
+    t = level.topo
+    reg = vertex_regular(level)
+    bad = np.bincount(t.face, ~reg[t.vert], minlength=t.n_faces)
+    return (t.counts == 4) & (bad == 0)
+
+
+def grow(topo, faces, rings):
+    """Faces within ``rings`` vertex-rings of the faces marked in ``faces``."""
+    for _ in range(rings):
+        verts = np.zeros(topo.n_vertices, dtype=bool)
+        verts[topo.vert[faces[topo.face]]] = True
+        faces = np.bincount(topo.face, verts[topo.vert], minlength=topo.n_faces) > 0
+    return faces
+
+
+def _face_points(t):
+    """(F, V) sparse centroid mask of every face."""
+    w = 1.0 / t.counts[t.face]
+    return sp.csr_matrix((w, (t.face, t.vert)), shape=(t.n_faces, t.n_vertices))
+
+
+def _edge_points(level, fmat):
+    """(E, V) sparse edge-point masks: smooth, sharp, or their fractional blend."""
+    t = level.topo
+    ne = len(t.edges)
+    w_end, w_face = edge_masks(level.edge_sharpness)
+    if level.smooth_triangles:
+        tri = t.counts[t.face] == 3
+        fw = np.bincount(t.edge, np.where(tri, SMOOTH_TRIANGLE_WEIGHT, 0.25), minlength=ne) / 2
+        has_tri = np.bincount(t.edge, tri, minlength=ne) > 0
+        s = np.clip(level.edge_sharpness, 0.0, 1.0)
+        w_end = np.where(has_tri, s * 0.5 + (1 - s) * (0.5 - fw), w_end)
+        w_face = np.where(has_tri, (1 - s) * fw, w_face)
+    boundary = t.edge_faces == 1
+    w_end = np.where(boundary, 0.5, w_end)
+    w_face = np.where(boundary, 0.0, w_face)
+    rows = np.repeat(np.arange(ne), 2)
+    ev = sp.csr_matrix((np.repeat(w_end, 2), (rows, t.edges.ravel())),
+                       shape=(ne, t.n_vertices))
+    ef = sp.csr_matrix((w_face[t.edge], (t.edge, t.face)), shape=(ne, t.n_faces))
+    return ev + ef @ fmat
+
+
+def _vertex_points(level, fmat):
+    """(V, V) sparse vertex-point masks, blending parent and child rules where the
+    rule changes as sharpness decays (Sdc ``ComputeVertexVertexMask``)."""
+    t = level.topo
+    nv = t.n_vertices
+    valence = t.vertex_edges()
+    ends, others = t.edges.ravel(), t.edges[:, ::-1].ravel()
+    pe = np.repeat(level.edge_sharpness, 2)
+    ce = decay(pe)
+    pv, cv = level.vertex_sharpness, decay(level.vertex_sharpness)
+    p_rule = vertex_rule(pv, np.bincount(ends, pe > 0, minlength=nv))
+    c_rule = vertex_rule(cv, np.bincount(ends, ce > 0, minlength=nv))
+    w_parent = np.where(p_rule == c_rule, 1.0, fractional_weight(pv, cv, pe, ce, ends))
+
+    def mask(rule, edge_sharp, weight):
+        w_self, w_ring, w_face, w_crease = (w * weight for w in vertex_masks(rule, valence))
+        w_nbr = w_ring[ends] + np.where(edge_sharp > 0, w_crease[ends], 0.0)
+        m = sp.csr_matrix((w_nbr, (ends, others)), shape=(nv, nv))
+        m = m + sp.diags(w_self)
+        face_w = w_face[t.vert]
+        return m + sp.csr_matrix((face_w, (t.vert, t.face)), shape=(nv, t.n_faces)) @ fmat
+
+    return mask(p_rule, pe, w_parent) + mask(c_rule, ce, 1.0 - w_parent)
+
+
+def subdivide(level, keep, target):
+    """Refine the faces ``keep`` of ``level`` once; their children form the next level.
+
+    keep: (F,) faces to subdivide (the irregular ones and the rings around them that
+    their children's patches need); target: (F,) faces whose children are still to
+    be covered by patches. Returns the child :class:`Level`.
+    """
+    t = level.topo
+    fmat = _face_points(t)
+    h = np.flatnonzero(keep[t.face])
+    faces = np.flatnonzero(keep)
+    edges = np.unique(t.edge[h])
+    verts = np.unique(t.vert[h])
+    nf, ne = len(faces), len(edges)
+    fid = np.full(t.n_faces, -1)
+    fid[faces] = np.arange(nf)
+    eid = np.full(len(t.edges), -1)
+    eid[edges] = nf + np.arange(ne)
+    vid = np.full(t.n_vertices, -1)
+    vid[verts] = nf + ne + np.arange(len(verts))
+    mask = sp.vstack([fmat[faces], _edge_points(level, fmat)[edges],
+                      _vertex_points(level, fmat)[verts]]).tocsr()
+
+    # validity: exact inputs, and a mask built from a complete neighbourhood
+    bad_support = (abs(mask) @ (~level.valid).astype(float)) > 0
+    edge_ok = (t.edge_faces == 2) | level.true_boundary
+    vert_ok = np.bincount(t.edges.ravel(), np.repeat(~edge_ok, 2), minlength=t.n_vertices) == 0
+    complete = np.concatenate([np.ones(nf, bool), edge_ok[edges], vert_ok[verts]])
+    valid = complete & ~bad_support
+
+    # children: corner k of face f is [v_k, e_k, f, e_(k-1)] in the parent's turning sense
+    f = t.face[h]
+    k = h - t.offsets[f]
+    quad = t.counts[f] == 4
+    corners = np.stack([vid[t.vert[h]], eid[t.edge[h]], fid[f], eid[t.edge[t.prev[h]]]], 1)
+    he_src = np.stack([t.edge[h], np.full_like(h, -1), np.full_like(h, -1), t.edge[t.prev[h]]], 1)
+    # quads keep ptex orientation: the child's first vertex sits at its (u, v) corner
+    shift = np.where(quad, (4 - k) % 4, 0)
+    cols = (np.arange(4)[None, :] + shift[:, None]) % 4
+    corners = np.take_along_axis(corners, cols, 1)
+    he_src = np.take_along_axis(he_src, cols, 1)
+    child_topo = build_topology(np.full(len(h), 4), corners.ravel(), mask.shape[0])
+
+    src = he_src.ravel()
+    has_src = src >= 0
+    h_sharp = np.where(has_src, decay(level.edge_sharpness[np.maximum(src, 0)]), 0.0)
+    h_bound = has_src & level.true_boundary[np.maximum(src, 0)]
+    n_child_edges = len(child_topo.edges)
+    edge_sharp = np.zeros(n_child_edges)
+    np.maximum.at(edge_sharp, child_topo.edge, h_sharp)
+    true_boundary = np.zeros(n_child_edges, dtype=bool)
+    true_boundary[child_topo.edge[h_bound]] = True
+    vertex_sharp = np.concatenate([np.zeros(nf + ne), decay(level.vertex_sharpness[verts])])
+
+    size = 0.5 ** (level.depth[f] + 1)
+    ptex_base = level.ptex[f]
+    return Level(
+        topo=child_topo,
+        edge_sharpness=edge_sharp,
+        vertex_sharpness=vertex_sharp,
+        stencil=(mask @ level.stencil).tocsr(),
+        valid=valid,
+        true_boundary=true_boundary,
+        ptex=np.where(quad, ptex_base, ptex_base + k),
+        depth=np.where(quad, level.depth[f] + 1, 0),
+        origin=np.where(quad[:, None], level.origin[f] + _CORNER_OFFSETS[k] * size[:, None], 0.0),
+        hole=level.hole[f],
+        target=target[f] & ~level.hole[f],
+    )
+
+
+def base_level(topo, n_points, edge_sharpness, vertex_sharpness, hole, ptex,
+               smooth_triangles):
+    """The unrefined mesh as level 0 (every point exact, every face a target)."""
+    true_boundary = topo.edge_faces == 1
+    return Level(
+        topo=topo,
+        edge_sharpness=np.where(true_boundary, SHARPNESS_INFINITE, edge_sharpness),
+        vertex_sharpness=vertex_sharpness,
+        stencil=sp.identity(n_points, format="csr"),
+        valid=np.ones(n_points, dtype=bool),
+        true_boundary=true_boundary,
+        ptex=ptex,
+        depth=np.zeros(topo.n_faces, dtype=np.int64),
+        origin=np.zeros((topo.n_faces, 2)),
+        hole=hole,
+        target=~hole,
+        smooth_triangles=smooth_triangles,
+    )
