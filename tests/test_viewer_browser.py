@@ -4,6 +4,7 @@ and below the polygon stand-in where that is convex."""
 
 import numpy as np
 import pytest
+from pxr import UsdGeom
 from viewer_support import (
     browser,
     grid_mesh,
@@ -13,8 +14,6 @@ from viewer_support import (
     viewer_page,
     write_shot,
 )
-
-from pxr import UsdGeom
 
 from palooza.subdiv.mesh import Mesh
 from palooza.usd.stage import open_stage

@@ -109,3 +109,51 @@ def screenshot_rgb(page):
     from matplotlib.image import imread
 
     return (imread(io.BytesIO(page.screenshot(type="png")), format="png")[..., :3] * 255).round().astype(np.uint8)
+
+
+def terrain_with_triangles(n=12):
+    """A hilly n x n grid whose 3 x 3 block of quads from (3, 3) is split into triangles:
+    extraordinary vertices, n-gon ptex faces and patches of several depths."""
+    points, _, indices = grid_mesh(n, height=rolling_hills)
+    faces = []
+    for f, q in enumerate(indices.reshape(-1, 4).tolist()):
+        r, c = divmod(f, n)
+        faces += [q[:3], [q[0], q[2], q[3]]] if 3 <= r <= 5 and 3 <= c <= 5 else [q]
+    return points, [len(f) for f in faces], [v for f in faces for v in f]
+
+
+def quad_split(points, counts, indices):
+    """Every polygon cut into quads at its centroid and edge midpoints (one linear
+    Catmull-Clark step of the topology): an all-quad mesh of the same shape whose
+    former n-gon centres and mixed vertices are extraordinary."""
+    points = np.asarray(points, dtype=float)
+    counts = np.asarray(counts)
+    start = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    midpoint, new_points, faces = {}, [points], []
+    n = len(points)
+
+    def add(p):
+        nonlocal n
+        new_points.append(p[None])
+        n += 1
+        return n - 1
+
+    for f, c in enumerate(counts):
+        vs = [int(v) for v in indices[start[f]:start[f] + c]]
+        centre = add(points[vs].mean(axis=0))
+        mids = []
+        for k in range(c):
+            a, b = vs[k], vs[(k + 1) % c]
+            e = (min(a, b), max(a, b))
+            if e not in midpoint:
+                midpoint[e] = add(0.5 * (points[a] + points[b]))
+            mids.append(midpoint[e])
+        faces += [[vs[k], mids[k], centre, mids[k - 1]] for k in range(c)]
+    return np.concatenate(new_points), [4] * len(faces), [v for f in faces for v in f]
+
+
+def triangulated(points, counts, indices):
+    """Each quad of an all-quad mesh cut into two triangles along its first diagonal."""
+    q = np.asarray(indices).reshape(-1, 4)
+    tris = np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]]], axis=1).reshape(-1, 3)
+    return points, [3] * len(tris), tris.reshape(-1).tolist()

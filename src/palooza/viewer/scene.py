@@ -8,6 +8,7 @@ from pxr import Usd, UsdGeom
 
 from palooza.errors import PaloozaError
 from palooza.subdiv.mesh import Mesh
+from palooza.subdiv.patches import patch_weights
 from palooza.usd.stage import open_stage, require_prim, stage_info, transform_times, world_matrices
 from palooza.viewer.contact import contact_targets, limit_gaps
 from palooza.viewer.package import ScenePackage
@@ -19,7 +20,8 @@ from palooza.viewer.patch_bounds import (
 )
 from palooza.viewer.stitching import edge_tables
 
-ISOLATION_LEVEL = 2
+MIN_LEVEL, MAX_LEVEL = 2, 10
+TOLERANCE = 8e-5  # of the ground's bounding-box diagonal
 GPRIMS = {"Mesh": "mesh", "Sphere": "sphere", "Cube": "cube", "Capsule": "capsule",
           "Cylinder": "cylinder", "Cone": "cone"}
 
@@ -33,6 +35,32 @@ def shot_frames(stage, prims):
     if not stage.HasAuthoredTimeCodeRange():
         return np.array([0.0])
     return np.arange(np.floor(start), np.ceil(end) + 1)
+
+
+def drawing_table(mesh, tolerance=TOLERANCE):
+    """The shallowest patch table whose B-spline end caps are within ``tolerance`` of the
+    diagonal from the exact limit surface (checked on 4 x 4 samples of the deepest patches).
+
+    Regular faces are exact at any level; only patches at extraordinary vertices
+    approximate, and their error (largest on their edges, so also the gap to their
+    neighbours) shrinks by about 1.7 per isolation level.
+    """
+    diagonal = np.linalg.norm(np.ptp(mesh.points, axis=0))
+    g = np.linspace(0.0, 1.0, 5)
+    s, t = (a.reshape(-1) for a in np.meshgrid(g, g))
+    for level in range(MIN_LEVEL, MAX_LEVEL + 1):
+        table = mesh.patch_table(level)
+        deep = np.flatnonzero(table.size < 1.0)
+        if not len(deep):
+            return table
+        cv = table.control_vertices(mesh.points)[table.cvs[deep]]
+        drawn = np.einsum("sk,pkc->psc", patch_weights(s, t)[0], cv).reshape(-1, 3)
+        u = (table.origin[deep, None, 0] + table.size[deep, None] * s).reshape(-1)
+        v = (table.origin[deep, None, 1] + table.size[deep, None] * t).reshape(-1)
+        exact = mesh.evaluate(np.repeat(table.face[deep], len(s)), u, v)[0]
+        if np.linalg.norm(drawn - exact, axis=1).max() <= tolerance * diagonal:
+            break
+    return table
 
 
 def _transform_points(points, matrix):
@@ -76,7 +104,7 @@ def _export_ground(pkg, prim, frames):
     points, animated = _ground_points(prim, frames)
     times = frames if animated else frames[:1]
     meshes = [Mesh.from_usd(prim, Usd.TimeCode(float(t))) for t in times]
-    table = meshes[0].patch_table(ISOLATION_LEVEL)
+    table = drawing_table(meshes[0])
     if len(table) == 0:
         raise PaloozaError(f"{prim.GetPath()} has no limit surface to draw")
     left = mesh_prim.GetOrientationAttr().Get() == UsdGeom.Tokens.leftHanded
