@@ -43,7 +43,9 @@ def expected_st(i, j, n, m):
     def snap(k, level):
         return ((2 * k * level + n) // (2 * n)) / level
 
-    for side, (on, axis, k) in enumerate([(j == 0, 0, i), (i == n, 1, j), (j == n, 0, i), (i == 0, 1, j)]):
+    for side, (on, axis, k) in enumerate(
+        [(j == 0, 0, i), (i == n, 1, j), (j == n, 0, i), (i == 0, 1, j)]
+    ):
         st[on, axis] = snap(k, m[:, side])[on]
     return st
 
@@ -58,9 +60,18 @@ def test_vertex_shader_surface_matches_the_engine_within_1e4_of_the_diagonal(chr
         n = rng.integers(1, 65, k)
         i, j = rng.integers(0, n + 1), rng.integers(0, n + 1)
         m = np.minimum(n[:, None], 2 ** rng.integers(0, 7, (k, 4)))
-        gpu = np.array(page.evaluate("q => palooza.evaluateGrid(q)", {
-            "patch": patch.tolist(), "i": i.tolist(), "j": j.tolist(), "n": n.tolist(),
-            "m": m.reshape(-1).tolist()})).reshape(k, 5)
+        gpu = np.array(
+            page.evaluate(
+                "q => palooza.evaluateGrid(q)",
+                {
+                    "patch": patch.tolist(),
+                    "i": i.tolist(),
+                    "j": j.tolist(),
+                    "n": n.tolist(),
+                    "m": m.reshape(-1).tolist(),
+                },
+            )
+        ).reshape(k, 5)
     st = expected_st(i, j, n, m)
     np.testing.assert_allclose(gpu[:, 3:], st, atol=1e-6)
     u = table.origin[patch, 0] + table.size[patch] * st[:, 0]
@@ -92,8 +103,15 @@ def holes(rgb):
     return covered_above & ~surface
 
 
-FLAT = {"shading": "flat", "standin": "off", "actors": False, "contacts": False, "panels": False,
-        "background": BACKGROUND, "surfaceColor": SURFACE}
+FLAT = {
+    "shading": "flat",
+    "standin": "off",
+    "actors": False,
+    "contacts": False,
+    "panels": False,
+    "background": BACKGROUND,
+    "surfaceColor": SURFACE,
+}
 
 
 def test_no_background_pixel_inside_the_surface_at_mixed_resolutions(chromium, hills):
@@ -106,8 +124,12 @@ def test_no_background_pixel_inside_the_surface_at_mixed_resolutions(chromium, h
             rgb = screenshot_rgb(page)
             assert len(levels["grid"]) >= 3 and len(levels["edge"]) >= 3, levels
             assert stats["patchesDrawn"] > 0
-            assert (rgb[-1] != np.array(BACKGROUND) * 255).any(), "the surface should fill the bottom"
-            assert holes(rgb).sum() == 0, f"{holes(rgb).sum()} background pixels inside at {error_px} px"
+            assert (rgb[-1] != np.array(BACKGROUND) * 255).any(), (
+                "the surface should fill the bottom"
+            )
+            assert holes(rgb).sum() == 0, (
+                f"{holes(rgb).sum()} background pixels inside at {error_px} px"
+            )
 
 
 def test_crack_check_sees_the_cracks_of_unstitched_levels(chromium, hills):
@@ -130,12 +152,17 @@ def test_culling_counts_follow_the_camera(chromium, hills):
     assert overview["patchesCulled"] == 0
     assert corner["culledFrustum"] > total / 2 and corner["patchesDrawn"] < total / 4
     assert below["culledBack"] > 0.9 * total and below["patchesDrawn"] < 0.1 * total
-    assert corner["triangles"] < overview["triangles"] or corner["patchesDrawn"] < overview["patchesDrawn"]
+    assert (
+        corner["triangles"] < overview["triangles"]
+        or corner["patchesDrawn"] < overview["patchesDrawn"]
+    )
 
 
 def test_limit_surface_lies_below_a_convex_stand_in_and_above_a_concave_one(chromium, tmp_path):
     def bump(x, z):
-        return 3.0 * np.exp(-((x - 4) ** 2 + z**2) / 6.0) - 3.0 * np.exp(-((x + 4) ** 2 + z**2) / 6.0)
+        return 3.0 * np.exp(-((x - 4) ** 2 + z**2) / 6.0) - 3.0 * np.exp(
+            -((x + 4) ** 2 + z**2) / 6.0
+        )
 
     points, counts, indices = grid_mesh(10, height=bump)
     shot = write_shot(tmp_path / "bump.usda", points, counts, indices)
@@ -147,6 +174,10 @@ def test_limit_surface_lies_below_a_convex_stand_in_and_above_a_concave_one(chro
     # Hill top at x = +4 and valley at x = -4; the view looks down -y with +z down the image.
     hill = rgb[h // 2, int(w / 2 + w * 4 / 2 / (40 * np.tan(np.radians(22.5))))]
     valley = rgb[h // 2, int(w / 2 - w * 4 / 2 / (40 * np.tan(np.radians(22.5))))]
-    standin = np.array([0xd0, 0x40, 0x40])
-    assert np.abs(hill - standin).max() < 30, f"stand-in should hide the limit at the hill top: {hill}"
-    assert np.abs(valley - np.array(SURFACE) * 255).max() < 30, f"limit should show in the valley: {valley}"
+    standin = np.array([0xD0, 0x40, 0x40])
+    assert np.abs(hill - standin).max() < 30, (
+        f"stand-in should hide the limit at the hill top: {hill}"
+    )
+    assert np.abs(valley - np.array(SURFACE) * 255).max() < 30, (
+        f"limit should show in the valley: {valley}"
+    )

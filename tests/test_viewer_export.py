@@ -82,7 +82,9 @@ def test_stitching_keys_join_patch_edges_that_meet_on_the_surface(terrain):
         for p, e in zip(patches, sides, strict=True):
             x = np.linspace(0, 1, 2 ** (finest - shift[p, e]) + 1)[:, None]
             st = ends[e] + x * (ends[e + 1] - ends[e])
-            clouds.setdefault(polygon[p], []).append(patch_weights(st[:, 0], st[:, 1])[0] @ cv[table.cvs[p]])
+            clouds.setdefault(polygon[p], []).append(
+                patch_weights(st[:, 0], st[:, 1])[0] @ cv[table.cvs[p]]
+            )
         assert len(clouds) == 2, f"key {k} joins {len(clouds)} polygons"
         a, b = (np.concatenate(c) for c in clouds.values())
         assert cKDTree(a).query(b)[0].max() < tolerance and cKDTree(b).query(a)[0].max() < tolerance
@@ -92,8 +94,11 @@ def test_stitching_keys_join_patch_edges_that_meet_on_the_surface(terrain):
 
 def interior_edge_count(counts, indices):
     start = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    edges = [tuple(sorted((indices[s + k], indices[s + (k + 1) % c]))) for s, c in zip(start, counts, strict=True)
-             for k in range(c)]
+    edges = [
+        tuple(sorted((indices[s + k], indices[s + (k + 1) % c])))
+        for s, c in zip(start, counts, strict=True)
+        for k in range(c)
+    ]
     return int((np.unique(np.array(edges), axis=0, return_counts=True)[1] == 2).sum())
 
 
@@ -124,15 +129,21 @@ def test_curvature_bound_bounds_the_error_of_an_n_grid(terrain):
         fs, ft = bary[None, :, 0], bary[None, :, 1]
         s = ((i[:, None] + fs) / n).reshape(-1)
         t = ((j[:, None] + ft) / n).reshape(-1)
-        corners = [(i[:, None] + di + 0 * fs, j[:, None] + dj + 0 * ft) for di, dj in
-                   ((0, 0), (1, 0), (0, 1), (1, 1))]
+        corners = [
+            (i[:, None] + di + 0 * fs, j[:, None] + dj + 0 * ft)
+            for di, dj in ((0, 0), (1, 0), (0, 1), (1, 1))
+        ]
         wc = [patch_weights((ci / n).reshape(-1), (cj / n).reshape(-1))[0] for ci, cj in corners]
         flat = ctrl.reshape(len(ctrl), 16, 3)
         pa, pb, pc, pd = (np.einsum("sk,pkc->psc", w, flat) for w in wc)
         upper = (fs >= ft).repeat(len(i), 0).reshape(-1)[None, :, None]
-        fsr, ftr = fs.repeat(len(i), 0).reshape(-1)[None, :, None], ft.repeat(len(i), 0).reshape(-1)[None, :, None]
-        linear = np.where(upper, pa + fsr * (pb - pa) + ftr * (pd - pb),
-                          pa + ftr * (pc - pa) + fsr * (pd - pc))
+        fsr, ftr = (
+            fs.repeat(len(i), 0).reshape(-1)[None, :, None],
+            ft.repeat(len(i), 0).reshape(-1)[None, :, None],
+        )
+        linear = np.where(
+            upper, pa + fsr * (pb - pa) + ftr * (pd - pb), pa + ftr * (pc - pa) + fsr * (pd - pc)
+        )
         exact = np.einsum("sk,pkc->psc", patch_weights(s, t)[0], flat)
         error = np.linalg.norm(exact - linear, axis=-1).max(axis=1)
         assert (error <= bound / (8 * n**2) + 1e-12).all()
@@ -148,10 +159,16 @@ def test_ball_gap_is_its_height_above_the_limit_surface(tmp_path):
     normal /= np.linalg.norm(normal, axis=1, keepdims=True)
     radius, heights = 0.5, np.array([0.25, 0.0, -0.1])
     centres = p + (radius + heights)[:, None] * normal
-    shot = write_shot(tmp_path / "ball.usda", points, counts, indices, ball=(radius, centres), frames=(1, 3))
+    shot = write_shot(
+        tmp_path / "ball.usda", points, counts, indices, ball=(radius, centres), frames=(1, 3)
+    )
     pkg = export_scene(shot)
-    gap = np.frombuffer(pkg.files()["scene.bin"], dtype="<f4", count=3,
-                        offset=pkg.meta["arrays"]["contact.0.gap"]["offset"])
+    gap = np.frombuffer(
+        pkg.files()["scene.bin"],
+        dtype="<f4",
+        count=3,
+        offset=pkg.meta["arrays"]["contact.0.gap"]["offset"],
+    )
     np.testing.assert_allclose(gap, heights, atol=1e-5)
 
 
@@ -161,7 +178,9 @@ def test_animated_ground_sends_control_vertices_per_frame_and_one_topology(tmp_p
     def wave(frame):
         return points + np.array([0.0, 0.1 * frame, 0.0])
 
-    shot = write_shot(tmp_path / "wave.usda", points, counts, indices, frames=(1, 4), animate_ground=wave)
+    shot = write_shot(
+        tmp_path / "wave.usda", points, counts, indices, frames=(1, 4), animate_ground=wave
+    )
     pkg = export_scene(shot)
     arrays = pkg.meta["arrays"]
     assert pkg.meta["ground"]["animated"] is True
@@ -170,7 +189,9 @@ def test_animated_ground_sends_control_vertices_per_frame_and_one_topology(tmp_p
     assert len(arrays["ground.cvIndex"]["shape"]) == 2
     data = pkg.files()["scene.bin"]
     spec = arrays["ground.cvFrames"]
-    cv = np.frombuffer(data, "<f4", int(np.prod(spec["shape"])), spec["offset"]).reshape(spec["shape"])
+    cv = np.frombuffer(data, "<f4", int(np.prod(spec["shape"])), spec["offset"]).reshape(
+        spec["shape"]
+    )
     np.testing.assert_allclose(cv[3, :, 1] - cv[0, :, 1], 0.3, atol=1e-5)
 
 

@@ -9,9 +9,16 @@ import pytest
 from pxr import Gf, Usd, UsdGeom, Vt
 
 CHROMIUM = Path("/usr/bin/chromium")
-CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                 "--no-first-run"]
+CHROMIUM_ARGS = [
+    "--headless",
+    "--no-sandbox",
+    "--enable-unsafe-swiftshader",
+    "--use-angle=swiftshader",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
 BUNDLE = Path(__file__).parents[1] / "src" / "palooza" / "viewer" / "static" / "index.html"
 
 
@@ -20,7 +27,9 @@ def grid_mesh(n, size=20.0, height=None):
 
     height(x, z) gives the y of each vertex. Faces wind counter-clockwise seen from +y.
     """
-    x, z = np.meshgrid(np.linspace(-size / 2, size / 2, n + 1), np.linspace(-size / 2, size / 2, n + 1))
+    x, z = np.meshgrid(
+        np.linspace(-size / 2, size / 2, n + 1), np.linspace(-size / 2, size / 2, n + 1)
+    )
     y = np.zeros_like(x) if height is None else height(x, z)
     points = np.stack([x, y, z], -1).reshape(-1, 3)
     a = (np.arange(n)[:, None] * (n + 1) + np.arange(n)[None, :]).reshape(-1)
@@ -66,7 +75,9 @@ def require_browser():
         pytest.skip("Debian's chromium is not installed (/usr/bin/chromium); CI installs it")
     if not BUNDLE.exists():
         pytest.skip("the viewer bundle is not built: run `make viewer`")
-    return pytest.importorskip("playwright.sync_api", reason="the playwright package is not installed")
+    return pytest.importorskip(
+        "playwright.sync_api", reason="the playwright package is not installed"
+    )
 
 
 @contextmanager
@@ -108,7 +119,11 @@ def screenshot_rgb(page):
 
     from matplotlib.image import imread
 
-    return (imread(io.BytesIO(page.screenshot(type="png")), format="png")[..., :3] * 255).round().astype(np.uint8)
+    return (
+        (imread(io.BytesIO(page.screenshot(type="png")), format="png")[..., :3] * 255)
+        .round()
+        .astype(np.uint8)
+    )
 
 
 def terrain_with_triangles(n=12):
@@ -139,7 +154,7 @@ def quad_split(points, counts, indices):
         return n - 1
 
     for f, c in enumerate(counts):
-        vs = [int(v) for v in indices[start[f]:start[f] + c]]
+        vs = [int(v) for v in indices[start[f] : start[f] + c]]
         centre = add(points[vs].mean(axis=0))
         mids = []
         for k in range(c):

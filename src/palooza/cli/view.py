@@ -20,15 +20,31 @@ def _demo_shot(directory):
 
 @click.command("view")
 @click.argument("shot", required=False, type=click.Path(dir_okay=False))
-@click.option("--ground", default="/World/Ground", show_default=True,
-              help="Prim path of the ground UsdGeom.Mesh, drawn as its limit surface.")
-@click.option("--ball", default="/World/Ball", show_default=True,
-              help="Prim path of the ball (skipped if the stage has none).")
-@click.option("--character", default="/World/Rhino", show_default=True,
-              help="Prim path of the character stand-in (skipped if the stage has none).")
-@click.option("--contact", "contacts", multiple=True,
-              help="Prim whose lowest point should touch the ground (repeatable); "
-                   "default: the character's prims named like feet.")
+@click.option(
+    "--ground",
+    default="/World/Ground",
+    show_default=True,
+    help="Prim path of the ground UsdGeom.Mesh, drawn as its limit surface.",
+)
+@click.option(
+    "--ball",
+    default="/World/Ball",
+    show_default=True,
+    help="Prim path of the ball (skipped if the stage has none).",
+)
+@click.option(
+    "--character",
+    default="/World/Rhino",
+    show_default=True,
+    help="Prim path of the character stand-in (skipped if the stage has none).",
+)
+@click.option(
+    "--contact",
+    "contacts",
+    multiple=True,
+    help="Prim whose lowest point should touch the ground (repeatable); "
+    "default: the character's prims named like feet.",
+)
 @click.option("--port", type=click.IntRange(0, 65535), default=0, help="Port; default: a free one.")
 @click.option("--no-browser", is_flag=True, help="Print the URL instead of opening a browser.")
 def command(shot, ground, ball, character, contacts, port, no_browser):
@@ -37,11 +53,15 @@ def command(shot, ground, ball, character, contacts, port, no_browser):
     bundle = bundle_files()
     with tempfile.TemporaryDirectory(prefix="palooza-view-") as tmp:
         path = shot if shot else _demo_shot(tmp)
-        scene = export_scene(path, ground=ground, ball=ball, character=character,
-                             contacts=list(contacts)).files()
+        scene = export_scene(
+            path, ground=ground, ball=ball, character=character, contacts=list(contacts)
+        ).files()
     server = ViewerServer(bundle, scene, port=port)
-    out.print(f"palooza view: serving {path if shot else 'the demo scene'} at {server.url}"
-              " (Ctrl-C to stop)", soft_wrap=True)
+    out.print(
+        f"palooza view: serving {path if shot else 'the demo scene'} at {server.url}"
+        " (Ctrl-C to stop)",
+        soft_wrap=True,
+    )
     if not no_browser:
         webbrowser.open(server.url)
     try:

@@ -32,18 +32,27 @@ def contact_targets(stage, frames, ball, character, paths, up):
     """
     out = []
     if ball and ball.IsA(UsdGeom.Sphere):
-        out.append(Contact(ball.GetName(), world_positions(ball, frames), sphere_radii(ball, frames)))
+        out.append(
+            Contact(ball.GetName(), world_positions(ball, frames), sphere_radii(ball, frames))
+        )
     if paths:
         feet = [require_prim(stage, p, UsdGeom.Imageable, "an Imageable") for p in paths]
     elif character:
-        feet = [p for p in Usd.PrimRange(character)
-                if p != character and FOOT_NAME.search(p.GetName()) and p.IsA(UsdGeom.Imageable)
-                and not any(FOOT_NAME.search(a.GetName()) for a in _ancestors(p, character))]
+        feet = [
+            p
+            for p in Usd.PrimRange(character)
+            if p != character
+            and FOOT_NAME.search(p.GetName())
+            and p.IsA(UsdGeom.Imageable)
+            and not any(FOOT_NAME.search(a.GetName()) for a in _ancestors(p, character))
+        ]
     else:
         feet = []
     axis = int(np.argmax(up))
     for foot in feet:
-        out.append(Contact(foot.GetName(), _lowest_points(foot, frames, axis), np.zeros(len(frames))))
+        out.append(
+            Contact(foot.GetName(), _lowest_points(foot, frames, axis), np.zeros(len(frames)))
+        )
     return out
 
 
@@ -58,7 +67,9 @@ def _lowest_points(prim, frames, axis):
     """(F, 3) centre of the bottom of the prim's world bounding box."""
     out = np.empty((len(frames), 3))
     for i, t in enumerate(frames):
-        cache = UsdGeom.BBoxCache(Usd.TimeCode(float(t)), [UsdGeom.Tokens.default_, UsdGeom.Tokens.render])
+        cache = UsdGeom.BBoxCache(
+            Usd.TimeCode(float(t)), [UsdGeom.Tokens.default_, UsdGeom.Tokens.render]
+        )
         box = cache.ComputeWorldBound(prim).ComputeAlignedRange()
         lo, hi = np.array(box.GetMin()), np.array(box.GetMax())
         out[i] = 0.5 * (lo + hi)
@@ -85,8 +96,13 @@ def dense_closest_point(mesh, table, points, iterations=4):
     for _ in range(iterations):
         p, du, dv = mesh.evaluate(face, u, v)
         r = points - p
-        a = np.stack([np.stack([(du * du).sum(1), (du * dv).sum(1)], -1),
-                      np.stack([(du * dv).sum(1), (dv * dv).sum(1)], -1)], -2)
+        a = np.stack(
+            [
+                np.stack([(du * du).sum(1), (du * dv).sum(1)], -1),
+                np.stack([(du * dv).sum(1), (dv * dv).sum(1)], -1),
+            ],
+            -2,
+        )
         b = np.stack([(du * r).sum(1), (dv * r).sum(1)], -1)
         step = np.linalg.solve(a, b[..., None])[..., 0]
         u = np.clip(u + step[:, 0], 0.0, 1.0)
@@ -117,10 +133,14 @@ def limit_gaps(meshes, table, ground_matrices, contact, up):
     frames = len(contact.centre)
     surface = np.empty((frames, 3))
     normal = np.empty((frames, 3))
-    local = np.einsum("fj,fjk->fk", np.c_[contact.centre, np.ones(frames)],
-                      np.linalg.inv(ground_matrices))[:, :3]
-    groups = [(meshes[0], np.arange(frames))] if len(meshes) == 1 else \
-        [(m, np.array([f])) for f, m in enumerate(meshes)]
+    local = np.einsum(
+        "fj,fjk->fk", np.c_[contact.centre, np.ones(frames)], np.linalg.inv(ground_matrices)
+    )[:, :3]
+    groups = (
+        [(meshes[0], np.arange(frames))]
+        if len(meshes) == 1
+        else [(m, np.array([f])) for f, m in enumerate(meshes)]
+    )
     for mesh, rows in groups:
         surface[rows], normal[rows] = limit_closest_point(mesh, table, local[rows])
     surface = np.einsum("fj,fjk->fk", np.c_[surface, np.ones(frames)], ground_matrices)[:, :3]

@@ -6,8 +6,12 @@ import json
 
 import numpy as np
 
-_DTYPES = {"f": ("f4", np.dtype("<f4")), "i": ("i4", np.dtype("<i4")), "u": ("i4", np.dtype("<i4")),
-           "b": ("i4", np.dtype("<i4"))}
+_DTYPES = {
+    "f": ("f4", np.dtype("<f4")),
+    "i": ("i4", np.dtype("<i4")),
+    "u": ("i4", np.dtype("<i4")),
+    "b": ("i4", np.dtype("<i4")),
+}
 
 
 class ScenePackage:

@@ -52,7 +52,9 @@ def normal_cones(ctrl, normal_sign=1.0):
     dv = 3.0 * (b[:, 1:] - b[:, :-1])  # (n, 3 along t, 4 along s, 3): degree (3, 2)
     cross = np.cross(du[:, :, :, None, None], dv[:, None, None])  # (n, j, i, j', i', 3)
     ws, wt = _product_weights(2, 3), _product_weights(3, 2)
-    normals = normal_sign * np.einsum("kiI,ljJ,pjiJIc->plkc", ws, wt, cross).reshape(len(ctrl), -1, 3)
+    normals = normal_sign * np.einsum("kiI,ljJ,pjiJIc->plkc", ws, wt, cross).reshape(
+        len(ctrl), -1, 3
+    )
     length = np.linalg.norm(normals, axis=-1)
     scale = length.max(axis=1, keepdims=True)
     nonzero = length > 1e-12 * np.maximum(scale, 1e-300)

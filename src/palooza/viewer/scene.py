@@ -22,8 +22,14 @@ from palooza.viewer.stitching import edge_tables
 
 MIN_LEVEL, MAX_LEVEL = 2, 10
 TOLERANCE = 8e-5  # of the ground's bounding-box diagonal
-GPRIMS = {"Mesh": "mesh", "Sphere": "sphere", "Cube": "cube", "Capsule": "capsule",
-          "Cylinder": "cylinder", "Cone": "cone"}
+GPRIMS = {
+    "Mesh": "mesh",
+    "Sphere": "sphere",
+    "Cube": "cube",
+    "Capsule": "capsule",
+    "Cylinder": "cylinder",
+    "Cone": "cone",
+}
 
 
 def shot_frames(stage, prims):
@@ -92,8 +98,10 @@ def _ground_points(prim, frames):
     animated = mesh.GetPointsAttr().GetNumTimeSamples() > 1 or len(transform_times(prim)) > 1
     times = frames if animated else frames[:1]
     matrices = world_matrices(prim, times)
-    points = [_transform_points(mesh.GetPointsAttr().Get(Usd.TimeCode(float(t))), m)
-              for t, m in zip(times, matrices, strict=True)]
+    points = [
+        _transform_points(mesh.GetPointsAttr().Get(Usd.TimeCode(float(t))), m)
+        for t, m in zip(times, matrices, strict=True)
+    ]
     return np.stack(points), animated
 
 
@@ -123,8 +131,12 @@ def _export_ground(pkg, prim, frames):
     pkg.add("standin.edges", _unique_edges(counts, indices).reshape(-1))
     pkg.add("standin.triangles", _fan_triangles(counts, indices).reshape(-1))
     pkg.meta["ground"] = {
-        "path": str(prim.GetPath()), "patchCount": len(table), "cvCount": cv.shape[1],
-        "keyCount": key_count, "normalSign": sign, "animated": bool(animated),
+        "path": str(prim.GetPath()),
+        "patchCount": len(table),
+        "cvCount": cv.shape[1],
+        "keyCount": key_count,
+        "normalSign": sign,
+        "animated": bool(animated),
     }
     return meshes, table, np.concatenate([points.min(axis=(0, 1)), points.max(axis=(0, 1))])
 
@@ -137,28 +149,43 @@ def _color(prim, default):
 
 def _export_shape(pkg, prim, frames, key, default_color):
     kind = GPRIMS[prim.GetTypeName()]
-    spec = {"path": str(prim.GetPath()), "kind": kind, "color": _color(prim, default_color),
-            "matrices": pkg.add(f"{key}.matrices", world_matrices(prim, frames).reshape(len(frames), 16))}
+    spec = {
+        "path": str(prim.GetPath()),
+        "kind": kind,
+        "color": _color(prim, default_color),
+        "matrices": pkg.add(
+            f"{key}.matrices", world_matrices(prim, frames).reshape(len(frames), 16)
+        ),
+    }
     t = Usd.TimeCode(float(frames[0]))
     attrs = {name: prim.GetAttribute(name).Get(t) for name in ("radius", "height", "size", "axis")}
     if kind == "mesh":
         m = UsdGeom.Mesh(prim)
         spec["points"] = pkg.add(f"{key}.points", np.asarray(m.GetPointsAttr().Get(t), dtype=float))
-        tris = _fan_triangles(m.GetFaceVertexCountsAttr().Get(t), m.GetFaceVertexIndicesAttr().Get(t))
+        tris = _fan_triangles(
+            m.GetFaceVertexCountsAttr().Get(t), m.GetFaceVertexIndicesAttr().Get(t)
+        )
         if m.GetOrientationAttr().Get() == UsdGeom.Tokens.leftHanded:
             tris = tris[:, ::-1]
         spec["triangles"] = pkg.add(f"{key}.triangles", tris.reshape(-1))
-    spec.update({k: (str(v) if k == "axis" else float(v)) for k, v in attrs.items() if v is not None})
+    spec.update(
+        {k: (str(v) if k == "axis" else float(v)) for k, v in attrs.items() if v is not None}
+    )
     return spec
 
 
 def _gprims(prim):
-    return [p for p in Usd.PrimRange(prim) if p.GetTypeName() in GPRIMS and
-            UsdGeom.Imageable(p).ComputeVisibility() != UsdGeom.Tokens.invisible]
+    return [
+        p
+        for p in Usd.PrimRange(prim)
+        if p.GetTypeName() in GPRIMS
+        and UsdGeom.Imageable(p).ComputeVisibility() != UsdGeom.Tokens.invisible
+    ]
 
 
-def export_scene(shot, ground="/World/Ground", ball="/World/Ball", character="/World/Rhino",
-                 contacts=None):
+def export_scene(
+    shot, ground="/World/Ground", ball="/World/Ball", character="/World/Rhino", contacts=None
+):
     """Everything the viewer draws for SHOT, as a :class:`ScenePackage`.
 
     ground: path of the UsdGeom.Mesh drawn as its Catmull-Clark limit surface.
@@ -173,10 +200,14 @@ def export_scene(shot, ground="/World/Ground", ball="/World/Ball", character="/W
     ball_prim = stage.GetPrimAtPath(ball) if ball else None
     frames = shot_frames(stage, actors)
     info = stage_info(stage)
-    pkg = ScenePackage({
-        "name": str(shot), "upAxis": info.up_axis, "frames": frames.tolist(),
-        "timeCodesPerSecond": info.time_codes_per_second,
-    })
+    pkg = ScenePackage(
+        {
+            "name": str(shot),
+            "upAxis": info.up_axis,
+            "frames": frames.tolist(),
+            "timeCodesPerSecond": info.time_codes_per_second,
+        }
+    )
     meshes, table, box = _export_ground(pkg, ground_prim, frames)
     shapes = []
     for actor, color in zip(actors, ([0.85, 0.75, 0.35], [0.55, 0.55, 0.62]), strict=False):
@@ -189,12 +220,14 @@ def export_scene(shot, ground="/World/Ground", ball="/World/Ball", character="/W
     contact_specs = []
     for k, contact in enumerate(targets):
         point, surface, gap = limit_gaps(meshes, table, ground_matrices, contact, info.up)
-        contact_specs.append({
-            "name": contact.name,
-            "point": pkg.add(f"contact.{k}.point", point),
-            "surface": pkg.add(f"contact.{k}.surface", surface),
-            "gap": pkg.add(f"contact.{k}.gap", gap),
-        })
+        contact_specs.append(
+            {
+                "name": contact.name,
+                "point": pkg.add(f"contact.{k}.point", point),
+                "surface": pkg.add(f"contact.{k}.surface", surface),
+                "gap": pkg.add(f"contact.{k}.gap", gap),
+            }
+        )
     pkg.meta["contacts"] = contact_specs
     pkg.meta["bounds"] = {"min": box[:3].tolist(), "max": box[3:].tolist()}
     return pkg

@@ -20,9 +20,14 @@ def bundle_files(static=STATIC):
     """``{url path: bytes}`` of the built bundle; the page is also served at ``/``."""
     index = static / "index.html"
     if not index.is_file():
-        raise PaloozaError(f"the viewer bundle is not built ({index} is missing): run `make viewer`")
-    files = {"/" + p.relative_to(static).as_posix(): p.read_bytes()
-             for p in sorted(static.rglob("*")) if p.is_file()}
+        raise PaloozaError(
+            f"the viewer bundle is not built ({index} is missing): run `make viewer`"
+        )
+    files = {
+        "/" + p.relative_to(static).as_posix(): p.read_bytes()
+        for p in sorted(static.rglob("*"))
+        if p.is_file()
+    }
     files["/"] = files["/index.html"]
     return files
 
@@ -66,8 +71,11 @@ def _content_type(path):
     if path == "/":
         return "text/html; charset=utf-8"
     kind = mimetypes.guess_type(path)[0] or "application/octet-stream"
-    return f"{kind}; charset=utf-8" if kind.startswith("text/") or kind.endswith(("javascript", "json")) \
+    return (
+        f"{kind}; charset=utf-8"
+        if kind.startswith("text/") or kind.endswith(("javascript", "json"))
         else kind
+    )
 
 
 class ViewerServer:
