@@ -1,0 +1,136 @@
+"""The viewer's local server serves its bundle and one scene, on 127.0.0.1 only, and
+nothing else; ``palooza view`` prints its URL and stops cleanly on Ctrl-C."""
+
+import http.client
+import json
+import re
+import signal
+import socket
+import subprocess
+import sys
+
+import pytest
+from viewer_support import grid_mesh, rolling_hills, write_shot
+
+from palooza.viewer.server import ViewerServer
+
+BUNDLE = {"/index.html": b"<!doctype html><title>t</title>", "/assets/app.js": b"console.log(1)"}
+SCENE = {"scene.json": b'{"name": "s"}', "scene.bin": b"\x00" * 16}
+
+
+@pytest.fixture
+def server():
+    with ViewerServer(dict(BUNDLE, **{"/": BUNDLE["/index.html"]}), SCENE) as s:
+        yield s
+
+
+def get(port, path, host=None, method="GET", address="127.0.0.1"):
+    conn = http.client.HTTPConnection(address, port, timeout=10)
+    headers = {"Host": host} if host else {}
+    conn.request(method, path, headers=headers)
+    response = conn.getresponse()
+    body = response.read()
+    conn.close()
+    return response.status, body
+
+
+def test_serves_the_page_bundle_and_scene_data(server):
+    assert get(server.port, "/") == (200, BUNDLE["/index.html"])
+    assert get(server.port, "/assets/app.js") == (200, BUNDLE["/assets/app.js"])
+    status, body = get(server.port, "/scene/scene.json")
+    assert status == 200 and json.loads(body) == {"name": "s"}
+    assert get(server.port, "/scene/scene.bin?v=1") == (200, SCENE["scene.bin"])
+
+
+@pytest.mark.parametrize("path", ["/assets/", "/scene/", "/assets", "/static/"])
+def test_lists_no_directory(server, path):
+    assert get(server.port, path)[0] == 404
+
+
+@pytest.mark.parametrize(
+    "path",
+    [
+        "/../pyproject.toml",
+        "/scene/../../../etc/passwd",
+        "/%2e%2e/%2e%2e/etc/passwd",
+        "//etc/passwd",
+        "/scene/%2e%2e%2fscene.json",
+        "/assets/..%2f..%2fserver.py",
+        "/etc/passwd",
+    ],
+)
+def test_serves_no_path_outside_its_files(server, path):
+    assert get(server.port, path)[0] == 404
+
+
+def test_refuses_other_hosts_and_methods(server):
+    assert get(server.port, "/", host="evil.example")[0] == 403
+    assert get(server.port, "/", host=f"localhost:{server.port}")[0] == 200
+    assert get(server.port, "/", method="POST")[0] == 501
+    assert get(server.port, "/", method="DELETE")[0] == 501
+
+
+def _external_address():
+    """A non-loopback address of this machine, or None."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        try:
+            s.connect(("192.0.2.1", 9))  # TEST-NET-1: no packet is sent for UDP connect
+            address = s.getsockname()[0]
+        except OSError:
+            return None
+    return None if address.startswith("127.") else address
+
+
+def test_listens_on_127_0_0_1_only(server):
+    assert server._httpd.socket.getsockname()[0] == "127.0.0.1"
+    address = _external_address()
+    if address is None:
+        pytest.skip("this machine has no non-loopback address to try")
+    with pytest.raises(OSError):
+        get(server.port, "/", address=address)
+
+
+def test_view_prints_its_url_serves_the_shot_and_stops_on_ctrl_c(tmp_path):
+    from viewer_support import BUNDLE as BUILT
+
+    if not BUILT.exists():
+        pytest.skip("the viewer bundle is not built: run `make viewer`")
+    points, counts, indices = grid_mesh(6, height=rolling_hills)
+    shot = write_shot(tmp_path / "s.usda", points, counts, indices)
+    before = shot.read_bytes()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "palooza", "view", str(shot), "--no-browser"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    try:
+        line = proc.stdout.readline()
+        url = re.search(r"http://127\.0\.0\.1:(\d+)/", line)
+        assert url, line
+        port = int(url.group(1))
+        status, body = get(port, "/")
+        assert status == 200 and b"<canvas" in body
+        status, body = get(port, "/scene/scene.json")
+        assert status == 200 and json.loads(body)["ground"]["path"] == "/World/Ground"
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, out
+    assert "stopped" in out and "Traceback" not in out
+    assert shot.read_bytes() == before
+
+
+def test_view_reports_a_missing_shot_in_one_line(tmp_path):
+    result = subprocess.run(
+        [sys.executable, "-m", "palooza", "view", str(tmp_path / "no.usda"), "--no-browser"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert result.returncode == 2
+    # One message (rich may wrap it at the console width), no traceback.
+    message = " ".join(result.stderr.split())
+    assert message.startswith("error:") and message.endswith("no such file"), result.stderr
