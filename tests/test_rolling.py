@@ -178,3 +178,19 @@ def test_batch_equals_sequential_world_space_composition_over_many_blocks():
         step = quat.from_axis_angle(axis / np.linalg.norm(axis), np.linalg.norm(t) / 0.3)
         expected = quat.normalize(quat.multiply(step, expected))
     assert quat.angle(quat.multiply(q[-1], quat.conjugate(expected))) < 1e-9
+
+
+def test_roller_edit_of_normals_and_contact_matches_batch():
+    p = straight(1500, 0.01)
+    roller = Roller(p, 0.5, normals=(0.0, 2.0, 0.0))
+    normals = np.tile([0.0, 1.0, 0.0], (1500, 1))
+    normals[900:] = [0.0, 1.0, 0.3]
+    contact = np.ones(1500, dtype=bool)
+    contact[1000:1100] = False
+    roller.edit(900, p[900:], normals=normals[900:], contact=contact[900:])
+    np.testing.assert_array_equal(roller.orientations(),
+                                  roll(p, 0.5, normals=normals, contact=contact))
+    with pytest.raises(PaloozaError, match="needs 600 positions"):
+        roller.edit(900, p[:10])
+    with pytest.raises(PaloozaError, match="outside"):
+        roller.edit(1500, p[:1])

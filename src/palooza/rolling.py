@@ -18,13 +18,6 @@ import numpy as np
 from palooza.errors import PaloozaError
 from palooza.geometry import quaternion as quat
 
-_MAX_BLOCK = 1024
-
-
-def _block(n):
-    """Scan block size: a fixed function of the frame count, shared by batch and Roller."""
-    return max(1, min(_MAX_BLOCK, n))
-
 
 def _per_frame(value, n, width, name):
     """Broadcast a per-frame or constant array to (n, width) (or (n,) when width is 0)."""
@@ -49,22 +42,42 @@ def step_rotations(positions, radius, normals, active):
     """Per-step rolling rotations (N, 4); frame 0 and inactive steps are the identity.
 
     positions: (N, 3) ball centres; radius: (N,) radii, step i uses ``radius[i]``;
-    normals: (N, 3) unit ground normals at the contact; active: (N,) bool, whether
-    step i (from frame i-1 to i) rolls.
+    normals: (N, 3) or (1, 3) unit ground normals at the contact; active: (N,) bool,
+    whether step i (from frame i-1 to i) rolls. Since the normal is a unit vector and
+    ``t`` is perpendicular to it, ``|n x t| = |t|``: one norm gives both axis and angle.
     """
-    d = np.zeros_like(positions)
-    d[1:] = positions[1:] - positions[:-1]
-    t = d - np.einsum("ij,ij->i", d, normals)[:, None] * normals
-    length = np.linalg.norm(t, axis=1)
+    p = np.asarray(positions, dtype=float).T
+    dx, dy, dz = np.zeros((3, p.shape[1]))
+    for axis, out in enumerate((dx, dy, dz)):
+        np.subtract(p[axis, 1:], p[axis, :-1], out=out[1:])
+    nx, ny, nz = np.asarray(normals, dtype=float).T
+    along = dx * nx + dy * ny + dz * nz
+    tx, ty, tz = dx - along * nx, dy - along * ny, dz - along * nz
+    length = np.sqrt(tx * tx + ty * ty + tz * tz)
     moving = active & (length > 0.0)
     moving[0] = False
-    axis = np.cross(normals, t)
-    axis_len = np.linalg.norm(axis, axis=1)
-    moving &= axis_len > 0.0
-    safe = np.where(moving, axis_len, 1.0)
-    axis = axis / safe[:, None]
-    angle = np.where(moving, length / radius, 0.0)
-    return quat.from_axis_angle(axis, angle)
+    half = np.where(moving, 0.5 * length / radius, 0.0)
+    scale = np.sin(half) / np.where(moving, length, 1.0)
+    out = np.empty((len(length), 4))
+    out[:, 0] = np.cos(half)
+    out[:, 1] = (ny * tz - nz * ty) * scale
+    out[:, 2] = (nz * tx - nx * tz) * scale
+    out[:, 3] = (nx * ty - ny * tx) * scale
+    return out
+
+
+def steps_from(positions, radius, normals, active, k=0):
+    """:func:`step_rotations` of frames k..N-1 (rows of the result), in cache-sized
+    chunks; each chunk gives bit-identical rows to a single call over all frames."""
+    n = len(positions)
+    out = np.empty((n - k, 4))
+    for lo in range(k, n, quat.CHUNK):
+        hi = min(lo + quat.CHUNK, n)
+        a = max(lo - 1, 0)
+        nrm = normals if len(normals) == 1 else normals[a:hi]
+        out[lo - k:hi - k] = step_rotations(positions[a:hi], radius[a:hi], nrm,
+                                            active[a:hi])[lo - a:]
+    return out
 
 
 def _check_inputs(positions, radius, normals, enabled, contact, up, start):
@@ -79,11 +92,12 @@ def _check_inputs(positions, radius, normals, enabled, contact, up, start):
     if not np.all(np.isfinite(r) & (r > 0.0)):
         frame = int(np.argmax(~(np.isfinite(r) & (r > 0.0))))
         raise PaloozaError(f"radius must be positive and finite (got {r[frame]} at index {frame})")
-    nrm = np.array(_per_frame(up if normals is None else normals, n, 3, "normals"))
+    nrm = np.asarray(up if normals is None else normals, dtype=float)
+    nrm = nrm.reshape(1, 3) if nrm.shape == (3,) else np.array(_per_frame(nrm, n, 3, "normals"))
     length = np.linalg.norm(nrm, axis=1)
     if not np.all(np.isfinite(length) & (length > 0.0)):
         raise PaloozaError("normals must be finite and non-zero")
-    nrm /= length[:, None]
+    nrm = nrm / length[:, None]
     active = _flags(enabled, n, "enabled") & _flags(contact, n, "contact")
     q0 = quat.IDENTITY if start is None else np.asarray(start, dtype=float)
     if q0.shape != (4,) or not np.all(np.isfinite(q0)) or np.linalg.norm(q0) == 0.0:
@@ -105,14 +119,7 @@ def roll(positions, radius, normals=None, enabled=None, up=(0, 1, 0), start=None
     Returns (N, 4) unit quaternions (w, x, y, z), world space.
     """
     p, r, nrm, active, q0 = _check_inputs(positions, radius, normals, enabled, contact, up, start)
-    steps = step_rotations(p, r, nrm, active)
-    local, anchors = quat.chain_blocks(steps, q0, _block(len(p)))
-    return _resolve(local, anchors, _block(len(p)))
-
-
-def _resolve(local, anchors, block):
-    index = np.arange(len(local)) // block
-    return quat.normalize(quat.multiply(local, anchors[index]))
+    return quat.chain(steps_from(p, r, nrm, active), q0)
 
 
 def compose(procedural, custom, space="local"):
@@ -140,49 +147,52 @@ class Roller:
 
     def __init__(self, positions, radius, normals=None, enabled=None, up=(0, 1, 0),
                  start=None, contact=None):
-        p, r, nrm, active, q0 = _check_inputs(
-            positions, radius, normals, enabled, contact, up, start
-        )
+        p, r, nrm, _, q0 = _check_inputs(positions, radius, normals, enabled, contact, up, start)
         n = len(p)
-        # Raw inputs are kept so edits re-validate exactly as roll() would.
-        self._p = p
-        self._r = r
-        self._n = np.array(_per_frame(up if normals is None else normals, n, 3, "normals"))
+        self._p, self._r, self._n = p.copy(), r, nrm
         self._enabled = _flags(enabled, n, "enabled").copy()
         self._contact = _flags(contact, n, "contact").copy()
-        self._block = _block(n)
-        self._steps = step_rotations(p, r, nrm, active)
+        self._block = quat.block_size(n)
+        self._steps = steps_from(p, r, nrm, self._active())
         self._local, self._anchors = quat.chain_blocks(self._steps, q0, self._block)
+
+    def _active(self):
+        return self._enabled & self._contact
 
     def __len__(self):
         return len(self._p)
 
     def orientation(self, i):
         """Orientation (4,) at frame i."""
-        return quat.normalize(quat.multiply(self._local[i], self._anchors[i // self._block]))
+        return quat.resolve_one(self._local, self._anchors, self._block, i)
 
     def orientations(self):
         """All orientations (N, 4), equal to :func:`roll`."""
-        return _resolve(self._local, self._anchors, self._block)
+        return quat.resolve(self._local, self._anchors, self._block)
 
     def edit(self, k, positions, radius=None, normals=None, enabled=None, contact=None):
-        """Replace per-frame inputs from frame k on; each argument covers frames k..N-1."""
+        """Replace per-frame inputs from frame k on; each argument covers frames k..N-1.
+
+        Validation, updates and re-integration all touch only frames >= k.
+        """
         n = len(self._p)
         if not 0 <= k < n:
             raise PaloozaError(f"edit frame {k} is outside 0..{n - 1}")
-        p, r, nrm = np.array(self._p), np.array(self._r), np.array(self._n)
-        p[k:] = positions
-        if radius is not None:
-            r[k:] = radius
+        tail = n - k
+        if len(positions) != tail:
+            raise PaloozaError(f"edit from frame {k} needs {tail} positions, got {len(positions)}")
+        p, r, nrm, _, _ = _check_inputs(
+            positions, self._r[k:] if radius is None else radius,
+            (0.0, 1.0, 0.0) if normals is None else normals, enabled, contact, None, None,
+        )
+        self._p[k:], self._r[k:] = p, r
         if normals is not None:
-            nrm[k:] = normals
+            if len(self._n) == 1:
+                self._n = np.repeat(self._n, n, axis=0)
+            self._n[k:] = nrm
         if enabled is not None:
             self._enabled[k:] = enabled
         if contact is not None:
             self._contact[k:] = contact
-        p, r, unit, active, _ = _check_inputs(p, r, nrm, self._enabled, self._contact, None, None)
-        self._p, self._r, self._n = p, r, nrm
-        lo = max(k - 1, 0)
-        steps = step_rotations(p[lo:], r[lo:], unit[lo:], active[lo:])
-        self._steps[k:] = steps[k - lo:]
+        self._steps[k:] = steps_from(self._p, self._r, self._n, self._active(), k)
         quat.chain_blocks_from(self._steps, self._local, self._anchors, self._block, k)

@@ -11,7 +11,7 @@ from rich.console import Console
 
 from palooza.errors import PaloozaError
 
-stderr = Console(stderr=True, highlight=False)
+stderr = Console(stderr=True, highlight=False, soft_wrap=True)
 
 
 @click.group()
@@ -21,9 +21,9 @@ def cli():
 
 
 def _register():
-    from palooza.cli import roll
+    from palooza.cli import demo, rig, roll
 
-    for module in (roll,):
+    for module in (roll, rig, demo):
         cli.add_command(module.command)
 
 

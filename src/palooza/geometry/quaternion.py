@@ -9,19 +9,24 @@ import numpy as np
 IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 
 
+def _product(a, b):
+    """Hamilton product on component sequences ``(w, x, y, z)``; the one formula every
+    product here uses, so equal inputs give bit-equal outputs in any layout."""
+    aw, ax, ay, az = a
+    bw, bx, by, bz = b
+    return (
+        aw * bw - ax * bx - ay * by - az * bz,
+        aw * bx + ax * bw + ay * bz - az * by,
+        aw * by - ax * bz + ay * bw + az * bx,
+        aw * bz + ax * by - ay * bx + az * bw,
+    )
+
+
 def multiply(a, b):
     """Hamilton product ``a * b`` of broadcastable (..., 4) arrays."""
-    aw, ax, ay, az = np.moveaxis(np.asarray(a, dtype=float), -1, 0)
-    bw, bx, by, bz = np.moveaxis(np.asarray(b, dtype=float), -1, 0)
-    return np.stack(
-        (
-            aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-        ),
-        axis=-1,
-    )
+    a = np.moveaxis(np.asarray(a, dtype=float), -1, 0)
+    b = np.moveaxis(np.asarray(b, dtype=float), -1, 0)
+    return np.stack(_product(a, b), axis=-1)
 
 
 def conjugate(q):
@@ -118,45 +123,88 @@ def angle(q):
     return 2.0 * np.arctan2(np.linalg.norm(q[..., 1:], axis=-1), np.abs(q[..., 0]))
 
 
+MAX_BLOCK = 1024
+
+
+def block_size(n):
+    """Scan block size for n frames: a fixed function of n, so every solve of the same
+    length associates its products identically."""
+    return max(1, min(MAX_BLOCK, int(np.ceil(np.sqrt(n)))))
+
+
+def chain(steps, start=IDENTITY):
+    """Orientations (N, 4) from world-space per-step rotations: ``q_i = steps[i] * q_{i-1}``,
+    ``q_0 = steps[0] * start``."""
+    block = block_size(len(steps))
+    local, anchors = chain_blocks(steps, start, block)
+    return resolve(local, anchors, block)
+
+
 def chain_blocks(steps, start, block):
     """World-space running product of per-step rotations, vectorised in blocks.
 
-    Returns ``(local, anchors)``: frame i = ``multiply(local[i], anchors[i // block])``,
-    where ``local[i]`` is the product ``steps[i] * ... * steps[b*block]`` inside frame i's
-    block (each new step applied after, i.e. on the left of, the earlier ones) and
-    ``anchors[b]`` is the orientation at the end of block b-1 (``start`` for block 0).
+    Returns ``(local, anchors)``. ``local`` is (4, N), component-major: column i is the
+    product ``steps[i] * ... * steps[b * block]`` inside frame i's block b (each new step
+    applied after, i.e. on the left of, the earlier ones). ``anchors`` (nblocks, 4) holds
+    the orientation entering each block (``start`` for block 0); frame i is
+    ``local[:, i] * anchors[i // block]`` (see :func:`resolve`).
 
-    The scan is sequential over the ``block`` steps of a block, vectorised across all
-    blocks, then sequential over the few block anchors: O(N) work in about
-    ``block + N / block`` numpy calls instead of N. The association order is fixed by
-    the block layout, so recomputing any tail (see :func:`chain_blocks_from`) gives
-    bit-identical results.
+    The scan runs sequentially over the ``block`` steps of a block, vectorised across
+    all blocks, then over the few block anchors: O(N) work in about ``block + N / block``
+    numpy calls instead of N. The association order is fixed by the block layout, so
+    recomputing a tail (:func:`chain_blocks_from`) gives bit-identical results.
     """
     steps = np.asarray(steps, dtype=float)
-    local = np.empty_like(steps)
     n = len(steps)
     nblocks = -(-n // block)
     padded = np.tile(IDENTITY, (nblocks * block, 1))
     padded[:n] = steps
-    grid = padded.reshape(nblocks, block, 4)
-    out = np.empty_like(grid)
-    out[:, 0] = grid[:, 0]
+    # (4, block, nblocks): row j of every block is contiguous for the sequential sweep.
+    grid = np.ascontiguousarray(padded.reshape(nblocks, block, 4).transpose(2, 1, 0))
     for j in range(1, block):
-        out[:, j] = multiply(grid[:, j], out[:, j - 1])
-    local[:] = out.reshape(-1, 4)[:n]
-    anchors = _anchors(local, start, block, nblocks)
+        grid[:, j] = _product(grid[:, j], grid[:, j - 1])
+    local = np.ascontiguousarray(grid.transpose(0, 2, 1).reshape(4, -1)[:, :n])
+    anchors = np.empty((nblocks, 4))
+    anchors[0] = normalize(start)
+    _chain_anchors(local, anchors, block, 0)
     return local, anchors
 
 
-def _anchors(local, start, block, nblocks, first=0, anchors=None):
-    """Orientation entering each block from ``first`` on, chained from block ``first``'s."""
-    if anchors is None:
-        anchors = np.empty((nblocks, 4))
-        anchors[0] = normalize(start)
-    ends = local[np.minimum(np.arange(nblocks) * block + block - 1, len(local) - 1)]
-    for b in range(first + 1, nblocks):
-        anchors[b] = normalize(multiply(ends[b - 1], anchors[b - 1]))
-    return anchors
+def _chain_anchors(local, anchors, block, first):
+    """Orientation entering each block after ``first``: the previous block's last frame."""
+    n = local.shape[1]
+    for b in range(first + 1, len(anchors)):
+        end = local[:, min(b * block - 1, n - 1)]
+        anchors[b] = _unit(np.array(_product(end, anchors[b - 1])))
+
+
+def _unit(q):
+    """Normalise a component-major (4, ...) product of unit quaternions."""
+    return q / np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+
+
+CHUNK = 1 << 15
+
+
+def resolve(local, anchors, block):
+    """(N, 4) orientations of :func:`chain_blocks` output.
+
+    Works through cache-sized chunks of whole blocks: on large inputs, temporaries the
+    size of the whole array cost more in page faults than the arithmetic itself.
+    """
+    n = local.shape[1]
+    out = np.empty((n, 4))
+    step = max(1, CHUNK // block) * block
+    for lo in range(0, n, step):
+        hi = min(lo + step, n)
+        entering = np.repeat(anchors[lo // block:-(-hi // block)].T, block, axis=1)
+        out[lo:hi] = _unit(np.array(_product(local[:, lo:hi], entering[:, : hi - lo]))).T
+    return out
+
+
+def resolve_one(local, anchors, block, i):
+    """Orientation (4,) of frame i of :func:`chain_blocks` output, in O(1)."""
+    return _unit(np.array(_product(local[:, i], anchors[i // block])))
 
 
 def chain_blocks_from(steps, local, anchors, block, k):
@@ -167,18 +215,13 @@ def chain_blocks_from(steps, local, anchors, block, k):
     """
     n = len(steps)
     b0 = k // block
-    nblocks = len(anchors)
-    # Finish frame k's own block sequentially, from its unchanged frames.
     stop = min((b0 + 1) * block, n)
-    i0 = k
+    # Finish frame k's own block sequentially from its unchanged frames.
     if k == b0 * block:
-        local[k] = steps[k]
-        i0 = k + 1
-    for i in range(i0, stop):
-        local[i] = multiply(steps[i], local[i - 1])
-    # Later blocks: vectorised across blocks as in chain_blocks.
+        local[:, k] = steps[k]
+    for i in range(max(k, b0 * block + 1), stop):
+        local[:, i] = _product(steps[i], local[:, i - 1])
     if stop < n:
-        tail_local, _ = chain_blocks(steps[stop:], IDENTITY, block)
-        local[stop:] = tail_local
-    _anchors(local, None, block, nblocks, first=b0, anchors=anchors)
+        local[:, stop:] = chain_blocks(steps[stop:], IDENTITY, block)[0]
+    _chain_anchors(local, anchors, block, b0)
     return local, anchors

@@ -22,7 +22,8 @@ def override_stage(input_path, output_path):
     """Yield a stage whose root layer sublayers ``input_path``; save it to ``output_path``.
 
     The sublayer is referenced relative to the output's folder so the pair can move
-    together. Nothing is written if the body raises.
+    together. The layer is composed and saved at a temporary path beside the output,
+    then renamed; nothing is written if the body raises.
     """
     input_path = Path(input_path).resolve()
     output_path = Path(output_path)
@@ -30,14 +31,13 @@ def override_stage(input_path, output_path):
         raise PaloozaError(f"{output_path}: output would overwrite the input")
     if output_path.suffix not in (".usd", ".usda", ".usdc"):
         raise PaloozaError(f"{output_path}: output must end in .usda, .usdc or .usd")
-    layer = Sdf.Layer.CreateAnonymous(".usda")
-    rel = os.path.relpath(input_path, output_path.resolve().parent)
-    layer.subLayerPaths.append(rel)
-    stage = Usd.Stage.Open(layer)
-    _copy_stage_metadata(Sdf.Layer.FindOrOpen(str(input_path)), layer)
-    yield stage
+    source = Sdf.Layer.FindOrOpen(str(input_path))
     with atomic_path(output_path) as tmp:
-        if not layer.Export(str(tmp)):
+        layer = Sdf.Layer.CreateNew(str(tmp))
+        layer.subLayerPaths.append(os.path.relpath(input_path, tmp.resolve().parent))
+        _copy_stage_metadata(source, layer)
+        yield Usd.Stage.Open(layer)
+        if not layer.Save():
             raise PaloozaError(f"{output_path}: could not write the layer")
 
 

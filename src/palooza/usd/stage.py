@@ -43,8 +43,10 @@ def open_stage(path):
 
 
 def _first_line(exc):
-    text = str(exc).strip().splitlines()
-    return text[-1].strip() if text else type(exc).__name__
+    """The message inside a Tf error: the quoted part after the C++ location."""
+    text = " ".join(str(exc).split())
+    _, sep, message = text.rpartition(" : ")
+    return (message if sep else text).strip(" '") or type(exc).__name__
 
 
 def stage_info(stage):

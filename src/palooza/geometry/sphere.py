@@ -1,0 +1,49 @@
+"""Points on spheres: two-angle coordinates in a frame, and projection onto a sphere."""
+
+import numpy as np
+
+from palooza.errors import PaloozaError
+
+
+def frame_axes(up, forward):
+    """Right-handed orthonormal (right, up, forward) from an up axis and a forward hint."""
+    up = np.asarray(up, dtype=float)
+    up = up / np.linalg.norm(up)
+    forward = np.asarray(forward, dtype=float)
+    forward = forward - np.dot(forward, up) * up
+    norm = np.linalg.norm(forward)
+    if norm < 1e-12:
+        raise PaloozaError("forward axis must not be parallel to the up axis")
+    forward = forward / norm
+    return np.cross(up, forward), up, forward
+
+
+def direction(azimuth, elevation, up=(0, 1, 0), forward=(0, 0, 1)):
+    """Unit vectors (..., 3) at ``azimuth`` (about ``up``, from ``forward`` toward the
+    right-handed side axis ``up x forward``) and ``elevation`` (from the equator toward
+    ``up``), radians."""
+    right, up, fwd = frame_axes(up, forward)
+    az = np.asarray(azimuth, dtype=float)[..., None]
+    el = np.asarray(elevation, dtype=float)[..., None]
+    return np.cos(el) * (np.cos(az) * fwd + np.sin(az) * right) + np.sin(el) * up
+
+
+def angles(vectors, up=(0, 1, 0), forward=(0, 0, 1)):
+    """(azimuth, elevation) of (..., 3) vectors; the inverse of :func:`direction`."""
+    right, up, fwd = frame_axes(up, forward)
+    v = np.asarray(vectors, dtype=float)
+    v = v / np.linalg.norm(v, axis=-1, keepdims=True)
+    azimuth = np.arctan2(v @ right, v @ fwd)
+    elevation = np.arcsin(np.clip(v @ up, -1.0, 1.0))
+    return azimuth, elevation
+
+
+def project(points, centres, radius):
+    """Closest points on spheres (``centres``, ``radius``) to ``points`` (broadcast)."""
+    offset = np.asarray(points, dtype=float) - np.asarray(centres, dtype=float)
+    length = np.linalg.norm(offset, axis=-1, keepdims=True)
+    if np.any(length < 1e-12):
+        raise PaloozaError("cannot project a target that sits at the ball's centre")
+    return np.asarray(centres, dtype=float) + np.asarray(radius, dtype=float)[..., None] * (
+        offset / length
+    )

@@ -1,0 +1,94 @@
+"""Rig a shot's character into its ball: ``palooza rig`` as a function.
+
+Reads the ball's animated world pose (as rolled by ``palooza roll`` or keyed by hand),
+makes the character follow its centre and solves the hand/foot guides on the inner
+shell, then writes all of it as a layer over the input.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pxr import Sdf, Usd
+
+from palooza import rig
+from palooza.geometry import quaternion as quat
+from palooza.geometry import sphere
+from palooza.shot.roll import read_ball
+from palooza.usd import layer, stage
+
+DEFAULT_THICKNESS_METERS = 0.02
+
+
+@dataclass
+class GuideSpec:
+    """A hand or foot: the prim it drives, optional (azimuth, elevation) placement in
+    character space at the first frame (else the prim's position is projected onto the
+    shell), and a function from frames to the bool mask of frames where it rolls."""
+
+    prim: str
+    angles: tuple[float, float] | None = None
+    rolls: object = field(default=None, repr=False)
+
+
+def world_rotations(matrices):
+    """(N, 4) world orientations of (N, 4, 4) USD matrices, scale removed."""
+    rot = matrices[:, :3, :3] / np.linalg.norm(matrices[:, :3, :3], axis=2, keepdims=True)
+    return np.array([quat.from_matrix(m.T) for m in rot])
+
+
+def rig_shot(input_path, ball_path, character_path, output_path, guides=(), offset=None,
+             thickness=None, radius=None, forward=(0.0, 0.0, 1.0)):
+    """Make the character ride the ball and keep its guides on the inner shell.
+
+    offset: character root minus ball centre, (3,) stage units; default the offset at
+    the first frame. thickness: shell thickness in stage units; default 2 cm (through
+    the stage's metersPerUnit). Returns {guide prim path: GuideTrack}.
+    """
+    shot = stage.open_stage(input_path)
+    info = stage.stage_info(shot)
+    ball = read_ball(shot, ball_path, radius)
+    frames = ball.frames
+    orient = world_rotations(stage.world_matrices(shot.GetPrimAtPath(ball_path), frames))
+    char_prim = stage.require_prim(shot, character_path)
+    char_world = stage.world_matrices(char_prim, frames)
+    if offset is None:
+        offset = char_world[0, 3, :3] - ball.positions[0]
+    root = rig.follow(ball.positions, offset)
+    char_orient = world_rotations(char_world)
+    if thickness is None:
+        thickness = DEFAULT_THICKNESS_METERS / info.meters_per_unit
+    shell = rig.inner_radius(ball.radius, thickness)
+    tracks = {}
+    for spec in guides:
+        prim = stage.require_prim(shot, spec.prim)
+        rolls = np.zeros(len(frames), bool) if spec.rolls is None else spec.rolls(frames)
+        if spec.angles is None:
+            start = stage.world_positions(prim, frames[:1])[0] - ball.positions[0]
+        else:
+            local = sphere.direction(*spec.angles, up=info.up, forward=forward)
+            start = quat.rotate(char_orient[0], local)
+        tracks[spec.prim] = rig.guide(start, ball.positions, orient, shell, rolls,
+                                      character=char_orient, up=info.up, forward=forward)
+    with layer.override_stage(input_path, output_path) as out:
+        layer.author_world_pose(out.OverridePrim(character_path), frames, root, char_orient,
+                                stage.parent_matrices(char_prim, frames))
+        for path, track in tracks.items():
+            _author_guide(out, path, frames, track)
+    return tracks
+
+
+def _author_guide(out, path, frames, track):
+    """The guide prim becomes a locator at the guide's world position, with its
+    parameters and mode as time-sampled ``palooza:guide:*`` attributes."""
+    prim = out.OverridePrim(path)
+    parents = stage.parent_matrices(prim, frames)
+    layer.author_world_pose(prim, frames, track.positions, None, parents)
+    attrs = {
+        "palooza:guide:azimuth": (Sdf.ValueTypeNames.Double, track.azimuth),
+        "palooza:guide:elevation": (Sdf.ValueTypeNames.Double, track.elevation),
+        "palooza:guide:rolls": (Sdf.ValueTypeNames.Bool, track.rolls),
+    }
+    for name, (type_name, values) in attrs.items():
+        attr = prim.CreateAttribute(name, type_name, custom=True)
+        for t, v in zip(frames, values.tolist(), strict=True):
+            attr.Set(v, Usd.TimeCode(float(t)))

@@ -1,0 +1,52 @@
+"""Shared fixtures: real USD shots written to temporary folders, and the real CLI."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pxr import Gf, Usd, UsdGeom
+
+
+def write_ball_shot(path, up_axis="Y", frames=range(1, 25), radius=0.5, parent_xform=True,
+                    positions=None, tcps=24.0, mpu=1.0):
+    """A shot with /World/Ball (a Sphere) keyed on ``frames``, optionally under a moved,
+    rotated parent, and an unanimated /World/Rhino with two limb locators."""
+    stage = Usd.Stage.CreateNew(str(path))
+    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z if up_axis == "Z" else UsdGeom.Tokens.y)
+    UsdGeom.SetStageMetersPerUnit(stage, mpu)
+    stage.SetTimeCodesPerSecond(tcps)
+    world = UsdGeom.Xform.Define(stage, "/World")
+    if parent_xform:
+        world.AddTranslateOp().Set(Gf.Vec3d(1.0, 2.0, 3.0))
+        world.AddRotateYOp().Set(30.0)
+    ball = UsdGeom.Sphere.Define(stage, "/World/Ball")
+    ball.CreateRadiusAttr(radius)
+    op = ball.AddTranslateOp()
+    frames = list(frames)
+    if positions is None:
+        t = np.linspace(0.0, 2.0, len(frames))
+        positions = np.stack((3 * t, np.full_like(t, 0.5), np.sin(2 * t)), axis=1)
+        if up_axis == "Z":
+            positions = positions[:, [0, 2, 1]]
+    for f, p in zip(frames, positions, strict=True):
+        op.Set(Gf.Vec3d(*map(float, p)), Usd.TimeCode(float(f)))
+    rhino = UsdGeom.Xform.Define(stage, "/World/Rhino")
+    rhino.AddTranslateOp().Set(Gf.Vec3d(*map(float, positions[0])))
+    for name, offset in {"Hand": (0.2, 0.1, 0.2), "Foot": (0.1, -0.3, 0.0)}.items():
+        limb = UsdGeom.Xform.Define(stage, f"/World/Rhino/{name}")
+        limb.AddTranslateOp().Set(Gf.Vec3d(*offset))
+    stage.GetRootLayer().Save()
+    return Path(path)
+
+
+@pytest.fixture
+def ball_shot(tmp_path):
+    return write_ball_shot(tmp_path / "shot.usda")
+
+
+def run_cli(*args, cwd=None):
+    """Run the installed ``palooza`` command line for real; returns the CompletedProcess."""
+    return subprocess.run([sys.executable, "-m", "palooza", *map(str, args)],
+                          capture_output=True, text=True, cwd=cwd, timeout=300)
