@@ -113,3 +113,28 @@ def test_output_may_not_overwrite_the_input(ball_shot):
     result = run_cli("roll", ball_shot, "--ball", "/World/Ball", "-o", ball_shot)
     assert result.returncode != 0 and "overwrite the input" in result.stderr
     assert ball_shot.read_bytes() == before
+
+
+def test_animators_custom_ops_compose_on_top_of_the_roll(tmp_path):
+    shot = write_ball_shot(tmp_path / "shot.usda", parent_xform=False)
+    frames = np.arange(1.0, 25.0)
+    plain = tmp_path / "plain.usda"
+    assert run_cli("roll", shot, "--ball", "/World/Ball", "-o", plain).returncode == 0
+    stage = Usd.Stage.Open(str(shot))
+    spin = UsdGeom.Xformable(stage.GetPrimAtPath("/World/Ball")).AddRotateYOp(opSuffix="custom")
+    for f in frames:
+        spin.Set(float(10 * f), Usd.TimeCode(f))
+    stage.Save()
+    out = tmp_path / "custom.usda"
+    assert run_cli("roll", shot, "--ball", "/World/Ball", "-o", out).returncode == 0
+    rolled = Usd.Stage.Open(str(out))
+    order = UsdGeom.Xformable(rolled.GetPrimAtPath("/World/Ball")).GetXformOpOrderAttr().Get()
+    assert list(order)[-1] == "xformOp:rotateY:custom"
+    procedural = world_rotations(ball_world(plain, frames))
+    custom = quat.from_axis_angle(np.tile([0.0, 1.0, 0.0], (24, 1)), np.radians(10 * frames))
+    expected = quat.multiply(procedural, custom)
+    error = quat.angle(quat.multiply(world_rotations(ball_world(out, frames)),
+                                     quat.conjugate(expected)))
+    assert error.max() < 1e-5
+    np.testing.assert_allclose(ball_world(out, frames)[:, 3, :3],
+                               ball_world(plain, frames)[:, 3, :3], atol=1e-6)

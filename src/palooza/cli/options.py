@@ -1,7 +1,6 @@
-"""Parsing helpers shared by the commands: frame ranges, vectors, progress."""
+"""Parsing helpers shared by the commands: frame ranges and vectors."""
 
 import numpy as np
-from rich.progress import track as rich_track
 
 from palooza.errors import PaloozaError
 
@@ -34,11 +33,3 @@ def parse_vector(text, name):
     if v.shape != (3,) or not np.all(np.isfinite(v)):
         raise PaloozaError(f"{name} must be three finite numbers x,y,z (got {text!r})")
     return v
-
-
-def track(sequence, description):
-    """Progress bar on stderr for long per-frame loops (quiet when not a terminal)."""
-    from palooza.cli import stderr
-
-    return rich_track(sequence, description=description, console=stderr, transient=True,
-                      disable=not stderr.is_terminal)

@@ -21,13 +21,19 @@ class BallTrack:
     start: np.ndarray
     parents: np.ndarray
     scale: np.ndarray | None
+    custom: list[str]
 
 
 def read_ball(shot_stage, ball_path, radius=None):
-    """Sample the ball prim on every frame of its animation (any xformOp stack)."""
+    """Sample the ball prim on every frame of its animation (any xformOp stack).
+
+    Custom ops (``xformOp:*:custom``) are the animator's layer on top of the roll: the
+    track is read without them, and they are kept when the roll is authored.
+    """
     prim = stage.require_prim(shot_stage, ball_path)
     frames = stage.frame_range(prim)
-    positions = stage.world_positions(prim, frames)
+    matrices = stage.procedural_matrices(prim, frames)
+    positions = stage.world_positions(prim, frames, matrices)
     if radius is None:
         radii = stage.sphere_radii(prim, frames)
     else:
@@ -37,13 +43,13 @@ def read_ball(shot_stage, ball_path, radius=None):
         i = int(np.argmax(bad))
         raise PaloozaError(f"ball radius must be positive and finite (got {radii[i]:g} "
                            f"at time {frames[i]:g})")
-    world = stage.world_matrices(prim, frames[:1])[0]
+    world = matrices[0]
     parents = stage.parent_matrices(prim, frames)
     local = world @ np.linalg.inv(parents[0])
     scale = np.linalg.norm(local[:3, :3], axis=1)
     rot = (world[:3, :3] / np.linalg.norm(world[:3, :3], axis=1)[:, None]).T
     return BallTrack(frames, positions, radii, quaternion.from_matrix(rot), parents,
-                     None if np.allclose(scale, 1.0) else scale)
+                     None if np.allclose(scale, 1.0) else scale, stage.custom_ops(prim))
 
 
 def roll_shot(input_path, ball_path, output_path, radius=None, disabled=None, contact=None,
@@ -67,5 +73,5 @@ def roll_shot(input_path, ball_path, output_path, radius=None, disabled=None, co
         if not prim.IsA(UsdGeom.Xformable):
             raise PaloozaError(f"{ball_path} is not Xformable")
         layer.author_world_pose(prim, track.frames, track.positions, q, track.parents,
-                                track.scale)
+                                track.scale, keep=track.custom)
     return track, q

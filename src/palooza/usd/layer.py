@@ -15,6 +15,7 @@ from pxr import Gf, Sdf, Usd, UsdGeom
 from palooza.errors import PaloozaError
 from palooza.geometry.quaternion import to_matrix
 from palooza.io.atomic import atomic_path
+from palooza.progress import track
 
 
 @contextlib.contextmanager
@@ -49,14 +50,16 @@ def _copy_stage_metadata(source, layer):
             layer.pseudoRoot.SetInfo(key, source.pseudoRoot.GetInfo(key))
 
 
-def author_world_pose(prim, times, positions, orientations=None, parents=None, scale=None):
+def author_world_pose(prim, times, positions, orientations=None, parents=None, scale=None,
+                      keep=()):
     """Override ``prim``'s transform so its world pose follows the given samples.
 
     positions: (N, 3) world origin per time; orientations: (N, 4) world (w, x, y, z)
     or None; parents: (N, 4, 4) parent-to-world matrices (USD row-vector convention),
     identity when None; scale: (3,) local scale kept on the prim, or None. Authors a
     translate op and, with orientations, an orient op (quatf), both time-sampled, and
-    replaces the prim's xformOpOrder with them.
+    replaces the prim's xformOpOrder with them, followed by the ops in ``keep`` (the
+    names of the animator's custom ops, which then compose inside the new pose).
     """
     xf = UsdGeom.Xformable(prim)
     n = len(times)
@@ -70,7 +73,10 @@ def author_world_pose(prim, times, positions, orientations=None, parents=None, s
     r_op = xf.AddOrientOp(opSuffix="palooza") if orientations is not None else None
     if scale is not None:
         xf.AddScaleOp(opSuffix="palooza").Set(Gf.Vec3f(*map(float, scale)))
-    for i, t in enumerate(times):
+    if keep:
+        kept = [UsdGeom.XformOp(prim.GetAttribute(name)) for name in keep]
+        xf.SetXformOpOrder(xf.GetOrderedXformOps() + kept)
+    for i, t in enumerate(track(times, f"writing {prim.GetPath()}")):
         code = Usd.TimeCode(float(t))
         m = Gf.Matrix4d(local[i].tolist())
         t_op.Set(Gf.Vec3d(*m.ExtractTranslation()), code)

@@ -12,6 +12,7 @@ import numpy as np
 from pxr import Sdf, Tf, Usd, UsdGeom
 
 from palooza.errors import PaloozaError
+from palooza.progress import track
 
 
 @dataclass(frozen=True)
@@ -107,9 +108,38 @@ def world_matrices(prim, times):
     xf = UsdGeom.Xformable(prim)
     cache = UsdGeom.XformCache()
     out = np.empty((len(times), 4, 4))
-    for i, t in enumerate(times):
+    for i, t in enumerate(track(times, f"reading {prim.GetPath()}")):
         cache.SetTime(Usd.TimeCode(float(t)))
         out[i] = np.array(cache.GetLocalToWorldTransform(xf.GetPrim()))
+    return out
+
+
+CUSTOM_SUFFIX = "custom"
+
+
+def custom_ops(prim):
+    """Names of the prim's downstream animator ops: ``xformOp:<type>:custom``.
+
+    They compose on top of (inside) palooza's procedural transform and are kept when
+    palooza overrides it.
+    """
+    return [op.GetOpName() for op in UsdGeom.Xformable(prim).GetOrderedXformOps()
+            if op.GetOpName().rsplit(":", 1)[-1] == CUSTOM_SUFFIX]
+
+
+def procedural_matrices(prim, times):
+    """(N, 4, 4) local-to-world matrices of ``prim`` without its custom ops."""
+    ops = [op for op in UsdGeom.Xformable(prim).GetOrderedXformOps()
+           if op.GetOpName().rsplit(":", 1)[-1] != CUSTOM_SUFFIX]
+    if len(ops) == len(UsdGeom.Xformable(prim).GetOrderedXformOps()):
+        return world_matrices(prim, times)
+    parents = parent_matrices(prim, times)
+    out = np.empty((len(times), 4, 4))
+    for i, t in enumerate(times):
+        local = np.eye(4)
+        for op in ops:  # the first op in xformOpOrder is the outermost
+            local = np.array(op.GetOpTransform(Usd.TimeCode(float(t)))) @ local
+        out[i] = local @ parents[i]
     return out
 
 
@@ -121,9 +151,10 @@ def parent_matrices(prim, times):
     return world_matrices(parent, times)
 
 
-def world_positions(prim, times):
-    """(N, 3) world-space origin of ``prim`` at each time; NaN is reported as bad input."""
-    pos = world_matrices(prim, times)[:, 3, :3]
+def world_positions(prim, times, matrices=None):
+    """(N, 3) world-space origin of ``prim`` at each time (or of the given world
+    ``matrices``); NaN is reported as bad input."""
+    pos = (world_matrices(prim, times) if matrices is None else matrices)[:, 3, :3]
     bad = ~np.isfinite(pos).all(axis=1)
     if bad.any():
         t = times[int(np.argmax(bad))]

@@ -1,0 +1,18 @@
+"""Progress bars for long per-frame loops, on stderr and only when it is a terminal.
+
+Library loops (reading or authoring every frame of a shot) call :func:`track`; in
+scripts and CI, where stderr is not a terminal, it is a plain pass-through.
+"""
+
+from rich.console import Console
+from rich.progress import track as rich_track
+
+_console = Console(stderr=True)
+MIN_ITEMS = 200
+
+
+def track(sequence, description):
+    """Iterate ``sequence`` with a transient progress bar for long loops."""
+    quiet = not _console.is_terminal or len(sequence) < MIN_ITEMS
+    return rich_track(sequence, description=description, console=_console, transient=True,
+                      disable=quiet)
