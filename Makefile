@@ -5,7 +5,10 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean
+VENV1  := .venv-numpy1
+STAMP1 := $(VENV1)/.installed
+
+.PHONY: demo test test-numpy1 lint bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -13,11 +16,21 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
+# The same package against numpy 1.26 (what Blender's bundled Python ships).
+$(STAMP1): pyproject.toml
+	$(PYTHON) -m venv $(VENV1)
+	$(VENV1)/bin/python -m pip install --quiet --upgrade pip
+	$(VENV1)/bin/python -m pip install --quiet 'numpy>=1.26,<2' -e '.[dev]'
+	touch $(STAMP1)
+
 demo: $(STAMP)
 	$(VENV)/bin/palooza demo --out demo-output
 
 test: $(STAMP)
 	$(PY) -m pytest -q
+
+test-numpy1: $(STAMP1)
+	$(VENV1)/bin/python -m pytest -q
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check src tests benchmarks
@@ -26,4 +39,4 @@ bench: $(STAMP)
 	for b in benchmarks/bench_*.py; do $(PY) $$b || exit 1; done
 
 clean:
-	rm -rf $(VENV) demo-output build src/*.egg-info
+	rm -rf $(VENV) $(VENV1) demo-output build src/*.egg-info
