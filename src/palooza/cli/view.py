@@ -13,9 +13,9 @@ from palooza.viewer.server import ViewerServer, bundle_files
 
 def _demo_shot(directory):
     """The demo scene's shot, written into ``directory``."""
-    from palooza.demo import build_demo_shot
+    from palooza.demo.scene import build
 
-    return build_demo_shot(Path(directory))
+    return build(Path(directory) / "demo.usda")
 
 
 @click.command("view")
