@@ -57,14 +57,11 @@ def command(shot, ground, ball, character, contacts, port, no_browser):
             path, ground=ground, ball=ball, character=character, contacts=list(contacts)
         ).files()
     server = ViewerServer(bundle, scene, port=port)
-    out.print(
-        f"palooza view: serving {path if shot else 'the demo scene'} at {server.url}"
-        " (Ctrl-C to stop)",
-        soft_wrap=True,
-    )
-    if not no_browser:
-        webbrowser.open(server.url)
     try:
+        where = path if shot else "the demo scene"
+        out.print(f"palooza view: serving {where} at {server.url} (Ctrl-C to stop)", soft_wrap=True)
+        if not no_browser:
+            webbrowser.open(server.url)
         server.serve_forever()
     except KeyboardInterrupt:
         out.print("palooza view: stopped")
