@@ -165,15 +165,18 @@ async function main() {
       const ms = (performance.now() - start) / frames;
       return { msPerFrame: ms, fps: 1000 / ms };
     },
-    /** Mean milliseconds of the per-frame CPU work (culling and levels) over `runs`. */
+    /** Per-frame CPU work over `runs` updates: culling and levels, and with the draws' regrouping. */
     cpuBenchmark(runs: number) {
-      let total = 0, best = Infinity;
+      const height = renderer.getDrawingBufferSize(new THREE.Vector2()).y;
+      const levels: number[] = [], all: number[] = [];
       for (let i = 0; i < runs; i++) {
-        const ms = ground.view(camera, renderer.getDrawingBufferSize(new THREE.Vector2()).y, errorPx).cpuMs;
-        total += ms;
-        best = Math.min(best, ms);
+        const g = ground.view(camera, height, errorPx);
+        levels.push(g.levelsMs);
+        all.push(g.cpuMs);
       }
-      return { meanMs: total / runs, bestMs: best };
+      const mean = (a: number[]) => a.reduce((x, y) => x + y, 0) / a.length;
+      const median = (a: number[]) => [...a].sort((x, y) => x - y)[a.length >> 1];
+      return { levelsMeanMs: mean(levels), levelsMedianMs: median(levels), meanMs: mean(all), medianMs: median(all) };
     },
     /** Transform-feedback readback of the shader's surface at grid vertices (test mode). */
     evaluateGrid(q: GridQuery) {

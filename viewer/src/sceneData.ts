@@ -20,6 +20,7 @@ export interface ShapeSpec {
   size?: number;
   axis?: "X" | "Y" | "Z";
   color: [number, number, number];
+  opacity: number;
   /** Array name of (frames, 16) local-to-world matrices, USD row-vector order. */
   matrices: string;
 }

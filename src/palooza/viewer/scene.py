@@ -141,18 +141,24 @@ def _export_ground(pkg, prim, frames):
     return meshes, table, np.concatenate([points.min(axis=(0, 1)), points.max(axis=(0, 1))])
 
 
-def _color(prim, default):
-    attr = UsdGeom.Gprim(prim).GetDisplayColorAttr()
-    value = attr.Get() if attr and attr.HasAuthoredValue() else None
-    return [float(x) for x in value[0]] if value else list(default)
+def _display(prim, default):
+    """The gprim's first displayColor (else ``default``) and displayOpacity (else 1)."""
+    gprim = UsdGeom.Gprim(prim)
+    color, opacity = gprim.GetDisplayColorAttr(), gprim.GetDisplayOpacityAttr()
+    color = color.Get() if color and color.HasAuthoredValue() else None
+    opacity = opacity.Get() if opacity and opacity.HasAuthoredValue() else None
+    return ([float(x) for x in color[0]] if color else list(default),
+            float(opacity[0]) if opacity else 1.0)
 
 
 def _export_shape(pkg, prim, frames, key, default_color):
     kind = GPRIMS[prim.GetTypeName()]
+    color, opacity = _display(prim, default_color)
     spec = {
         "path": str(prim.GetPath()),
         "kind": kind,
-        "color": _color(prim, default_color),
+        "color": color,
+        "opacity": opacity,
         "matrices": pkg.add(
             f"{key}.matrices", world_matrices(prim, frames).reshape(len(frames), 16)
         ),

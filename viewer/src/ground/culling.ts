@@ -9,6 +9,24 @@ export interface CullCounts {
   backFacing: number;
 }
 
+const trigCache = new WeakMap<Float32Array, { coneCos: Float32Array; coneSin: Float32Array }>();
+
+/** Cosine and sine of each cone's half-angle, computed once per cone array. */
+function coneTrig(cones: Float32Array) {
+  let t = trigCache.get(cones);
+  if (!t) {
+    const n = cones.length / 4;
+    t = { coneCos: new Float32Array(n), coneSin: new Float32Array(n) };
+    for (let p = 0; p < n; p++) {
+      const a = cones[4 * p + 3];
+      t.coneCos[p] = a >= Math.PI / 2 ? 0 : Math.cos(a);
+      t.coneSin[p] = Math.sin(Math.min(a, Math.PI / 2));
+    }
+    trigCache.set(cones, t);
+  }
+  return t;
+}
+
 /** The camera's six frustum planes as (nx, ny, nz, d), inside where n.p + d >= 0. */
 export function frustumPlanes(camera: THREE.PerspectiveCamera): Float32Array {
   const m = new THREE.Matrix4().multiplyMatrices(camera.projectionMatrix, camera.matrixWorldInverse);
@@ -33,6 +51,7 @@ export function frustumPlanes(camera: THREE.PerspectiveCamera): Float32Array {
 export function cullPatches(bounds: Float32Array, cones: Float32Array, eye: THREE.Vector3,
   planes: Float32Array, visible: Uint8Array): CullCounts {
   const n = visible.length;
+  const { coneCos, coneSin } = coneTrig(cones);
   let outside = 0, back = 0;
   for (let p = 0; p < n; p++) {
     const cx = bounds[4 * p], cy = bounds[4 * p + 1], cz = bounds[4 * p + 2], r = bounds[4 * p + 3];
@@ -49,14 +68,18 @@ export function cullPatches(bounds: Float32Array, cones: Float32Array, eye: THRE
       continue;
     }
     visible[p] = 1;
-    const alpha = cones[4 * p + 3];
-    if (alpha >= Math.PI / 2) continue;
+    const cosAlpha = coneCos[p];
+    if (cosAlpha <= 0) continue;
     const dx = cx - eye.x, dy = cy - eye.y, dz = cz - eye.z;
     const dist = Math.sqrt(dx * dx + dy * dy + dz * dz);
     if (dist <= r) continue;
+    // gamma + alpha + beta < 90 degrees without trigonometry: alpha + beta < 90 degrees
+    // and cos(gamma) > sin(alpha + beta).
+    const sinAlpha = coneSin[p], sinBeta = r / dist, cosBeta = Math.sqrt(1 - sinBeta * sinBeta);
+    const cosSum = cosAlpha * cosBeta - sinAlpha * sinBeta;
+    const sinSum = sinAlpha * cosBeta + cosAlpha * sinBeta;
     const cosGamma = (cones[4 * p] * dx + cones[4 * p + 1] * dy + cones[4 * p + 2] * dz) / dist;
-    const gamma = Math.acos(Math.min(1, Math.max(-1, cosGamma)));
-    if (gamma + alpha + Math.asin(r / dist) < Math.PI / 2) {
+    if (cosSum > 0 && cosGamma > sinSum) {
       visible[p] = 0;
       back++;
     }

@@ -13,7 +13,9 @@ export interface GroundStats extends CullCounts {
   /** Triangles uniform subdivision needs for the same error everywhere in view. */
   uniformTriangles: number;
   uniformLevel: number;
-  /** Milliseconds of CPU work for culling and levels in the last view update. */
+  /** Milliseconds of CPU work in the last view update: culling and levels... */
+  levelsMs: number;
+  /** ...and with the regrouping of the draws' instance data. */
   cpuMs: number;
 }
 
@@ -81,17 +83,21 @@ export class Ground {
       errorPx,
     };
     const need = this.solver.solve(curvature, bounds, this.visible, view);
+    const levelsMs = performance.now() - start;
     const { tessLevel, edgeLevel } = this.solver;
+    let drawn = counts;
     if (this.uniformLevel > 0 || !this.stitch) {
       for (let p = 0; p < tessLevel.length; p++) {
         if (this.uniformLevel > 0) tessLevel[p] = this.uniformLevel;
         for (let e = 4 * p; e < 4 * p + 4; e++) edgeLevel[e] = tessLevel[p];
       }
+      if (this.uniformLevel > 0) drawn = { visible: this.patchCount, outsideFrustum: 0, backFacing: 0 };
     }
-    const cpuMs = performance.now() - start;
     const triangles = this.surface.update(tessLevel, edgeLevel);
+    const cpuMs = performance.now() - start;
     return {
-      ...counts,
+      ...drawn,
+      levelsMs,
       patchesTotal: this.patchCount,
       triangles,
       uniformLevel: need,

@@ -27,16 +27,13 @@ export interface LevelView {
 /**
  * Grid resolution so that a patch's piecewise-linear tessellation stays within
  * `errorPx` pixels: the interpolation error of an n x n grid is at most
- * (Mss + 2 Mst + Mtt) / (8 n^2) (Filip, Magedson & Markot 1986, "Surface algorithms
- * using bounds on derivatives"), projected at the patch's nearest depth.
+ * curvature / (8 n^2), curvature = Mss + 2 Mst + Mtt (Filip, Magedson & Markot 1986,
+ * "Surface algorithms using bounds on derivatives"), projected at `depth`, the patch's
+ * nearest depth; `focal` is pixels per world unit at depth 1.
  */
-export function patchLevel(curvature: number, cx: number, cy: number, cz: number, r: number,
-  view: LevelView): number {
-  const depth = (cx - view.eye.x) * view.forward.x + (cy - view.eye.y) * view.forward.y
-    + (cz - view.eye.z) * view.forward.z - r;
-  const z = Math.max(depth, view.near);
-  const n = Math.ceil(Math.sqrt((curvature * view.focal) / (8 * view.errorPx * z)));
-  return Math.min(MAX_LEVEL, Math.max(1, n));
+export function patchLevel(curvature: number, depth: number, focal: number, errorPx: number): number {
+  const n = Math.ceil(Math.sqrt((curvature * focal) / (8 * errorPx * depth)));
+  return n < 1 ? 1 : n > MAX_LEVEL ? MAX_LEVEL : n;
 }
 
 /** Levels of every patch and patch edge for one view; scratch arrays are kept. */
@@ -81,14 +78,19 @@ export class LevelSolver {
     const { tessLevel, edgeLevel, keyNeed, keyUniform, keyMinLog, keyMaxLog } = this;
     const n = visible.length;
     keyNeed.fill(Infinity);
+    const ex = view.eye.x, ey = view.eye.y, ez = view.eye.z;
+    const fx = view.forward.x, fy = view.forward.y, fz = view.forward.z;
+    const { focal, errorPx, near } = view;
     let uniform = 0;
     for (let p = 0; p < n; p++) {
       if (!visible[p]) {
         tessLevel[p] = 0;
         continue;
       }
-      const need = patchLevel(curvature[p], bounds[4 * p], bounds[4 * p + 1], bounds[4 * p + 2],
-        bounds[4 * p + 3], view);
+      // The patch's nearest depth along the view direction.
+      const depth = (bounds[4 * p] - ex) * fx + (bounds[4 * p + 1] - ey) * fy
+        + (bounds[4 * p + 2] - ez) * fz - bounds[4 * p + 3];
+      const need = patchLevel(curvature[p], depth > near ? depth : near, focal, errorPx);
       tessLevel[p] = need;
       if (need > uniform) uniform = need;
       for (let e = 4 * p; e < 4 * p + 4; e++) {

@@ -36,6 +36,7 @@ interface Bucket {
 export class LimitSurface {
   readonly group = new THREE.Group();
   private readonly buckets = new Map<number, Bucket>();
+  private readonly byLevel: (Bucket | undefined)[] = [];
   private readonly uniforms: Record<string, THREE.IUniform>;
   private readonly counts = new Int32Array(MAX_LEVEL + 1);
 
@@ -84,6 +85,7 @@ export class LimitSurface {
     this.group.add(mesh);
     b = { mesh, patchIndex, edgeLevels };
     this.buckets.set(n, b);
+    this.byLevel[n] = b;
     return b;
   }
 
@@ -96,7 +98,7 @@ export class LimitSurface {
     for (let p = 0; p < tessLevel.length; p++) {
       const n = tessLevel[p];
       if (!n) continue;
-      const b = this.bucket(n);
+      const b = this.byLevel[n] ?? this.bucket(n);
       const slot = counts[n]++;
       (b.patchIndex.array as Float32Array)[slot] = p;
       const levels = b.edgeLevels.array as Float32Array;

@@ -58,6 +58,7 @@ export class Actors {
     for (const spec of data.json.shapes) {
       const color = new THREE.Color(...spec.color);
       const material = spec.kind === "sphere" ? stripedMaterial(color) : new THREE.MeshLambertMaterial({ color });
+      if (spec.opacity < 1) Object.assign(material, { transparent: true, opacity: spec.opacity, depthWrite: false });
       const object = new THREE.Mesh(shapeGeometry(data, spec), material);
       object.matrixAutoUpdate = false;
       object.name = spec.path;
