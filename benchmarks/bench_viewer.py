@@ -36,15 +36,23 @@ def measure(page, cpu_runs=300, frames=10):
 
 def run_once(shot):
     with browser() as chromium, viewer_page(chromium, shot, size=VIEWPORT) as (page, _):
-        page.evaluate("d => palooza.setDisplay(d)", {"standin": "off", "contacts": False, "panels": False})
+        page.evaluate(
+            "d => palooza.setDisplay(d)", {"standin": "off", "contacts": False, "panels": False}
+        )
         page.evaluate(f"palooza.setCamera({LAYOUT_CAMERA[0]}, {LAYOUT_CAMERA[1]})")
         page.evaluate("palooza.setErrorPx(1)")
         adaptive, cpu, fps = measure(page)
         level = adaptive["uniformLevel"]
         page.evaluate(f"palooza.setUniformLevel({level})")
         uniform, _, uniform_fps = measure(page, cpu_runs=1, frames=1)
-        return {"adaptive": adaptive, "cpu": cpu, "fps": fps, "uniform": uniform,
-                "uniform_fps": uniform_fps, "level": level}
+        return {
+            "adaptive": adaptive,
+            "cpu": cpu,
+            "fps": fps,
+            "uniform": uniform,
+            "uniform_fps": uniform_fps,
+            "level": level,
+        }
 
 
 def main():
@@ -58,23 +66,41 @@ def main():
     best = min(runs, key=lambda r: r["cpu"]["levelsMeanMs"])
     a, u = best["adaptive"], best["uniform"]
     ratio = a["triangles"] / u["triangles"]
-    print(f"Viewer: layout camera over a {FACES_PER_SIDE ** 2}-face terrain, 1 px error target, "
-          f"{VIEWPORT[0]}x{VIEWPORT[1]}, Chromium + SwiftShader (best of {args.runs} runs)")
+    print(
+        f"Viewer: layout camera over a {FACES_PER_SIDE**2}-face terrain, 1 px error target, "
+        f"{VIEWPORT[0]}x{VIEWPORT[1]}, Chromium + SwiftShader (best of {args.runs} runs)"
+    )
     print(f"{'':34}{'adaptive + culling':>20}{'uniform':>16}")
-    print(f"{'patches drawn / total':34}{a['patchesDrawn']:>12} / {a['patchesTotal']:<5}"
-          f"{u['patchesDrawn']:>9} / {u['patchesTotal']:<5}")
-    print(f"{'patches culled (frustum, back)':34}{a['culledFrustum']:>13}, {a['culledBack']:<5}"
-          f"{'-':>15}")
+    print(
+        f"{'patches drawn / total':34}{a['patchesDrawn']:>12} / {a['patchesTotal']:<5}"
+        f"{u['patchesDrawn']:>9} / {u['patchesTotal']:<5}"
+    )
+    print(
+        f"{'patches culled (frustum, back)':34}{a['culledFrustum']:>13}, {a['culledBack']:<5}"
+        f"{'-':>15}"
+    )
     print(f"{'grid level':34}{'1-64 per patch':>20}{best['level']:>16}")
     print(f"{'triangles drawn':34}{a['triangles']:>20,}{u['triangles']:>16,}")
     print(f"{'triangles, adaptive / uniform':34}{ratio:>20.1%}{'(target <= 20%)':>16}")
     cpu = best["cpu"]
-    print(f"{'CPU per frame: culling + levels':34}{cpu['levelsMeanMs']:>17.2f} ms mean, "
-          f"{cpu['levelsMedianMs']:.2f} ms median (target <= 2 ms)")
-    print(f"{'  + regrouping the draws':34}{cpu['meanMs']:>17.2f} ms mean, {cpu['medianMs']:.2f} ms median")
-    print(f"{'frames per second (SwiftShader)':34}{best['fps']['fps']:>20.2f}{best['uniform_fps']['fps']:>16.3f}")
-    print("all runs: culling + levels mean ms " + ", ".join(f"{r['cpu']['levelsMeanMs']:.2f}" for r in runs)
-          + "; adaptive FPS " + ", ".join(f"{r['fps']['fps']:.2f}" for r in runs))
+    print(
+        f"{'CPU per frame: culling + levels':34}{cpu['levelsMeanMs']:>17.2f} ms mean, "
+        f"{cpu['levelsMedianMs']:.2f} ms median (target <= 2 ms)"
+    )
+    print(
+        f"{'  + regrouping the draws':34}{cpu['meanMs']:>17.2f} ms mean, "
+        f"{cpu['medianMs']:.2f} ms median"
+    )
+    print(
+        f"{'frames per second (SwiftShader)':34}{best['fps']['fps']:>20.2f}"
+        f"{best['uniform_fps']['fps']:>16.3f}"
+    )
+    print(
+        "all runs: culling + levels mean ms "
+        + ", ".join(f"{r['cpu']['levelsMeanMs']:.2f}" for r in runs)
+        + "; adaptive FPS "
+        + ", ".join(f"{r['fps']['fps']:.2f}" for r in runs)
+    )
 
 
 if __name__ == "__main__":

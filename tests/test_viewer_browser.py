@@ -8,15 +8,17 @@ from pxr import UsdGeom
 from viewer_support import (
     browser,
     grid_mesh,
+    quad_split,
     require_browser,
-    rolling_hills,
     screenshot_rgb,
+    terrain_with_triangles,
     viewer_page,
     write_shot,
 )
 
 from palooza.subdiv.mesh import Mesh
 from palooza.usd.stage import open_stage
+from palooza.viewer.scene import drawing_table
 
 require_browser()
 
@@ -32,7 +34,8 @@ def chromium():
 
 @pytest.fixture(scope="module")
 def hills(tmp_path_factory):
-    points, counts, indices = grid_mesh(16, height=rolling_hills)
+    """Hilly all-quad terrain with extraordinary vertices: isolated patches of many sizes."""
+    points, counts, indices = quad_split(*terrain_with_triangles(8))
     return write_shot(tmp_path_factory.mktemp("hills") / "hills.usda", points, counts, indices)
 
 
@@ -53,7 +56,8 @@ def expected_st(i, j, n, m):
 def test_vertex_shader_surface_matches_the_engine_within_1e4_of_the_diagonal(chromium, hills):
     mesh, points = ground_mesh(hills)
     with viewer_page(chromium, hills) as (page, pkg):
-        table = mesh.patch_table(2)
+        table = drawing_table(mesh)
+        assert pkg.meta["ground"]["patchCount"] == len(table)
         rng = np.random.default_rng(5)
         k = 4000
         patch = rng.integers(0, len(table), k)

@@ -147,8 +147,10 @@ def _display(prim, default):
     color, opacity = gprim.GetDisplayColorAttr(), gprim.GetDisplayOpacityAttr()
     color = color.Get() if color and color.HasAuthoredValue() else None
     opacity = opacity.Get() if opacity and opacity.HasAuthoredValue() else None
-    return ([float(x) for x in color[0]] if color else list(default),
-            float(opacity[0]) if opacity else 1.0)
+    return (
+        [float(x) for x in color[0]] if color else list(default),
+        float(opacity[0]) if opacity else 1.0,
+    )
 
 
 def _export_shape(pkg, prim, frames, key, default_color):
