@@ -17,6 +17,7 @@ from viewer_support import (
 )
 
 from palooza.subdiv.mesh import Mesh
+from palooza.subdiv.patches import patch_weights
 from palooza.usd.stage import open_stage
 from palooza.viewer.scene import drawing_table
 
@@ -83,8 +84,14 @@ def test_vertex_shader_surface_matches_the_engine_within_1e4_of_the_diagonal(chr
     cpu = mesh.evaluate(table.face[patch], u, v)[0]
     diagonal = np.linalg.norm(np.ptp(points, axis=0))
     error = np.linalg.norm(gpu[:, :3] - cpu, axis=1).max() / diagonal
-    print(f"GPU vs engine: max |P| error {error:.2e} of the diagonal over {k} vertices")
+    # The same patches on the CPU: what float32 on the GPU adds to the end caps' error.
+    cv = table.control_vertices(mesh.points)[table.cvs[patch]]
+    drawn = np.einsum("nk,nkc->nc", patch_weights(st[:, 0], st[:, 1])[0], cv)
+    gpu_only = np.linalg.norm(gpu[:, :3] - drawn, axis=1).max() / diagonal
+    print(f"GPU vs engine: max |P| error {error:.2e} of the diagonal over {k} vertices "
+          f"({gpu_only:.2e} against the same patches in float64)")
     assert error < 1e-4
+    assert gpu_only < 1e-6
 
 
 def ground_mesh(shot, frame=1):
