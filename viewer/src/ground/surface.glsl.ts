@@ -13,8 +13,10 @@ in vec4 edgeLevels;         // per instance: levels of edges t=0, s=1, t=1, s=0
 
 out vec3 vNormal;
 out vec3 vWorld;
+out vec2 vGrid;
 
 void main() {
+  vGrid = grid;
   vec2 st = gridST(ivec2(grid), tessLevel, ivec4(edgeLevels));
   vec3 P, dPds, dPdt;
   evalPatch(int(patchIndex), st, P, dPds, dPdt);
@@ -27,18 +29,27 @@ void main() {
 `;
 
 export const surfaceFragmentShader = /* glsl */ `
-uniform int shading;        // 0: lit, 1: flat colour (crack test), 2: lit, tinted by level
+uniform int shading;        // 0: lit, 1: flat colour (crack test), 2: lit, tinted by level, grid lines
 uniform vec3 baseColor;
 uniform vec3 lightDir;
 uniform int tessLevel;
 
 in vec3 vNormal;
 in vec3 vWorld;
+in vec2 vGrid;
 out vec4 fragColor;
 
+// A distinct hue per level (golden-ratio steps), so neighbouring levels differ.
 vec3 levelTint(int n) {
-  float x = log2(float(n)) / 6.0;
-  return mix(vec3(0.2, 0.4, 1.0), vec3(1.0, 0.3, 0.2), x);
+  float h = fract(float(n) * 0.618034);
+  return clamp(abs(mod(h * 6.0 + vec3(0.0, 4.0, 2.0), 6.0) - 3.0) - 1.0, 0.0, 1.0) * 0.6 + 0.35;
+}
+
+// 0 on the grid's cell edges and diagonals, 1 away from them (one pixel wide lines).
+float gridLines(vec2 g) {
+  vec2 d = abs(fract(g - 0.5) - 0.5) / fwidth(g);
+  float diagonal = abs(fract(g.x - g.y - 0.5) - 0.5) / fwidth(g.x - g.y);
+  return clamp(min(min(d.x, d.y), diagonal), 0.0, 1.0);
 }
 
 void main() {
@@ -48,7 +59,7 @@ void main() {
   }
   vec3 n = normalize(vNormal);
   float diffuse = 0.35 + 0.65 * max(dot(n, lightDir), 0.0);
-  vec3 albedo = shading == 2 ? levelTint(tessLevel) : baseColor;
+  vec3 albedo = shading == 2 ? levelTint(tessLevel) * mix(0.45, 1.0, gridLines(vGrid)) : baseColor;
   fragColor = vec4(albedo * diffuse, 1.0);
 }
 `;
