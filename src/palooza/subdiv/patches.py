@@ -145,8 +145,9 @@ def _tangent_scale(n):
     return 16.0 / n / ((cos_t + 5.0) + np.sqrt((cos_t + 9.0) * (cos_t + 1.0)))
 
 
-def _vertex_rings(topo, wall, h):
-    """Rings of the vertices at half-edges ``h`` (out of the corner, along the face).
+def _vertex_rings(topo, wall, h, walled):
+    """Rings of the vertices at half-edges ``h`` (out of the corner, along the face);
+    walls bound the ring where ``walled`` (C,) is true.
 
     Returns ``(ring, n_faces, boundary, face_in_ring)``: ring (C, 2 n + 2) holds the
     ring in OpenSubdiv's order ``e0, f0, e1, f1, ...`` (edge neighbours and quad
@@ -156,10 +157,10 @@ def _vertex_rings(topo, wall, h):
     steps = int(topo.vertex_faces().max()) + 1
     g, back = h.copy(), np.zeros(len(h), dtype=np.int64)
     for _ in range(steps):
-        go = ~wall[g] & ((back == 0) | (g != h))
+        go = ~(wall[g] & walled) & ((back == 0) | (g != h))
         g = np.where(go, topo.next[np.maximum(topo.twin[g], 0)], g)
         back += go
-    boundary = wall[g]
+    boundary = wall[g] & walled
     start = np.where(boundary, g, h)
     face_in_ring = np.where(boundary, back, 0)
     ring = np.full((len(h), 2 * steps + 2), -1, dtype=np.int64)
@@ -170,7 +171,7 @@ def _vertex_rings(topo, wall, h):
         ring[alive, 2 * j + 1] = topo.vert[topo.next[topo.next[g[alive]]]]
         n_faces += alive
         prev = topo.prev[g]
-        closing = alive & wall[prev]
+        closing = alive & wall[prev] & walled
         ring[closing, 2 * j + 2] = topo.vert[prev[closing]]
         g = np.where(alive & ~closing, topo.twin[prev], g)
         alive = alive & ~closing & (g != start)
@@ -256,10 +257,14 @@ def end_cap_cvs(topo, wall, sharp, faces):
     """
     p_count = len(faces)
     h0 = topo.offsets[faces]
+    # a dart (one inf-sharp edge) keeps its whole ring: its rule is smooth
+    edge_wall = np.zeros(len(topo.edges), dtype=bool)
+    edge_wall[topo.edge[wall]] = True
+    darts = np.bincount(topo.edges.ravel(), np.repeat(edge_wall, 2), minlength=topo.n_vertices) == 1
     bez_rows, bez_cols, bez_w = [], [], []
     for k in range(4):
         h = h0 + k
-        ring, n_faces, boundary, m = _vertex_rings(topo, wall, h)
+        ring, n_faces, boundary, m = _vertex_rings(topo, wall, h, ~darts[topo.vert[h]])
         width = ring.shape[1]
         weights = np.where(
             boundary[:, None, None],
