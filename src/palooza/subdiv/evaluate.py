@@ -8,7 +8,7 @@ costs one sparse stencil product and, for grids of locations, three dense GEMMs.
 import numpy as np
 
 from palooza.errors import PaloozaError
-from palooza.subdiv.patches import patch_weights
+from palooza.subdiv.patches import gregory_weights, patch_weights
 
 _BITS = 15  # quadtree depth and cell index limits of the location keys
 
@@ -59,14 +59,31 @@ def locate(table, face, u, v):
     return patch, s, t
 
 
+def location_weights(table, patch, s, t):
+    """Control vertices (N, 20) and weights ``[w, w_u, w_v]`` (each (N, 20)) of P,
+    dP/du, dP/dv at local (s, t) of ``patch``: B-spline patches fill 16 columns,
+    Gregory end caps all 20 (derivatives are with respect to ptex u, v)."""
+    n = len(patch)
+    cvs = np.zeros((n, 20), dtype=np.int64)
+    cvs[:, :16] = table.cvs[patch]
+    weights = [np.zeros((n, 20)) for _ in range(3)]
+    for out, w in zip(weights, patch_weights(s, t), strict=True):
+        out[:, :16] = w
+    if table.gregory is not None:
+        g = np.flatnonzero(table.gregory[patch, 0] >= 0)
+        cvs[g] = table.gregory[patch[g]]
+        for out, w in zip(weights, gregory_weights(s[g], t[g]), strict=True):
+            out[g] = w
+    scale = (1.0 / table.size[patch])[:, None]
+    return cvs, [weights[0], weights[1] * scale, weights[2] * scale]
+
+
 def evaluate_patches(table, cv, patch, s, t):
     """P, dP/du, dP/dv (each (N, 3)) at local (s, t) of ``patch`` for control vertices
     ``cv`` (n_cv, 3); derivatives are with respect to ptex (u, v)."""
-    out = []
-    for w in patch_weights(s, t):
-        out.append(np.einsum("nk,nkx->nx", w, cv[table.cvs[patch]]))
-    scale = 1.0 / table.size[patch][:, None]
-    return out[0], out[1] * scale, out[2] * scale
+    cvs, weights = location_weights(table, patch, s, t)
+    gathered = cv[cvs]
+    return tuple(np.einsum("nk,nkx->nx", w, gathered) for w in weights)
 
 
 class Evaluator:
@@ -85,12 +102,10 @@ class Evaluator:
         patch, s, t = locate(table, face, u, v)
         self.n = len(patch)
         self.dtype = np.dtype(dtype)
-        used, cvs = np.unique(table.cvs[patch], return_inverse=True)
+        cvs, self._weights = location_weights(table, patch, s, t)
+        used, cvs = np.unique(cvs, return_inverse=True)
         self._stencils = table.stencils[used].astype(self.dtype).tocsr()
-        cvs = cvs.reshape(-1, 16)
-        scale = (1.0 / table.size[patch])[:, None]
-        weights = patch_weights(s, t)
-        self._weights = [weights[0], weights[1] * scale, weights[2] * scale]
+        cvs = cvs.reshape(-1, 20)
         self._cvs = cvs
         self._blocks = None
         layout = _grid_blocks(table, patch, np.asarray(face).ravel(), np.asarray(u).ravel(),
@@ -98,8 +113,8 @@ class Evaluator:
         if layout is not None:
             block_len, ref, rest = layout
             rows = slice(ref * block_len, (ref + 1) * block_len)
-            grid = [w[rows].T.astype(self.dtype) for w in self._weights]
-            self._blocks = (block_len, cvs[::block_len], rest, grid)
+            grid = [w[rows, :16].T.astype(self.dtype) for w in self._weights]
+            self._blocks = (block_len, cvs[::block_len, :16], rest, grid)
             self._weights = [w[rest] for w in self._weights]
             self._cvs = cvs[rest]
 

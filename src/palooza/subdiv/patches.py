@@ -28,6 +28,9 @@ class PatchTable:
     size: (n_patches,) float64 side of the patch in ptex (u, v): ``2 ** -depth``.
     A ptex location (u, v) in patch p has local ``(s, t) = ((u, v) - origin[p]) / size[p]``
     and ``dP/du = dP/ds / size[p]``.
+    gregory: optional (n_patches, 20) int32 control vertices of the Gregory patch an
+        end-cap patch stands for (-1 rows elsewhere): exact CPU evaluation uses it
+        (:func:`gregory_weights`), the viewer draws the B-spline ``cvs``.
     """
 
     stencils: sp.csr_matrix
@@ -35,6 +38,7 @@ class PatchTable:
     face: np.ndarray
     origin: np.ndarray
     size: np.ndarray
+    gregory: np.ndarray | None = None
 
     def __len__(self):
         return len(self.cvs)
@@ -245,62 +249,184 @@ _BSPLINE_TO_BEZIER = np.array([[1, 4, 1, 0], [0, 4, 2, 0], [0, 2, 4, 0], [0, 1, 
 _BEZIER_TO_BSPLINE = np.linalg.inv(_BSPLINE_TO_BEZIER)
 
 
-def end_cap_cvs(topo, wall, sharp, faces):
-    """(16 P, V) sparse B-spline control vertices of end-cap patches on ``faces``.
+def _ring_matrix(verts, weights):
+    """(C, V) sparse rows from ring vertices (C, W) and their weights (C, W)."""
+    rows = np.repeat(np.arange(verts.shape[0]), verts.shape[1])
+    keep = (weights.ravel() != 0) & (verts.ravel() >= 0)
+    return sp.csr_matrix((weights.ravel()[keep], (rows[keep], verts.ravel()[keep])),
+                         shape=(verts.shape[0], int(verts.max()) + 1))
 
-    The bicubic Bezier patch through OpenSubdiv's Gregory-basis corner points (limit
-    position P and edge points Ep, Em of each corner: Loop et al. 2009 as OpenSubdiv
-    3.5 computes them) with B-spline-style interior points, converted exactly to the
-    B-spline basis. Positions and edge derivatives at the patch corners equal the
-    Gregory end cap's; on a regular face it is the face's own B-spline patch.
-    sharp: (V,) corner-rule vertices (P is the vertex, Ep/Em a third along the edges).
-    """
-    p_count = len(faces)
-    h0 = topo.offsets[faces]
-    # a dart (one inf-sharp edge) keeps its whole ring: its rule is smooth
+
+def _corner_frames(topo, wall, sharp, h0):
+    """Per face corner: the P, Ep, Em rows (each (P, V) sparse) and the topology the
+    face points need (OpenSubdiv ``GregoryConverter`` corner classification)."""
+    n_v = topo.n_vertices
     edge_wall = np.zeros(len(topo.edges), dtype=bool)
     edge_wall[topo.edge[wall]] = True
-    darts = np.bincount(topo.edges.ravel(), np.repeat(edge_wall, 2), minlength=topo.n_vertices) == 1
-    bez_rows, bez_cols, bez_w = [], [], []
+    # a dart (one inf-sharp edge) keeps its whole ring: its rule is smooth
+    darts = np.bincount(topo.edges.ravel(), np.repeat(edge_wall, 2), minlength=n_v) == 1
+    corners = []
     for k in range(4):
         h = h0 + k
-        ring, n_faces, boundary, m = _vertex_rings(topo, wall, h, ~darts[topo.vert[h]])
+        centre = topo.vert[h]
+        ring, n_faces, boundary, m = _vertex_rings(topo, wall, h, ~darts[centre])
         width = ring.shape[1]
         weights = np.where(
             boundary[:, None, None],
             _boundary_corner_weights(n_faces, m, width),
             _interior_corner_weights(np.maximum(n_faces, 1), width),
         )
-        centre = topo.vert[h]
         verts = np.concatenate([centre[:, None], ring], 1)
         # OpenSubdiv also pins a boundary vertex with a single face (edgeOnly corners)
         is_sharp = sharp[centre] | (boundary & (n_faces == 1))
-        corner_w = np.zeros_like(weights)
-        corner_w[:, :, 0] = [1.0, 2.0 / 3.0, 2.0 / 3.0]
-        sharp_verts = np.zeros_like(verts)
-        sharp_verts[:, 0] = centre
-        sharp_verts[:, 1] = topo.dest(h)
-        sharp_verts[:, 2] = topo.vert[topo.prev[h]]
-        corner_w[:, 1, 1] = corner_w[:, 2, 2] = 1.0 / 3.0
-        weights = np.where(is_sharp[:, None, None], corner_w, weights)
-        verts = np.where(is_sharp[:, None], sharp_verts, verts)
+        pinned = np.zeros_like(weights)
+        pinned[:, :, 0] = [1.0, 2.0 / 3.0, 2.0 / 3.0]
+        pinned_verts = np.full_like(verts, -1)
+        pinned_verts[:, 0] = centre
+        pinned_verts[:, 1] = topo.dest(h)
+        pinned_verts[:, 2] = topo.vert[topo.prev[h]]
+        pinned[:, 1, 1] = pinned[:, 2, 2] = 1.0 / 3.0
+        weights = np.where(is_sharp[:, None, None], pinned, weights)
+        pts = np.where(is_sharp[:, None], pinned_verts, verts)
+        rows = [_ring_matrix(pts, weights[:, r]) for r in range(3)]
+        regular = ((n_faces << boundary) == 4) & ~is_sharp
+        angle = np.where(regular, np.pi / 2,
+                         np.where(boundary, np.pi, 2 * np.pi) / np.maximum(n_faces, 1))
+        corners.append(dict(rows=rows, ring=verts, n_faces=n_faces, boundary=boundary, m=m,
+                            regular=regular, cos=np.cos(angle), sharp=is_sharp))
+    return corners
+
+
+def _face_point(corners, k, far, far_row, sign, n_v):
+    """OpenSubdiv's Gregory face point of corner k next to the edge toward corner
+    ``far``: ``cos_far / 3 P + (3 - 2 cos_near - cos_far) / 3 E_near
+    + 2 cos_near / 3 E_far`` plus the ring term across the interior edge."""
+    c, f = corners[k], corners[far]
+    ring = c["ring"]
+    valence = c["n_faces"] + c["boundary"]
+    i = (c["m"] + (0 if sign > 0 else 1)) % valence
+    prev, nxt = (i + valence - 1) % valence, (i + 1) % valence
+    r = np.zeros(ring.shape, dtype=float)
+    rows = np.arange(len(r))
+    width = ring.shape[1]
+    for slot, w in ((1 + 2 * prev, -sign / 9), (2 + 2 * prev, -sign / 18),
+                    (2 + 2 * i, sign / 18), (1 + 2 * nxt, sign / 9)):
+        np.add.at(r, (rows, np.minimum(slot, width - 1)), np.where(slot < width, w, 0.0))
+    e_near = c["rows"][1] if sign > 0 else c["rows"][2]
+    shape = (len(r), n_v)
+    out = (sp.diags(f["cos"] / 3) @ _pad(c["rows"][0], shape)
+           + sp.diags((3 - 2 * c["cos"] - f["cos"]) / 3) @ _pad(e_near, shape)
+           + sp.diags(2 * c["cos"] / 3) @ _pad(f["rows"][far_row], shape))
+    return out + _pad(_ring_matrix(ring, r), shape)
+
+
+def _pad(m, shape):
+    m = m.tocsr()
+    return sp.csr_matrix((m.data, m.indices, m.indptr), shape=shape)
+
+
+def end_cap_patches(topo, wall, sharp, faces):
+    """Gregory end caps on ``faces``: ``(gregory (20 P, V), bspline (16 P, V))`` sparse.
+
+    gregory: per corner P, Ep, Em, Fp, Fm as OpenSubdiv 3.5's ``GregoryConverter``
+    computes them (limit position and tangents from eigen-analysis, face points after
+    Loop et al. 2009), evaluated with :func:`gregory_weights`. bspline: the bicubic
+    Bezier patch with the same corners and edge points and face points averaged,
+    converted exactly to the B-spline basis (the single patch type of the viewer).
+    sharp: (V,) corner-rule vertices (P is the vertex, Ep/Em a third along the edges).
+    """
+    n_v = topo.n_vertices
+    p_count = len(faces)
+    h0 = topo.offsets[faces]
+    corners = _corner_frames(topo, wall, sharp, h0)
+    shape = (p_count, n_v)
+    quad = [topo.vert[h0 + d] for d in range(4)]
+    points = [None] * 20
+    for k in range(4):
+        c = corners[k]
+        nxt, prv = (k + 1) % 4, (k + 3) % 4
+        reg_face = _ring_matrix(np.stack([quad[k], quad[prv], quad[nxt], quad[(k + 2) % 4]], 1),
+                                np.tile([4 / 9, 2 / 9, 2 / 9, 1 / 9], (p_count, 1)))
+        reg_face = _pad(reg_face, shape)
+        fp_reg = c["regular"] & corners[nxt]["regular"]
+        fm_reg = c["regular"] & corners[prv]["regular"]
+        fp_copy = np.zeros(p_count, dtype=bool)
+        fm_copy = np.zeros(p_count, dtype=bool)
+        multi = c["boundary"] & (c["n_faces"] > 1)
+        ep_on = multi & (c["m"] == 0)
+        em_on = multi & (c["m"] == c["n_faces"] - 1)
+        fp_reg = np.where(ep_on, fm_reg, fp_reg)
+        fp_copy = ep_on & ~fp_reg
+        fm_reg = np.where(em_on, fp_reg, fm_reg)
+        fm_copy = em_on & ~fm_reg
+        single = c["boundary"] & (c["n_faces"] == 1)
+        fp_reg, fm_reg = fp_reg | single, fm_reg | single
+        fp = _face_point(corners, k, nxt, 2, 1.0, n_v)
+        fm = _face_point(corners, k, prv, 1, -1.0, n_v)
+        fp_final = _select(fp_reg, reg_face, _select(fp_copy, fm, fp))
+        fm_final = _select(fm_reg, reg_face, _select(fm_copy, fp, fm))
+        for r, row in enumerate([_pad(c["rows"][0], shape), _pad(c["rows"][1], shape),
+                                 _pad(c["rows"][2], shape), fp_final, fm_final]):
+            points[5 * k + r] = row
+    gregory = _interleave(points, p_count)
+    bezier = [None] * 16
+    for k in range(4):
         slots = _BEZIER_SLOTS[k]
-        for row in range(3):
-            bez_rows.append(np.repeat(16 * np.arange(p_count) + slots[row], verts.shape[1]))
-            bez_cols.append(verts.ravel())
-            bez_w.append(weights[:, row].ravel())
-        quad = [topo.vert[h0 + (k + d) % 4] for d in range(4)]
-        for d, wd in zip((0, 1, 3, 2), (4 / 9, 2 / 9, 2 / 9, 1 / 9), strict=True):
-            bez_rows.append(16 * np.arange(p_count) + slots[3])
-            bez_cols.append(quad[d])
-            bez_w.append(np.full(p_count, wd))
-    w = np.concatenate(bez_w)
-    cols = np.concatenate(bez_cols)
-    keep = (w != 0) & (cols >= 0)
-    bezier = sp.csr_matrix((w[keep], (np.concatenate(bez_rows)[keep], cols[keep])),
-                           shape=(16 * p_count, topo.n_vertices))
+        bezier[slots[0]], bezier[slots[1]], bezier[slots[2]] = points[5 * k: 5 * k + 3]
+        bezier[slots[3]] = 0.5 * (points[5 * k + 3] + points[5 * k + 4])
     change = sp.kron(sp.identity(p_count), np.kron(_BEZIER_TO_BSPLINE, _BEZIER_TO_BSPLINE))
-    return (change @ bezier).tocsr()
+    return gregory, (change @ _interleave(bezier, p_count)).tocsr()
+
+
+def _select(mask, a, b):
+    """Rows of ``a`` where ``mask``, else of ``b`` (sparse, same shape)."""
+    return (sp.diags(mask.astype(float)) @ a + sp.diags((~mask).astype(float)) @ b).tocsr()
+
+
+def _interleave(rows, p_count):
+    """Stack per-slot (P, V) matrices as (len(rows) P, V), patch-major."""
+    stacked = sp.vstack(rows).tocsr()
+    n = len(rows)
+    order = (np.arange(n)[None, :] * p_count + np.arange(p_count)[:, None]).ravel()
+    return stacked[order]
+
+
+def gregory_weights(s, t):
+    """(n, 20) weights of P, dP/ds, dP/dt of a Gregory patch at local (s, t).
+
+    Points per corner k (counter-clockwise from (0, 0)): P, Ep, Em, Fp, Fm. A bicubic
+    Bezier patch whose interior point at each corner blends Fp and Fm rationally
+    (Fp on the Ep edge, Fm on the Em edge), as OpenSubdiv's ``GREGORY_BASIS``. Like
+    OpenSubdiv, the derivatives hold the blend weights constant (they differ from the
+    exact ones only inside the end caps, 2**-10 of a face wide at the reference level).
+    """
+    s, t = np.asarray(s, dtype=float), np.asarray(t, dtype=float)
+    bs, dbs = _bezier(s)
+    bt, dbt = _bezier(t)
+    w, ws, wt = (np.zeros((len(s), 20)) for _ in range(3))
+    # Fp is weighted by a and Fm by b: Fp alone on the corner's Ep edge, Fm on Em
+    blend = [(s, t), (t, 1 - s), (1 - s, 1 - t), (1 - t, s)]
+    for k in range(4):
+        a, b = blend[k]
+        total = a + b
+        cp = np.where(total > 0, a / np.where(total > 0, total, 1.0), 0.5)
+        for r, slot in enumerate(_BEZIER_SLOTS[k]):
+            i, j = slot % 4, slot // 4
+            basis = (bs[:, i] * bt[:, j], dbs[:, i] * bt[:, j], bs[:, i] * dbt[:, j])
+            for out, value in zip((w, ws, wt), basis, strict=True):
+                if r < 3:
+                    out[:, 5 * k + r] = value
+                else:
+                    out[:, 5 * k + 3], out[:, 5 * k + 4] = value * cp, value * (1 - cp)
+    return w, ws, wt
+
+
+def _bezier(t):
+    """Cubic Bernstein weights and derivatives, each (n, 4)."""
+    u = 1.0 - t
+    w = np.stack([u**3, 3 * t * u**2, 3 * t**2 * u, t**3], -1)
+    dw = np.stack([-3 * u**2, 3 * u**2 - 6 * t * u, 6 * t * u - 3 * t**2, 3 * t**2], -1)
+    return w, dw
 
 
 def _walls(level):
@@ -327,7 +453,7 @@ def build_patch_table(base, max_level, rings=2):
 
     Regular faces become B-spline patches at the level where they appear; faces next
     to irregular features are refined (OpenSubdiv ``RefineAdaptive``) up to
-    ``max_level``, where the remaining ones get :func:`end_cap_cvs` end caps. A deep
+    ``max_level``, where the remaining ones get :func:`end_cap_patches` end caps. A deep
     ``max_level`` (10, as OpenSubdiv's reference) makes the end caps tiny enough for
     exact evaluation; 4 to 6 suits drawing. rings: vertex rings refined around each
     irregular face, enough for its children's patches.
@@ -341,16 +467,17 @@ def build_patch_table(base, max_level, rings=2):
         faces = np.flatnonzero(need) if last else np.array([], dtype=np.int64)
         if last and np.any(level.topo.counts[faces] != 4):
             raise ValueError("non-quad faces need at least one level of refinement")
-        for sel, make in ((emit, regular_patch_cvs), (faces, None)):
-            if len(sel) == 0:
-                continue
-            if make is None:
-                cvs = end_cap_cvs(level.topo, _walls(level), _sharp_corners(level), sel)
-            else:
-                cvs = make(level.topo, _walls(level), sel)
-            _check_exact(level, cvs, "an end-cap" if make is None else "a regular")
-            parts.append((cvs @ level.stencil, level.ptex[sel], level.origin[sel],
-                          0.5 ** level.depth[sel]))
+        walls = _walls(level)
+        if len(emit):
+            cvs = regular_patch_cvs(level.topo, walls, emit)
+            _check_exact(level, cvs, "a regular")
+            parts.append((cvs @ level.stencil, None, level.ptex[emit], level.origin[emit],
+                          0.5 ** level.depth[emit]))
+        if len(faces):
+            gregory, cvs = end_cap_patches(level.topo, walls, _sharp_corners(level), faces)
+            _check_exact(level, gregory, "an end-cap")
+            parts.append((cvs @ level.stencil, gregory @ level.stencil, level.ptex[faces],
+                          level.origin[faces], 0.5 ** level.depth[faces]))
         if last:
             break
         level = subdivide(level, grow(level.topo, need, rings), need)
@@ -367,19 +494,27 @@ def _assemble(parts, n_points):
     rows = sp.vstack([p[0] for p in parts]).tocsr()
     rows.eliminate_zeros()
     nnz = np.diff(rows.indptr)
-    plain = nnz == 1
-    plain &= np.isclose(rows.data[np.minimum(rows.indptr[:-1], len(rows.data) - 1)], 1.0,
-                        rtol=0, atol=1e-14)
-    first_col = rows.indices[np.minimum(rows.indptr[:-1], len(rows.indices) - 1)]
+    first = np.minimum(rows.indptr[:-1], max(len(rows.data) - 1, 0))
+    plain = (nnz == 1) & np.isclose(rows.data[first], 1.0, rtol=0, atol=1e-14)
     cv_id = np.empty(rows.shape[0], dtype=np.int64)
-    cv_id[plain] = first_col[plain]
+    cv_id[plain] = rows.indices[first][plain]
     other = np.flatnonzero(~plain)
     cv_id[other] = n_points + np.arange(len(other))
-    stencils = sp.vstack([sp.identity(n_points, format="csr"), rows[other]]).tocsr()
+    blocks = [sp.identity(n_points, format="csr"), rows[other]]
+    n_patches = [p[0].shape[0] // 16 for p in parts]
+    gregory = np.full((sum(n_patches), 20), -1, dtype=np.int64)
+    start, next_cv = 0, n_points + len(other)
+    for part, count in zip(parts, n_patches, strict=True):
+        if part[1] is not None:
+            gregory[start:start + count] = next_cv + np.arange(20 * count).reshape(-1, 20)
+            blocks.append(part[1].tocsr())
+            next_cv += 20 * count
+        start += count
     return PatchTable(
-        stencils=stencils,
+        stencils=sp.vstack(blocks).tocsr(),
         cvs=cv_id.reshape(-1, 16).astype(np.int32),
-        face=np.concatenate([p[1] for p in parts]).astype(np.int32),
-        origin=np.concatenate([p[2] for p in parts]).astype(float),
-        size=np.concatenate([p[3] for p in parts]).astype(float),
+        face=np.concatenate([p[2] for p in parts]).astype(np.int32),
+        origin=np.concatenate([p[3] for p in parts]).astype(float),
+        size=np.concatenate([p[4] for p in parts]).astype(float),
+        gregory=gregory.astype(np.int32) if (gregory >= 0).any() else None,
     )
