@@ -220,7 +220,8 @@ def subdivide(level, keep, target):
         true_boundary=true_boundary,
         ptex=np.where(quad, ptex_base, ptex_base + k),
         depth=np.where(quad, level.depth[f] + 1, 0),
-        origin=np.where(quad[:, None], level.origin[f] + _CORNER_OFFSETS[k % 4] * size[:, None], 0.0),
+        origin=np.where(quad[:, None],
+                        level.origin[f] + _CORNER_OFFSETS[k % 4] * size[:, None], 0.0),
         hole=level.hole[f],
         target=target[f] & ~level.hole[f],
     )
