@@ -81,20 +81,14 @@ _ACROSS_SLOTS = ((1, 2, 0), (7, 11, 3), (14, 13, 15), (8, 4, 12))
 _BEZIER_SLOTS = ((0, 1, 4, 5), (3, 7, 2, 6), (15, 14, 11, 10), (12, 8, 13, 9))
 
 
-def _point(vertex, width=8):
-    """A control point as up to ``width`` (vertex, weight) terms: here one vertex."""
-    idx = np.zeros((len(vertex), width), dtype=np.int64)
-    w = np.zeros((len(vertex), width))
-    idx[:, 0], w[:, 0] = vertex, 1.0
-    return idx, w
+def _point(vertex):
+    """A control point as two (vertex, weight) terms: here one vertex."""
+    return np.stack([vertex, vertex], 1), np.stack([np.ones(len(vertex)), np.zeros(len(vertex))], 1)
 
 
-def _combine(a, ca, b, cb):
-    """``ca * a + cb * b`` for terms ``a`` and ``b``, kept at their width."""
-    idx = np.concatenate([a[0], b[0]], 1)
-    w = np.concatenate([a[1] * ca, b[1] * cb], 1)
-    order = np.argsort(w == 0, axis=1, kind="stable")[:, : a[0].shape[1]]
-    return np.take_along_axis(idx, order, 1), np.take_along_axis(w, order, 1)
+def _mirror(a, b):
+    """``2 a - b`` of one-vertex points (a phantom control point), as two terms."""
+    return np.stack([a[0][:, 0], b[0][:, 0]], 1), np.tile([2.0, -1.0], (len(a[0]), 1))
 
 
 def _where(mask, a, b):
@@ -127,19 +121,25 @@ def regular_patch_cvs(topo, wall, faces):
         across = topo.next[t]
         beyond = np.maximum(topo.twin[across], 0)
         real_a, real_b = _point(topo.vert[topo.next[across]]), _point(topo.vert[topo.prev[t]])
-        a.append(_where(walls[k], _combine(v[k], 2.0, v[k - 1], -1.0), real_a))
-        b.append(_where(walls[k], _combine(v[(k + 1) % 4], 2.0, v[(k + 2) % 4], -1.0), real_b))
+        a.append(_where(walls[k], _mirror(v[k], v[k - 1]), real_a))
+        b.append(_where(walls[k], _mirror(v[(k + 1) % 4], v[(k + 2) % 4]), real_b))
         diag.append(_point(topo.vert[topo.prev[beyond]]))
-    idx = np.zeros((len(faces), 16, 8), dtype=np.int64)
-    w = np.zeros((len(faces), 16, 8))
+    idx = np.zeros((len(faces), 16, 4), dtype=np.int64)
+    w = np.zeros((len(faces), 16, 4))
     for k in range(4):
         prev = k - 1
-        corner = _where(walls[k], _combine(b[prev], 2.0, a[prev], -1.0),
-                        _where(walls[prev], _combine(a[k], 2.0, b[k], -1.0), diag[k]))
+        # 2 p - q of two-term points p, q: four terms
+        across_k = (np.concatenate([b[prev][0], a[prev][0]], 1),
+                    np.concatenate([2 * b[prev][1], -a[prev][1]], 1))
+        along_k = (np.concatenate([a[k][0], b[k][0]], 1),
+                   np.concatenate([2 * a[k][1], -b[k][1]], 1))
+        real = (np.pad(diag[k][0], ((0, 0), (0, 2))), np.pad(diag[k][1], ((0, 0), (0, 2))))
+        corner = _where(walls[k], across_k, _where(walls[prev], along_k, real))
         slot_a, slot_b, slot_d = _ACROSS_SLOTS[k]
-        for slot, p in ((_FACE_SLOT[k], v[k]), (slot_a, a[k]), (slot_b, b[k]), (slot_d, corner)):
-            idx[:, slot], w[:, slot] = p
-    return _terms_matrix(idx.reshape(-1, 8), w.reshape(-1, 8), topo.n_vertices)
+        for slot, p in ((_FACE_SLOT[k], v[k]), (slot_a, a[k]), (slot_b, b[k])):
+            idx[:, slot, :2], w[:, slot, :2] = p
+        idx[:, slot_d], w[:, slot_d] = corner
+    return _terms_matrix(idx.reshape(-1, 4), w.reshape(-1, 4), topo.n_vertices)
 
 
 def _tangent_scale(n):
@@ -448,7 +448,7 @@ def _check_exact(level, cvs, what):
         raise RuntimeError(f"internal error: {what} patch uses a point outside the refined region")
 
 
-def build_patch_table(base, max_level, rings=2):
+def build_patch_table(base, max_level, rings=1):
     """Feature-adaptive :class:`PatchTable` of a base :class:`~palooza.subdiv.refine.Level`.
 
     Regular faces become B-spline patches at the level where they appear; faces next
@@ -456,7 +456,8 @@ def build_patch_table(base, max_level, rings=2):
     ``max_level``, where the remaining ones get :func:`end_cap_patches` end caps. A deep
     ``max_level`` (10, as OpenSubdiv's reference) makes the end caps tiny enough for
     exact evaluation; 4 to 6 suits drawing. rings: vertex rings refined around each
-    irregular face, enough for its children's patches.
+    irregular face; one is enough: every control vertex of its children's patches is
+    a vertex, edge or face point of its corners' 1-rings.
     """
     level, parts = base, []
     for depth in range(max_level + 1):

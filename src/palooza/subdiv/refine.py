@@ -108,8 +108,9 @@ def _face_points(t):
     return sp.csr_matrix((w, (t.face, t.vert)), shape=(t.n_faces, t.n_vertices))
 
 
-def _edge_points(level, fmat):
-    """(E, V) sparse edge-point masks: smooth, sharp, or their fractional blend."""
+def _edge_points(level, fmat, edges):
+    """(len(edges), V) sparse edge-point masks of ``edges``: smooth, sharp, or their
+    fractional blend (and Sdc's smooth-triangle weights where asked)."""
     t = level.topo
     ne = len(t.edges)
     w_end, w_face = edge_masks(level.edge_sharpness)
@@ -123,16 +124,21 @@ def _edge_points(level, fmat):
     boundary = t.edge_faces == 1
     w_end = np.where(boundary, 0.5, w_end)
     w_face = np.where(boundary, 0.0, w_face)
-    rows = np.repeat(np.arange(ne), 2)
-    ev = sp.csr_matrix((np.repeat(w_end, 2), (rows, t.edges.ravel())),
-                       shape=(ne, t.n_vertices))
-    ef = sp.csr_matrix((w_face[t.edge], (t.edge, t.face)), shape=(ne, t.n_faces))
+    row = np.full(ne, -1)
+    row[edges] = np.arange(len(edges))
+    n = len(edges)
+    ev = sp.csr_matrix((np.repeat(w_end[edges], 2), (np.repeat(np.arange(n), 2),
+                                                      t.edges[edges].ravel())),
+                       shape=(n, t.n_vertices))
+    h = np.flatnonzero(row[t.edge] >= 0)
+    ef = sp.csr_matrix((w_face[t.edge[h]], (row[t.edge[h]], t.face[h])), shape=(n, t.n_faces))
     return ev + ef @ fmat
 
 
-def _vertex_points(level, fmat):
-    """(V, V) sparse vertex-point masks, blending parent and child rules where the
-    rule changes as sharpness decays (Sdc ``ComputeVertexVertexMask``)."""
+def _vertex_points(level, fmat, verts):
+    """(len(verts), V) sparse vertex-point masks of ``verts``, blending parent and
+    child rules where the rule changes as sharpness decays (Sdc
+    ``ComputeVertexVertexMask``)."""
     t = level.topo
     nv = t.n_vertices
     valence = t.vertex_edges()
@@ -142,17 +148,23 @@ def _vertex_points(level, fmat):
     pv, cv = level.vertex_sharpness, decay(level.vertex_sharpness)
     p_rule = vertex_rule(pv, np.bincount(ends, pe > 0, minlength=nv))
     c_rule = vertex_rule(cv, np.bincount(ends, ce > 0, minlength=nv))
-    w_parent = np.where(p_rule == c_rule, 1.0, fractional_weight(pv, cv, pe, ce, ends))
-
-    def mask(rule, edge_sharp, weight):
-        w_self, w_ring, w_face, w_crease = (w * weight for w in vertex_masks(rule, valence))
-        w_nbr = w_ring[ends] + np.where(edge_sharp > 0, w_crease[ends], 0.0)
-        m = sp.csr_matrix((w_nbr, (ends, others)), shape=(nv, nv))
-        m = m + sp.diags(w_self)
-        face_w = w_face[t.vert]
-        return m + sp.csr_matrix((face_w, (t.vert, t.face)), shape=(nv, t.n_faces)) @ fmat
-
-    return mask(p_rule, pe, w_parent) + mask(c_rule, ce, 1.0 - w_parent)
+    wp = np.where(p_rule == c_rule, 1.0, fractional_weight(pv, cv, pe, ce, ends))
+    p_self, p_ring, p_face, p_crease = vertex_masks(p_rule, valence)
+    c_self, c_ring, c_face, c_crease = vertex_masks(c_rule, valence)
+    w_self = wp * p_self + (1 - wp) * c_self
+    w_face = wp * p_face + (1 - wp) * c_face
+    w_nbr = (wp[ends] * (p_ring[ends] + np.where(pe > 0, p_crease[ends], 0.0))
+             + (1 - wp[ends]) * (c_ring[ends] + np.where(ce > 0, c_crease[ends], 0.0)))
+    row = np.full(nv, -1)
+    row[verts] = np.arange(len(verts))
+    n = len(verts)
+    pair = np.flatnonzero(row[ends] >= 0)
+    h = np.flatnonzero(row[t.vert] >= 0)
+    m = sp.csr_matrix((np.concatenate([w_self[verts], w_nbr[pair]]),
+                       (np.concatenate([np.arange(n), row[ends[pair]]]),
+                        np.concatenate([verts, others[pair]]))), shape=(n, nv))
+    faces = sp.csr_matrix((w_face[t.vert[h]], (row[t.vert[h]], t.face[h])), shape=(n, t.n_faces))
+    return m + faces @ fmat
 
 
 def subdivide(level, keep, target):
@@ -175,8 +187,8 @@ def subdivide(level, keep, target):
     eid[edges] = nf + np.arange(ne)
     vid = np.full(t.n_vertices, -1)
     vid[verts] = nf + ne + np.arange(len(verts))
-    mask = sp.vstack([fmat[faces], _edge_points(level, fmat)[edges],
-                      _vertex_points(level, fmat)[verts]]).tocsr()
+    mask = sp.vstack([fmat[faces], _edge_points(level, fmat, edges),
+                      _vertex_points(level, fmat, verts)]).tocsr()
 
     # validity: exact inputs, and a mask built from a complete neighbourhood
     bad_support = (abs(mask) @ (~level.valid).astype(float)) > 0

@@ -1,0 +1,103 @@
+"""Limit-surface evaluator throughput and build time, side by side with OpenSubdiv.
+
+A ~10k-quad ground with extraordinary vertices (a 50 x 50 grid with some quads cut into
+triangles, subdivided once), 8 x 8 locations per ptex face. OpenSubdiv:
+Far::LimitStencilTableFactory::Create (build) and LimitStencilTable::UpdateValues +
+UpdateDerivs (per frame), timed inside tests/reference/osd_eval.cpp (-O2). palooza:
+Mesh(...) + mesh.evaluator(...) (build) and ev(points) (per frame). The floor is numpy
+filling an array of the bytes ev writes (P, dPdu, dPdv). Best of several runs: the
+machine is shared, timings are noisy.
+"""
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from palooza.subdiv.mesh import Mesh  # noqa: E402
+from palooza.subdiv.refine import base_level, subdivide  # noqa: E402
+from tests.reference import osd  # noqa: E402
+
+
+def ground(n=50, split_every=25, seed=0):
+    """Mesh keyword arguments of the benchmark ground."""
+    rng = np.random.default_rng(seed)
+    x, y = np.meshgrid(np.arange(n + 1.0), np.arange(n + 1.0))
+    z = 0.8 * np.sin(0.3 * x) * np.cos(0.2 * y) + rng.normal(0, 0.05, x.shape)
+    points = np.stack([x.ravel(), y.ravel(), z.ravel()], 1)
+    i, j = np.meshgrid(np.arange(n), np.arange(n))
+    v0 = (j * (n + 1) + i).ravel()
+    quads = np.stack([v0, v0 + 1, v0 + n + 2, v0 + n + 1], 1)
+    cut = rng.random(len(quads)) < 1.0 / split_every
+    tris = np.concatenate([quads[cut][:, [0, 1, 2]], quads[cut][:, [0, 2, 3]]])
+    coarse = Mesh(points, np.r_[np.full((~cut).sum(), 4), np.full(len(tris), 3)],
+                  np.r_[quads[~cut].ravel(), tris.ravel()])
+    base = base_level(coarse.topology, len(points), coarse.edge_sharpness,
+                      coarse.vertex_sharpness, coarse.hole, coarse.ptex_start, False)
+    every = np.ones(coarse.topology.n_faces, dtype=bool)
+    fine = subdivide(base, every, every)
+    return dict(points=fine.stencil @ points, face_vertex_counts=fine.topo.counts,
+                face_vertex_indices=fine.topo.vert)
+
+
+def best(fn, repeats):
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def main():
+    kw = ground()
+    mesh = Mesh(**kw)
+    nf = mesh.n_ptex_faces
+    g = (np.arange(8) + 0.5) / 8
+    uu, vv = np.meshgrid(g, g)
+    face = np.repeat(np.arange(nf), 64)
+    u, v = np.tile(uu.ravel(), nf), np.tile(vv.ravel(), nf)
+    n = len(face)
+    valence = mesh.topology.vertex_faces()
+    print(f"mesh: {nf} quads, {int(((valence != 4) & (valence > 2)).sum())} interior "
+          f"extraordinary vertices; {n} locations (8x8 per face)\n")
+
+    build = best(lambda: Mesh(**kw).evaluator(face, u, v), 3)
+    rows = []
+    for dtype in (np.float64, np.float32):
+        ev = mesh.evaluator(face, u, v, dtype=dtype)
+        points = kw["points"].astype(dtype)
+        ev(points)
+        t_ev = best(lambda ev=ev, points=points: ev(points), 15)
+        out = np.empty((9, n), dtype=dtype)
+        t_floor = best(lambda out=out: out.fill(1.0), 15)
+        rows.append((np.dtype(dtype).name, t_ev, t_floor, out.nbytes))
+
+    why = osd.available()
+    ref = None if why else osd.bench(kw, face, u, v, repeats=5)
+
+    print(f"{'':38s} {'palooza':>12s} {'OpenSubdiv':>12s} {'ratio':>8s}")
+    if ref:
+        print(f"{'build (s)':38s} {build:12.3f} {ref['build']:12.3f} "
+              f"{ref['build'] / build:7.1f}x")
+    else:
+        print(f"{'build (s)':38s} {build:12.3f} {'n/a':>12s}   ({why})")
+    for name, t_ev, t_floor, nbytes in rows:
+        label = f"ev(points) P+dPdu+dPdv {name} (ms)"
+        osd_ms = f"{1e3 * ref['update']:12.2f}" if ref else f"{'n/a':>12s}"
+        ratio = f"{ref['update'] / t_ev:7.1f}x" if ref else ""
+        print(f"{label:38s} {1e3 * t_ev:12.2f} {osd_ms} {ratio}")
+        print(f"{'  locations / s (millions)':38s} {n / t_ev / 1e6:12.1f} "
+              + (f"{n / ref['update'] / 1e6:12.1f}" if ref else ""))
+        print(f"{'  bandwidth floor: fill ' + f'{nbytes / 2**20:.0f} MiB (ms)':38s} "
+              f"{1e3 * t_floor:12.2f}   ev / floor = {t_ev / t_floor:.2f}")
+    if ref:
+        print(f"\nOpenSubdiv limit stencils: {int(ref['stencils'])} stencils, "
+              f"{int(ref['weights'])} weights, float32 output")
+
+
+if __name__ == "__main__":
+    main()
