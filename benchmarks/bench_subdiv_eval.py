@@ -6,14 +6,20 @@ Far::LimitStencilTableFactory::Create (build) and LimitStencilTable::UpdateValue
 UpdateDerivs (per frame), timed inside tests/reference/osd_eval.cpp (-O2). palooza:
 Mesh(...) + mesh.evaluator(...) (build) and ev(points) (per frame). The floor is numpy
 filling an array of the bytes ev writes (P, dPdu, dPdv). Best of several runs: the
-machine is shared, timings are noisy.
+machine is shared, timings are noisy. One BLAS thread (OPENBLAS_NUM_THREADS=1) unless
+set otherwise.
 """
 
+import os
 import sys
 import time
 from pathlib import Path
 
-import numpy as np
+# one BLAS thread, like the single-threaded OpenSubdiv reference (and the shared
+# 2-core machine thrashes with more)
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 

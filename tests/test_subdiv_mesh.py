@@ -108,7 +108,7 @@ def test_evaluator_on_new_points_equals_evaluate(grid):
         want = mesh.evaluate(face, u, v, points=points)
         for a, b in zip(got, want, strict=True):
             np.testing.assert_allclose(a, b, atol=1e-12)
-    assert grid == (ev._blocks is not None)
+    assert grid == (ev._grid is not None)
 
 
 def test_float32_evaluator_is_within_single_precision():

@@ -40,14 +40,16 @@ def locate(table, face, u, v):
     order = np.argsort(keys)
     sorted_keys = keys[order]
     patch = np.full(len(face), -1, dtype=np.int64)
+    todo = np.arange(len(face))
     for d in np.unique(depth):
         n = 1 << int(d)
-        iu = np.minimum((u * n).astype(np.int64), n - 1)
-        iv = np.minimum((v * n).astype(np.int64), n - 1)
-        k = _keys(face, np.full_like(face, d), iu, iv)
+        iu = np.minimum((u[todo] * n).astype(np.int64), n - 1)
+        iv = np.minimum((v[todo] * n).astype(np.int64), n - 1)
+        k = _keys(face[todo], np.full(len(todo), d), iu, iv)
         pos = np.minimum(np.searchsorted(sorted_keys, k), len(keys) - 1)
-        hit = (sorted_keys[pos] == k) & (patch < 0)
-        patch[hit] = order[pos[hit]]
+        hit = sorted_keys[pos] == k
+        patch[todo[hit]] = order[pos[hit]]
+        todo = todo[~hit]
     if np.any(patch < 0):
         i = int(np.flatnonzero(patch < 0)[0])
         raise PaloozaError(
