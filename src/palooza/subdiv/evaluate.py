@@ -6,6 +6,7 @@ costs one sparse stencil product and, for grids of locations, three dense GEMMs.
 """
 
 import numpy as np
+import scipy.sparse as sp
 
 from palooza.errors import PaloozaError
 from palooza.subdiv.patches import gregory_weights, patch_weights
@@ -91,57 +92,111 @@ def evaluate_patches(table, cv, patch, s, t):
 class Evaluator:
     """Limit-surface evaluation at fixed ptex locations for any control-point positions.
 
-    Built by :meth:`palooza.subdiv.mesh.Mesh.evaluator`: locates the patches, keeps only
-    the control-vertex stencils those patches use, and precomputes the basis weights.
-    Locations given as the same (u, v) pattern repeated face after face (e.g. an 8x8
-    grid per face) take the fast path: locations on whole base-level patches are three
-    dense GEMMs ``(3 B, 16) @ (16, L)`` writing the output in place; the few others
-    (near extraordinary vertices) use per-location weights. ``dtype`` float32 halves
-    the bytes written at about 1e-7 relative precision (float64 by default).
+    Built by :meth:`palooza.subdiv.mesh.Mesh.evaluator`; precomputes everything that
+    depends only on topology and locations. Locations given as one (u, v) pattern of
+    L points repeated face after face (e.g. an 8x8 grid per face) take the fast path:
+    faces that are one regular patch are three dense GEMMs ``(3 B, 16) @ (16, L)``
+    written straight into the output; each other face (next to an extraordinary
+    vertex or a sharp feature) has a dense ``(3 L, R)`` matrix of limit stencils over
+    its R supporting mesh points, applied as one batched product. Other location
+    sets use per-location patch weights. ``dtype`` float32 halves the bytes written
+    (about 1e-7 relative precision); float64 is the default.
     """
 
     def __init__(self, table, face, u, v, dtype=np.float64):
+        face = np.asarray(face, dtype=np.int64).ravel()
+        u = np.asarray(u, dtype=float).ravel()
+        v = np.asarray(v, dtype=float).ravel()
         patch, s, t = locate(table, face, u, v)
         self.n = len(patch)
         self.dtype = np.dtype(dtype)
-        cvs, self._weights = location_weights(table, patch, s, t)
-        used, cvs = np.unique(cvs, return_inverse=True)
-        self._stencils = table.stencils[used].astype(self.dtype).tocsr()
-        cvs = cvs.reshape(-1, 20)
-        self._cvs = cvs
-        self._blocks = None
-        layout = _grid_blocks(table, patch, np.asarray(face).ravel(), np.asarray(u).ravel(),
-                              np.asarray(v).ravel())
-        if layout is not None:
-            block_len, ref, rest = layout
-            rows = slice(ref * block_len, (ref + 1) * block_len)
-            grid = [w[rows, :16].T.astype(self.dtype) for w in self._weights]
-            self._blocks = (block_len, cvs[::block_len, :16], rest, grid)
-            self._weights = [w[rest] for w in self._weights]
-            self._cvs = cvs[rest]
+        layout = _grid_blocks(table, patch, face, u, v)
+        self._grid = None if layout is None else _GridPath(table, patch, s, t, *layout,
+                                                           dtype=self.dtype)
+        if self._grid is None:
+            cvs, weights = location_weights(table, patch, s, t)
+            used, cvs = np.unique(cvs, return_inverse=True)
+            self._stencils = table.stencils[used].astype(self.dtype).tocsr()
+            self._cvs = cvs.reshape(-1, 20)
+            self._weights = [w.astype(self.dtype) for w in weights]
 
     def __call__(self, points):
         """(P, dPdu, dPdv), each (N, 3), at the locations for ``points`` (n_points, 3)."""
-        cv_t = np.ascontiguousarray((self._stencils @ np.asarray(points, self.dtype)).T)
+        points = np.asarray(points, dtype=self.dtype)
         out = np.empty((3, 3, self.n), dtype=self.dtype)
-        rest = np.arange(self.n)
-        if self._blocks is not None:
-            block_len, block_cvs, rest, grid = self._blocks
-            gathered = cv_t[:, block_cvs].reshape(-1, 16)
+        if self._grid is not None:
+            self._grid(points, out)
+        else:
+            gathered = np.ascontiguousarray((self._stencils @ points).T)[:, self._cvs]
             for o in range(3):
-                np.matmul(gathered, grid[o], out=out[o].reshape(-1, block_len))
-        if len(rest):
-            gathered = cv_t[:, self._cvs]
-            for o in range(3):
-                out[o][:, rest] = np.einsum("nk,xnk->xn", self._weights[o], gathered)
+                out[o] = np.einsum("nk,xnk->xn", self._weights[o], gathered)
         return out[0].T, out[1].T, out[2].T
 
 
+class _GridPath:
+    """The fast path of :class:`Evaluator` for blocks of one (u, v) pattern per face."""
+
+    def __init__(self, table, patch, s, t, block_len, ref, whole, dtype):
+        n_blocks = len(patch) // block_len
+        self.block_len = block_len
+        rows = np.arange(ref * block_len, (ref + 1) * block_len)
+        _, weights = location_weights(table, patch[rows], s[rows], t[rows])
+        self.grid = [w[:, :16].T.astype(dtype) for w in weights]
+        used, block_cvs = np.unique(table.cvs[patch[::block_len]], return_inverse=True)
+        self.stencils = table.stencils[used].astype(dtype).tocsr()
+        self.block_cvs = block_cvs.reshape(n_blocks, 16)
+        self.irregular = np.flatnonzero(~whole)
+        rest = (self.irregular[:, None] * block_len + np.arange(block_len)).ravel()
+        self.support, self.matrix = _face_stencils(table, patch[rest], s[rest], t[rest],
+                                                   block_len)
+        self.matrix = self.matrix.astype(dtype)
+
+    def __call__(self, points, out):
+        cv_t = np.ascontiguousarray((self.stencils @ points).T)
+        gathered = cv_t[:, self.block_cvs].reshape(-1, 16)
+        for o in range(3):
+            np.matmul(gathered, self.grid[o], out=out[o].reshape(-1, self.block_len))
+        if len(self.irregular):
+            res = np.matmul(self.matrix, points[self.support])
+            blocks = out.reshape(3, 3, -1, self.block_len)
+            blocks[:, :, self.irregular, :] = res.reshape(
+                len(self.irregular), 3, self.block_len, 3).transpose(1, 3, 0, 2)
+
+
+def _face_stencils(table, patch, s, t, block_len):
+    """Limit stencils of blocks of ``block_len`` locations as dense per-block matrices.
+
+    Returns ``(support (F, R), matrix (F, 3 L, R))``: the R mesh points each block's
+    locations depend on (padded with point 0 at weight 0) and the weights of P, dP/du,
+    dP/dv (rows ``o * L + l``) on them.
+    """
+    n = len(patch)
+    cvs, weights = location_weights(table, patch, s, t)
+    block, local = np.divmod(np.arange(n), block_len)
+    rows = np.concatenate([(block * 3 + o) * block_len + local for o in range(3)])
+    per_cv = sp.csr_matrix(
+        (np.concatenate([w.ravel() for w in weights]),
+         (np.repeat(rows, 20), np.tile(cvs.ravel(), 3))),
+        shape=(3 * n, table.stencils.shape[0]))
+    limit = (per_cv @ table.stencils).tocoo()
+    n_points = table.stencils.shape[1]
+    r_block = limit.row // (3 * block_len)
+    keys, slot = np.unique(r_block * n_points + limit.col, return_inverse=True)
+    key_block = keys // n_points
+    first = np.searchsorted(key_block, np.arange(n // block_len))
+    rank = np.arange(len(keys)) - first[key_block]
+    width = int(rank.max()) + 1 if len(keys) else 1
+    support = np.zeros((n // block_len, width), dtype=np.int64)
+    support[key_block, rank] = keys % n_points
+    matrix = np.zeros((n // block_len, 3 * block_len, width))
+    matrix[r_block, limit.row % (3 * block_len), rank[slot.ravel()]] = limit.data
+    return support, matrix
+
+
 def _grid_blocks(table, patch, face, u, v):
-    """Fast-path layout ``(L, ref, rest)`` when the locations are blocks of L on one
-    ptex face each, all with the same (u, v) pattern, else None. Blocks inside one
-    base-level patch are GEMM rows (``ref`` is one of them); ``rest`` lists the
-    locations of the other blocks, evaluated one by one."""
+    """Fast-path layout ``(L, ref, whole)`` when the locations are blocks of L on one
+    ptex face each, all with the same (u, v) pattern, else None: ``whole`` (B,) marks
+    the blocks inside one base-level patch (GEMM rows), ``ref`` is one of them."""
     n = len(patch)
     change = np.flatnonzero(face[1:] != face[:-1])
     block_len = int(change[0] + 1) if len(change) else n
@@ -154,5 +209,4 @@ def _grid_blocks(table, patch, face, u, v):
     whole = (table.size[pb[:, 0]] == 1.0) & (pb == pb[:, :1]).all(axis=1)
     if not whole.any():
         return None
-    rest = np.flatnonzero(np.repeat(~whole, block_len))
-    return block_len, int(np.flatnonzero(whole)[0]), rest
+    return block_len, int(np.flatnonzero(whole)[0]), whole
