@@ -142,7 +142,9 @@ class _GridPath:
         rows = np.arange(ref * block_len, (ref + 1) * block_len)
         _, weights = location_weights(table, patch[rows], s[rows], t[rows])
         self.grid = [w[:, :16].T.astype(dtype) for w in weights]
-        used, block_cvs = np.unique(table.cvs[patch[::block_len]], return_inverse=True)
+        # blocks off the GEMM path borrow the reference block's patch: no extra CVs
+        block_patch = np.where(whole, patch[::block_len], patch[rows[0]])
+        used, block_cvs = np.unique(table.cvs[block_patch], return_inverse=True)
         self.stencils = table.stencils[used].astype(dtype).tocsr()
         self.block_cvs = block_cvs.reshape(n_blocks, 16)
         self.irregular = np.flatnonzero(~whole)
@@ -153,7 +155,7 @@ class _GridPath:
 
     def __call__(self, points, out):
         cv_t = np.ascontiguousarray((self.stencils @ points).T)
-        gathered = cv_t[:, self.block_cvs].reshape(-1, 16)
+        gathered = np.take(cv_t, self.block_cvs, axis=1).reshape(-1, 16)
         for o in range(3):
             np.matmul(gathered, self.grid[o], out=out[o].reshape(-1, self.block_len))
         if len(self.irregular):
