@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from palooza.subdiv.refine import face_regular, grow, subdivide
+from palooza.subdiv.refine import face_regular, grow, refinement, same_structure, subdivide
 from palooza.subdiv.rules import CORNER, SHARPNESS_INFINITE, vertex_rule
 
 
@@ -460,20 +460,26 @@ def build_patch_table(base, max_level, rings=1):
     a vertex, edge or face point of its corners' 1-rings.
     """
     level, parts = base, []
+    previous = regular_cvs = plan = None
     for depth in range(max_level + 1):
-        regular = face_regular(level)
-        emit = np.flatnonzero(level.target & regular)
-        need = level.target & ~regular
+        repeat = previous is not None and same_structure(previous, level)
+        if not repeat:
+            regular = face_regular(level)
+            emit = np.flatnonzero(level.target & regular)
+            need = level.target & ~regular
+            regular_cvs = None
+            plan = None
         last = depth == max_level or not need.any()
         faces = np.flatnonzero(need) if last else np.array([], dtype=np.int64)
         if last and np.any(level.topo.counts[faces] != 4):
             raise ValueError("non-quad faces need at least one level of refinement")
         walls = _walls(level)
         if len(emit):
-            cvs = regular_patch_cvs(level.topo, walls, emit)
-            _check_exact(level, cvs, "a regular")
-            parts.append((cvs @ level.stencil, None, level.ptex[emit], level.origin[emit],
-                          0.5 ** level.depth[emit]))
+            if regular_cvs is None:
+                regular_cvs = regular_patch_cvs(level.topo, walls, emit)
+                _check_exact(level, regular_cvs, "a regular")
+            parts.append((regular_cvs @ level.stencil, None, level.ptex[emit],
+                          level.origin[emit], 0.5 ** level.depth[emit]))
         if len(faces):
             gregory, cvs = end_cap_patches(level.topo, walls, _sharp_corners(level), faces)
             _check_exact(level, gregory, "an end-cap")
@@ -481,7 +487,9 @@ def build_patch_table(base, max_level, rings=1):
                           level.origin[faces], 0.5 ** level.depth[faces]))
         if last:
             break
-        level = subdivide(level, grow(level.topo, need, rings), need)
+        if plan is None:
+            plan = refinement(level, grow(level.topo, need, rings), need)
+        previous, level = level, subdivide(level, None, None, plan)
     return _assemble(parts, base.stencil.shape[1])
 
 

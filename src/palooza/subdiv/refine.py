@@ -167,13 +167,30 @@ def _vertex_points(level, fmat, verts):
     return m + faces @ fmat
 
 
-def subdivide(level, keep, target):
-    """Refine the faces ``keep`` of ``level`` once; their children form the next level.
+@dataclass(frozen=True)
+class Refinement:
+    """What refining some faces of a level produces that does not depend on where
+    the level sits (its points or ptex placement): reusable by an identical level.
 
-    keep: (F,) faces to subdivide (the irregular ones and the rings around them that
-    their children's patches need); target: (F,) faces whose children are still to
-    be covered by patches. Returns the child :class:`Level`.
+    mask: (n_child_points, V) sparse subdivision masks; topo, edge_sharpness,
+    vertex_sharpness, true_boundary, valid, target: of the child level; face, corner:
+    (F_child,) parent face and corner of each child; quad: parent is a quad.
     """
+
+    mask: sp.csr_matrix
+    topo: object
+    edge_sharpness: np.ndarray
+    vertex_sharpness: np.ndarray
+    true_boundary: np.ndarray
+    valid: np.ndarray
+    target: np.ndarray
+    face: np.ndarray
+    corner: np.ndarray
+    quad: np.ndarray
+
+
+def refinement(level, keep, target):
+    """Refine the faces ``keep`` of ``level`` once (see :func:`subdivide`)."""
     t = level.topo
     fmat = _face_points(t)
     h = np.flatnonzero(keep[t.face])
@@ -195,7 +212,6 @@ def subdivide(level, keep, target):
     edge_ok = (t.edge_faces == 2) | level.true_boundary
     vert_ok = np.bincount(t.edges.ravel(), np.repeat(~edge_ok, 2), minlength=t.n_vertices) == 0
     complete = np.concatenate([np.ones(nf, bool), edge_ok[edges], vert_ok[verts]])
-    valid = complete & ~bad_support
 
     # children: corner k of face f is [v_k, e_k, f, e_(k-1)] in the parent's turning sense
     f = t.face[h]
@@ -219,24 +235,58 @@ def subdivide(level, keep, target):
     np.maximum.at(edge_sharp, child_topo.edge, h_sharp)
     true_boundary = np.zeros(n_child_edges, dtype=bool)
     true_boundary[child_topo.edge[h_bound]] = True
-    vertex_sharp = np.concatenate([np.zeros(nf + ne), decay(level.vertex_sharpness[verts])])
+    return Refinement(
+        mask=mask,
+        topo=child_topo,
+        edge_sharpness=edge_sharp,
+        vertex_sharpness=np.concatenate([np.zeros(nf + ne),
+                                         decay(level.vertex_sharpness[verts])]),
+        true_boundary=true_boundary,
+        valid=complete & ~bad_support,
+        target=target[f] & ~level.hole[f],
+        face=f,
+        corner=k,
+        quad=quad,
+    )
 
+
+def subdivide(level, keep, target, plan=None):
+    """Refine the faces ``keep`` of ``level`` once; their children form the next level.
+
+    keep: (F,) faces to subdivide (the irregular ones and the rings around them that
+    their children's patches need); target: (F,) faces whose children are still to
+    be covered by patches; plan: their :func:`refinement`, when already known (a
+    level identical in structure to one refined before). Returns the child
+    :class:`Level`.
+    """
+    plan = refinement(level, keep, target) if plan is None else plan
+    f, k, quad = plan.face, plan.corner, plan.quad
     size = 0.5 ** (level.depth[f] + 1)
     ptex_base = level.ptex[f]
     return Level(
-        topo=child_topo,
-        edge_sharpness=edge_sharp,
-        vertex_sharpness=vertex_sharp,
-        stencil=(mask @ level.stencil).tocsr(),
-        valid=valid,
-        true_boundary=true_boundary,
+        topo=plan.topo,
+        edge_sharpness=plan.edge_sharpness,
+        vertex_sharpness=plan.vertex_sharpness,
+        stencil=(plan.mask @ level.stencil).tocsr(),
+        valid=plan.valid,
+        true_boundary=plan.true_boundary,
         ptex=np.where(quad, ptex_base, ptex_base + k),
         depth=np.where(quad, level.depth[f] + 1, 0),
         origin=np.where(quad[:, None],
                         level.origin[f] + _CORNER_OFFSETS[k % 4] * size[:, None], 0.0),
         hole=level.hole[f],
-        target=target[f] & ~level.hole[f],
+        target=plan.target,
     )
+
+
+def same_structure(a, b):
+    """Whether levels ``a`` and ``b`` refine alike: equal topology, sharpness, validity,
+    boundaries, holes and targets (deep levels around isolated features repeat)."""
+    pairs = ((a.topo.counts, b.topo.counts), (a.topo.vert, b.topo.vert),
+             (a.edge_sharpness, b.edge_sharpness), (a.vertex_sharpness, b.vertex_sharpness),
+             (a.valid, b.valid), (a.true_boundary, b.true_boundary), (a.hole, b.hole),
+             (a.target, b.target))
+    return all(x.shape == y.shape and np.array_equal(x, y) for x, y in pairs)
 
 
 def base_level(topo, n_points, edge_sharpness, vertex_sharpness, hole, ptex,
