@@ -4,7 +4,8 @@ A ~10k-quad ground with extraordinary vertices (a 50 x 50 grid with some quads c
 triangles, subdivided once), 8 x 8 locations per ptex face. OpenSubdiv:
 Far::LimitStencilTableFactory::Create (build) and LimitStencilTable::UpdateValues +
 UpdateDerivs (per frame), timed inside tests/reference/osd_eval.cpp (-O2). palooza:
-Mesh(...) + mesh.evaluator(...) (build) and ev(points) (per frame). The floor is numpy
+Mesh(...) + mesh.evaluator(...) (build) and ev(points, out=buffer) (per frame, into
+a buffer reused frame after frame, as OpenSubdiv writes into its own). The floor is numpy
 filling an array of the bytes ev writes (P, dPdu, dPdv). Best of several runs: the
 machine is shared, timings are noisy. One BLAS thread (OPENBLAS_NUM_THREADS=1) unless
 set otherwise.
@@ -76,8 +77,9 @@ def main():
     for dtype in (np.float64, np.float32):
         ev = mesh.evaluator(face, u, v, dtype=dtype)
         points = kw["points"].astype(dtype)
-        ev(points)
-        t_ev = best(lambda ev=ev, points=points: ev(points), 15)
+        buffer = ev.empty()
+        ev(points, out=buffer)
+        t_ev = best(lambda ev=ev, points=points, buffer=buffer: ev(points, out=buffer), 15)
         out = np.empty((9, n), dtype=dtype)
         t_floor = best(lambda out=out: out.fill(1.0), 15)
         rows.append((np.dtype(dtype).name, t_ev, t_floor, out.nbytes))

@@ -102,13 +102,16 @@ def test_evaluator_on_new_points_equals_evaluate(grid):
         face = rng.integers(0, mesh.n_ptex_faces, 500)
         u, v = rng.uniform(0, 1, (2, 500))
     ev = mesh.evaluator(face, u, v)
+    buffer = ev.empty()
     for frame in range(2):
         points = kw["points"] + rng.normal(0, 0.1, kw["points"].shape) * frame
-        got = ev(points)
+        got = ev(points, out=buffer if frame else None)
         want = mesh.evaluate(face, u, v, points=points)
         for a, b in zip(got, want, strict=True):
             np.testing.assert_allclose(a, b, atol=1e-12)
     assert grid == (ev._grid is not None)
+    if grid:
+        assert 0 < len(ev._grid.irregular) < mesh.n_ptex_faces
 
 
 def test_float32_evaluator_is_within_single_precision():

@@ -120,10 +120,21 @@ class Evaluator:
             self._cvs = cvs.reshape(-1, 20)
             self._weights = [w.astype(self.dtype) for w in weights]
 
-    def __call__(self, points):
-        """(P, dPdu, dPdv), each (N, 3), at the locations for ``points`` (n_points, 3)."""
+    def empty(self):
+        """A (3, 3, N) output buffer for ``__call__(points, out=...)``."""
+        return np.empty((3, 3, self.n), dtype=self.dtype)
+
+    def __call__(self, points, out=None):
+        """(P, dPdu, dPdv), each (N, 3), at the locations for ``points`` (n_points, 3).
+
+        out: optional buffer from :meth:`empty` to write into (frame after frame,
+        saving the page faults of a fresh allocation); the results are views of it.
+        """
         points = np.asarray(points, dtype=self.dtype)
-        out = np.empty((3, 3, self.n), dtype=self.dtype)
+        if out is None:
+            out = self.empty()
+        elif out.shape != (3, 3, self.n) or out.dtype != self.dtype:
+            raise PaloozaError(f"out must be a ({3}, {3}, {self.n}) {self.dtype} array")
         if self._grid is not None:
             self._grid(points, out)
         else:
