@@ -16,7 +16,7 @@ def locations(mesh):
     """(face, u, v) of the sample grid on every ptex face that has a surface."""
     uu, vv = np.meshgrid(GRID, GRID)
     n = uu.size
-    faces = np.flatnonzero(~np.repeat(mesh.hole, mesh.ptex_count))
+    faces = np.flatnonzero(~mesh.ptex_hole)
     return np.repeat(faces, n), np.tile(uu.ravel(), len(faces)), np.tile(vv.ravel(), len(faces))
 
 

@@ -85,6 +85,12 @@ class Mesh:
     def n_ptex_faces(self):
         return int(self.ptex_count.sum())
 
+    @property
+    def ptex_hole(self):
+        """(n_ptex,) ptex faces without limit surface (holes, and with
+        interpolateBoundary none the faces at the boundary)."""
+        return np.repeat(self.hole, self.ptex_count)
+
     def patch_table(self, level=EXACT_LEVEL):
         """The :class:`PatchTable` isolated to ``level`` (cached): 10 for exact
         evaluation, 4 to 6 for drawing (B-spline end caps approximate there)."""
@@ -224,7 +230,7 @@ def bilinear_patch_table(mesh):
     from palooza.subdiv.tessellate import ptex_quads
 
     quads, stencil, face = ptex_quads(mesh)
-    keep = ~mesh_hole_per_ptex(mesh)[face]
+    keep = ~mesh.ptex_hole[face]
     quads, face = quads[keep], face[keep]
     ext = np.array([[2.0, -1.0], [1.0, 0.0], [0.0, 1.0], [-1.0, 2.0]])  # along one axis
     rows, cols, vals = [], [], []
@@ -247,8 +253,3 @@ def bilinear_patch_table(mesh):
         origin=np.zeros((len(quads), 2)),
         size=np.ones(len(quads)),
     )
-
-
-def mesh_hole_per_ptex(mesh):
-    """(n_ptex,) ptex faces of hole faces."""
-    return np.repeat(mesh.hole, mesh.ptex_count)

@@ -55,7 +55,7 @@ def ptex_grid(mesh, level):
     the triangles (counter-clockwise in (u, v), like the faces) indexing them.
     """
     quads, _, face = ptex_quads(mesh)
-    keep = ~np.repeat(mesh.hole, mesh.ptex_count)[face]
+    keep = ~mesh.ptex_hole[face]
     quads, face = quads[keep], face[keep]
     n = 1 << level
     topo = build_topology(np.full(len(quads), 4), quads.ravel(), int(quads.max()) + 1)
