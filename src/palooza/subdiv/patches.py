@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from palooza.subdiv.refine import face_regular, grow, subdivide
+from palooza.subdiv.refine import face_regular, grow, refinement, same_structure, subdivide
 from palooza.subdiv.rules import CORNER, SHARPNESS_INFINITE, vertex_rule
 
 
@@ -28,6 +28,9 @@ class PatchTable:
     size: (n_patches,) float64 side of the patch in ptex (u, v): ``2 ** -depth``.
     A ptex location (u, v) in patch p has local ``(s, t) = ((u, v) - origin[p]) / size[p]``
     and ``dP/du = dP/ds / size[p]``.
+    gregory: optional (n_patches, 20) int32 control vertices of the Gregory patch an
+        end-cap patch stands for (-1 rows elsewhere): exact CPU evaluation uses it
+        (:func:`gregory_weights`), the viewer draws the B-spline ``cvs``.
     """
 
     stencils: sp.csr_matrix
@@ -35,6 +38,7 @@ class PatchTable:
     face: np.ndarray
     origin: np.ndarray
     size: np.ndarray
+    gregory: np.ndarray | None = None
 
     def __len__(self):
         return len(self.cvs)
@@ -77,20 +81,14 @@ _ACROSS_SLOTS = ((1, 2, 0), (7, 11, 3), (14, 13, 15), (8, 4, 12))
 _BEZIER_SLOTS = ((0, 1, 4, 5), (3, 7, 2, 6), (15, 14, 11, 10), (12, 8, 13, 9))
 
 
-def _point(vertex, width=8):
-    """A control point as up to ``width`` (vertex, weight) terms: here one vertex."""
-    idx = np.zeros((len(vertex), width), dtype=np.int64)
-    w = np.zeros((len(vertex), width))
-    idx[:, 0], w[:, 0] = vertex, 1.0
-    return idx, w
+def _point(vertex):
+    """A control point as two (vertex, weight) terms: here one vertex."""
+    return np.stack([vertex, vertex], 1), np.stack([np.ones(len(vertex)), np.zeros(len(vertex))], 1)
 
 
-def _combine(a, ca, b, cb):
-    """``ca * a + cb * b`` for terms ``a`` and ``b``, kept at their width."""
-    idx = np.concatenate([a[0], b[0]], 1)
-    w = np.concatenate([a[1] * ca, b[1] * cb], 1)
-    order = np.argsort(w == 0, axis=1, kind="stable")[:, : a[0].shape[1]]
-    return np.take_along_axis(idx, order, 1), np.take_along_axis(w, order, 1)
+def _mirror(a, b):
+    """``2 a - b`` of one-vertex points (a phantom control point), as two terms."""
+    return np.stack([a[0][:, 0], b[0][:, 0]], 1), np.tile([2.0, -1.0], (len(a[0]), 1))
 
 
 def _where(mask, a, b):
@@ -123,19 +121,25 @@ def regular_patch_cvs(topo, wall, faces):
         across = topo.next[t]
         beyond = np.maximum(topo.twin[across], 0)
         real_a, real_b = _point(topo.vert[topo.next[across]]), _point(topo.vert[topo.prev[t]])
-        a.append(_where(walls[k], _combine(v[k], 2.0, v[k - 1], -1.0), real_a))
-        b.append(_where(walls[k], _combine(v[(k + 1) % 4], 2.0, v[(k + 2) % 4], -1.0), real_b))
+        a.append(_where(walls[k], _mirror(v[k], v[k - 1]), real_a))
+        b.append(_where(walls[k], _mirror(v[(k + 1) % 4], v[(k + 2) % 4]), real_b))
         diag.append(_point(topo.vert[topo.prev[beyond]]))
-    idx = np.zeros((len(faces), 16, 8), dtype=np.int64)
-    w = np.zeros((len(faces), 16, 8))
+    idx = np.zeros((len(faces), 16, 4), dtype=np.int64)
+    w = np.zeros((len(faces), 16, 4))
     for k in range(4):
         prev = k - 1
-        corner = _where(walls[k], _combine(b[prev], 2.0, a[prev], -1.0),
-                        _where(walls[prev], _combine(a[k], 2.0, b[k], -1.0), diag[k]))
+        # 2 p - q of two-term points p, q: four terms
+        across_k = (np.concatenate([b[prev][0], a[prev][0]], 1),
+                    np.concatenate([2 * b[prev][1], -a[prev][1]], 1))
+        along_k = (np.concatenate([a[k][0], b[k][0]], 1),
+                   np.concatenate([2 * a[k][1], -b[k][1]], 1))
+        real = (np.pad(diag[k][0], ((0, 0), (0, 2))), np.pad(diag[k][1], ((0, 0), (0, 2))))
+        corner = _where(walls[k], across_k, _where(walls[prev], along_k, real))
         slot_a, slot_b, slot_d = _ACROSS_SLOTS[k]
-        for slot, p in ((_FACE_SLOT[k], v[k]), (slot_a, a[k]), (slot_b, b[k]), (slot_d, corner)):
-            idx[:, slot], w[:, slot] = p
-    return _terms_matrix(idx.reshape(-1, 8), w.reshape(-1, 8), topo.n_vertices)
+        for slot, p in ((_FACE_SLOT[k], v[k]), (slot_a, a[k]), (slot_b, b[k])):
+            idx[:, slot, :2], w[:, slot, :2] = p
+        idx[:, slot_d], w[:, slot_d] = corner
+    return _terms_matrix(idx.reshape(-1, 4), w.reshape(-1, 4), topo.n_vertices)
 
 
 def _tangent_scale(n):
@@ -145,8 +149,9 @@ def _tangent_scale(n):
     return 16.0 / n / ((cos_t + 5.0) + np.sqrt((cos_t + 9.0) * (cos_t + 1.0)))
 
 
-def _vertex_rings(topo, wall, h):
-    """Rings of the vertices at half-edges ``h`` (out of the corner, along the face).
+def _vertex_rings(topo, wall, h, walled):
+    """Rings of the vertices at half-edges ``h`` (out of the corner, along the face);
+    walls bound the ring where ``walled`` (C,) is true.
 
     Returns ``(ring, n_faces, boundary, face_in_ring)``: ring (C, 2 n + 2) holds the
     ring in OpenSubdiv's order ``e0, f0, e1, f1, ...`` (edge neighbours and quad
@@ -156,10 +161,10 @@ def _vertex_rings(topo, wall, h):
     steps = int(topo.vertex_faces().max()) + 1
     g, back = h.copy(), np.zeros(len(h), dtype=np.int64)
     for _ in range(steps):
-        go = ~wall[g] & ((back == 0) | (g != h))
+        go = ~(wall[g] & walled) & ((back == 0) | (g != h))
         g = np.where(go, topo.next[np.maximum(topo.twin[g], 0)], g)
         back += go
-    boundary = wall[g]
+    boundary = wall[g] & walled
     start = np.where(boundary, g, h)
     face_in_ring = np.where(boundary, back, 0)
     ring = np.full((len(h), 2 * steps + 2), -1, dtype=np.int64)
@@ -170,7 +175,7 @@ def _vertex_rings(topo, wall, h):
         ring[alive, 2 * j + 1] = topo.vert[topo.next[topo.next[g[alive]]]]
         n_faces += alive
         prev = topo.prev[g]
-        closing = alive & wall[prev]
+        closing = alive & wall[prev] & walled
         ring[closing, 2 * j + 2] = topo.vert[prev[closing]]
         g = np.where(alive & ~closing, topo.twin[prev], g)
         alive = alive & ~closing & (g != start)
@@ -244,58 +249,184 @@ _BSPLINE_TO_BEZIER = np.array([[1, 4, 1, 0], [0, 4, 2, 0], [0, 2, 4, 0], [0, 1, 
 _BEZIER_TO_BSPLINE = np.linalg.inv(_BSPLINE_TO_BEZIER)
 
 
-def end_cap_cvs(topo, wall, sharp, faces):
-    """(16 P, V) sparse B-spline control vertices of end-cap patches on ``faces``.
+def _ring_matrix(verts, weights):
+    """(C, V) sparse rows from ring vertices (C, W) and their weights (C, W)."""
+    rows = np.repeat(np.arange(verts.shape[0]), verts.shape[1])
+    keep = (weights.ravel() != 0) & (verts.ravel() >= 0)
+    return sp.csr_matrix((weights.ravel()[keep], (rows[keep], verts.ravel()[keep])),
+                         shape=(verts.shape[0], int(verts.max()) + 1))
 
-    The bicubic Bezier patch through OpenSubdiv's Gregory-basis corner points (limit
-    position P and edge points Ep, Em of each corner: Loop et al. 2009 as OpenSubdiv
-    3.5 computes them) with B-spline-style interior points, converted exactly to the
-    B-spline basis. Positions and edge derivatives at the patch corners equal the
-    Gregory end cap's; on a regular face it is the face's own B-spline patch.
-    sharp: (V,) corner-rule vertices (P is the vertex, Ep/Em a third along the edges).
-    """
-    p_count = len(faces)
-    h0 = topo.offsets[faces]
-    bez_rows, bez_cols, bez_w = [], [], []
+
+def _corner_frames(topo, wall, sharp, h0):
+    """Per face corner: the P, Ep, Em rows (each (P, V) sparse) and the topology the
+    face points need (OpenSubdiv ``GregoryConverter`` corner classification)."""
+    n_v = topo.n_vertices
+    edge_wall = np.zeros(len(topo.edges), dtype=bool)
+    edge_wall[topo.edge[wall]] = True
+    # a dart (one inf-sharp edge) keeps its whole ring: its rule is smooth
+    darts = np.bincount(topo.edges.ravel(), np.repeat(edge_wall, 2), minlength=n_v) == 1
+    corners = []
     for k in range(4):
         h = h0 + k
-        ring, n_faces, boundary, m = _vertex_rings(topo, wall, h)
+        centre = topo.vert[h]
+        ring, n_faces, boundary, m = _vertex_rings(topo, wall, h, ~darts[centre])
         width = ring.shape[1]
         weights = np.where(
             boundary[:, None, None],
             _boundary_corner_weights(n_faces, m, width),
             _interior_corner_weights(np.maximum(n_faces, 1), width),
         )
-        centre = topo.vert[h]
         verts = np.concatenate([centre[:, None], ring], 1)
         # OpenSubdiv also pins a boundary vertex with a single face (edgeOnly corners)
         is_sharp = sharp[centre] | (boundary & (n_faces == 1))
-        corner_w = np.zeros_like(weights)
-        corner_w[:, :, 0] = [1.0, 2.0 / 3.0, 2.0 / 3.0]
-        sharp_verts = np.zeros_like(verts)
-        sharp_verts[:, 0] = centre
-        sharp_verts[:, 1] = topo.dest(h)
-        sharp_verts[:, 2] = topo.vert[topo.prev[h]]
-        corner_w[:, 1, 1] = corner_w[:, 2, 2] = 1.0 / 3.0
-        weights = np.where(is_sharp[:, None, None], corner_w, weights)
-        verts = np.where(is_sharp[:, None], sharp_verts, verts)
+        pinned = np.zeros_like(weights)
+        pinned[:, :, 0] = [1.0, 2.0 / 3.0, 2.0 / 3.0]
+        pinned_verts = np.full_like(verts, -1)
+        pinned_verts[:, 0] = centre
+        pinned_verts[:, 1] = topo.dest(h)
+        pinned_verts[:, 2] = topo.vert[topo.prev[h]]
+        pinned[:, 1, 1] = pinned[:, 2, 2] = 1.0 / 3.0
+        weights = np.where(is_sharp[:, None, None], pinned, weights)
+        pts = np.where(is_sharp[:, None], pinned_verts, verts)
+        rows = [_ring_matrix(pts, weights[:, r]) for r in range(3)]
+        regular = ((n_faces << boundary) == 4) & ~is_sharp
+        angle = np.where(regular, np.pi / 2,
+                         np.where(boundary, np.pi, 2 * np.pi) / np.maximum(n_faces, 1))
+        corners.append(dict(rows=rows, ring=verts, n_faces=n_faces, boundary=boundary, m=m,
+                            regular=regular, cos=np.cos(angle), sharp=is_sharp))
+    return corners
+
+
+def _face_point(corners, k, far, far_row, sign, n_v):
+    """OpenSubdiv's Gregory face point of corner k next to the edge toward corner
+    ``far``: ``cos_far / 3 P + (3 - 2 cos_near - cos_far) / 3 E_near
+    + 2 cos_near / 3 E_far`` plus the ring term across the interior edge."""
+    c, f = corners[k], corners[far]
+    ring = c["ring"]
+    valence = c["n_faces"] + c["boundary"]
+    i = (c["m"] + (0 if sign > 0 else 1)) % valence
+    prev, nxt = (i + valence - 1) % valence, (i + 1) % valence
+    r = np.zeros(ring.shape, dtype=float)
+    rows = np.arange(len(r))
+    width = ring.shape[1]
+    for slot, w in ((1 + 2 * prev, -sign / 9), (2 + 2 * prev, -sign / 18),
+                    (2 + 2 * i, sign / 18), (1 + 2 * nxt, sign / 9)):
+        np.add.at(r, (rows, np.minimum(slot, width - 1)), np.where(slot < width, w, 0.0))
+    e_near = c["rows"][1] if sign > 0 else c["rows"][2]
+    shape = (len(r), n_v)
+    out = (sp.diags(f["cos"] / 3) @ _pad(c["rows"][0], shape)
+           + sp.diags((3 - 2 * c["cos"] - f["cos"]) / 3) @ _pad(e_near, shape)
+           + sp.diags(2 * c["cos"] / 3) @ _pad(f["rows"][far_row], shape))
+    return out + _pad(_ring_matrix(ring, r), shape)
+
+
+def _pad(m, shape):
+    m = m.tocsr()
+    return sp.csr_matrix((m.data, m.indices, m.indptr), shape=shape)
+
+
+def end_cap_patches(topo, wall, sharp, faces):
+    """Gregory end caps on ``faces``: ``(gregory (20 P, V), bspline (16 P, V))`` sparse.
+
+    gregory: per corner P, Ep, Em, Fp, Fm as OpenSubdiv 3.5's ``GregoryConverter``
+    computes them (limit position and tangents from eigen-analysis, face points after
+    Loop et al. 2009), evaluated with :func:`gregory_weights`. bspline: the bicubic
+    Bezier patch with the same corners and edge points and face points averaged,
+    converted exactly to the B-spline basis (the single patch type of the viewer).
+    sharp: (V,) corner-rule vertices (P is the vertex, Ep/Em a third along the edges).
+    """
+    n_v = topo.n_vertices
+    p_count = len(faces)
+    h0 = topo.offsets[faces]
+    corners = _corner_frames(topo, wall, sharp, h0)
+    shape = (p_count, n_v)
+    quad = [topo.vert[h0 + d] for d in range(4)]
+    points = [None] * 20
+    for k in range(4):
+        c = corners[k]
+        nxt, prv = (k + 1) % 4, (k + 3) % 4
+        reg_face = _ring_matrix(np.stack([quad[k], quad[prv], quad[nxt], quad[(k + 2) % 4]], 1),
+                                np.tile([4 / 9, 2 / 9, 2 / 9, 1 / 9], (p_count, 1)))
+        reg_face = _pad(reg_face, shape)
+        fp_reg = c["regular"] & corners[nxt]["regular"]
+        fm_reg = c["regular"] & corners[prv]["regular"]
+        fp_copy = np.zeros(p_count, dtype=bool)
+        fm_copy = np.zeros(p_count, dtype=bool)
+        multi = c["boundary"] & (c["n_faces"] > 1)
+        ep_on = multi & (c["m"] == 0)
+        em_on = multi & (c["m"] == c["n_faces"] - 1)
+        fp_reg = np.where(ep_on, fm_reg, fp_reg)
+        fp_copy = ep_on & ~fp_reg
+        fm_reg = np.where(em_on, fp_reg, fm_reg)
+        fm_copy = em_on & ~fm_reg
+        single = c["boundary"] & (c["n_faces"] == 1)
+        fp_reg, fm_reg = fp_reg | single, fm_reg | single
+        fp = _face_point(corners, k, nxt, 2, 1.0, n_v)
+        fm = _face_point(corners, k, prv, 1, -1.0, n_v)
+        fp_final = _select(fp_reg, reg_face, _select(fp_copy, fm, fp))
+        fm_final = _select(fm_reg, reg_face, _select(fm_copy, fp, fm))
+        for r, row in enumerate([_pad(c["rows"][0], shape), _pad(c["rows"][1], shape),
+                                 _pad(c["rows"][2], shape), fp_final, fm_final]):
+            points[5 * k + r] = row
+    gregory = _interleave(points, p_count)
+    bezier = [None] * 16
+    for k in range(4):
         slots = _BEZIER_SLOTS[k]
-        for row in range(3):
-            bez_rows.append(np.repeat(16 * np.arange(p_count) + slots[row], verts.shape[1]))
-            bez_cols.append(verts.ravel())
-            bez_w.append(weights[:, row].ravel())
-        quad = [topo.vert[h0 + (k + d) % 4] for d in range(4)]
-        for d, wd in zip((0, 1, 3, 2), (4 / 9, 2 / 9, 2 / 9, 1 / 9), strict=True):
-            bez_rows.append(16 * np.arange(p_count) + slots[3])
-            bez_cols.append(quad[d])
-            bez_w.append(np.full(p_count, wd))
-    w = np.concatenate(bez_w)
-    cols = np.concatenate(bez_cols)
-    keep = (w != 0) & (cols >= 0)
-    bezier = sp.csr_matrix((w[keep], (np.concatenate(bez_rows)[keep], cols[keep])),
-                           shape=(16 * p_count, topo.n_vertices))
+        bezier[slots[0]], bezier[slots[1]], bezier[slots[2]] = points[5 * k: 5 * k + 3]
+        bezier[slots[3]] = 0.5 * (points[5 * k + 3] + points[5 * k + 4])
     change = sp.kron(sp.identity(p_count), np.kron(_BEZIER_TO_BSPLINE, _BEZIER_TO_BSPLINE))
-    return (change @ bezier).tocsr()
+    return gregory, (change @ _interleave(bezier, p_count)).tocsr()
+
+
+def _select(mask, a, b):
+    """Rows of ``a`` where ``mask``, else of ``b`` (sparse, same shape)."""
+    return (sp.diags(mask.astype(float)) @ a + sp.diags((~mask).astype(float)) @ b).tocsr()
+
+
+def _interleave(rows, p_count):
+    """Stack per-slot (P, V) matrices as (len(rows) P, V), patch-major."""
+    stacked = sp.vstack(rows).tocsr()
+    n = len(rows)
+    order = (np.arange(n)[None, :] * p_count + np.arange(p_count)[:, None]).ravel()
+    return stacked[order]
+
+
+def gregory_weights(s, t):
+    """(n, 20) weights of P, dP/ds, dP/dt of a Gregory patch at local (s, t).
+
+    Points per corner k (counter-clockwise from (0, 0)): P, Ep, Em, Fp, Fm. A bicubic
+    Bezier patch whose interior point at each corner blends Fp and Fm rationally
+    (Fp on the Ep edge, Fm on the Em edge), as OpenSubdiv's ``GREGORY_BASIS``. Like
+    OpenSubdiv, the derivatives hold the blend weights constant (they differ from the
+    exact ones only inside the end caps, 2**-10 of a face wide at the reference level).
+    """
+    s, t = np.asarray(s, dtype=float), np.asarray(t, dtype=float)
+    bs, dbs = _bezier(s)
+    bt, dbt = _bezier(t)
+    w, ws, wt = (np.zeros((len(s), 20)) for _ in range(3))
+    # Fp is weighted by a and Fm by b: Fp alone on the corner's Ep edge, Fm on Em
+    blend = [(s, t), (t, 1 - s), (1 - s, 1 - t), (1 - t, s)]
+    for k in range(4):
+        a, b = blend[k]
+        total = a + b
+        cp = np.where(total > 0, a / np.where(total > 0, total, 1.0), 0.5)
+        for r, slot in enumerate(_BEZIER_SLOTS[k]):
+            i, j = slot % 4, slot // 4
+            basis = (bs[:, i] * bt[:, j], dbs[:, i] * bt[:, j], bs[:, i] * dbt[:, j])
+            for out, value in zip((w, ws, wt), basis, strict=True):
+                if r < 3:
+                    out[:, 5 * k + r] = value
+                else:
+                    out[:, 5 * k + 3], out[:, 5 * k + 4] = value * cp, value * (1 - cp)
+    return w, ws, wt
+
+
+def _bezier(t):
+    """Cubic Bernstein weights and derivatives, each (n, 4)."""
+    u = 1.0 - t
+    w = np.stack([u**3, 3 * t * u**2, 3 * t**2 * u, t**3], -1)
+    dw = np.stack([-3 * u**2, 3 * u**2 - 6 * t * u, 6 * t * u - 3 * t**2, 3 * t**2], -1)
+    return w, dw
 
 
 def _walls(level):
@@ -317,38 +448,48 @@ def _check_exact(level, cvs, what):
         raise RuntimeError(f"internal error: {what} patch uses a point outside the refined region")
 
 
-def build_patch_table(base, max_level, rings=2):
+def build_patch_table(base, max_level, rings=1):
     """Feature-adaptive :class:`PatchTable` of a base :class:`~palooza.subdiv.refine.Level`.
 
     Regular faces become B-spline patches at the level where they appear; faces next
     to irregular features are refined (OpenSubdiv ``RefineAdaptive``) up to
-    ``max_level``, where the remaining ones get :func:`end_cap_cvs` end caps. A deep
+    ``max_level``, where the remaining ones get :func:`end_cap_patches` end caps. A deep
     ``max_level`` (10, as OpenSubdiv's reference) makes the end caps tiny enough for
     exact evaluation; 4 to 6 suits drawing. rings: vertex rings refined around each
-    irregular face, enough for its children's patches.
+    irregular face; one is enough: every control vertex of its children's patches is
+    a vertex, edge or face point of its corners' 1-rings.
     """
     level, parts = base, []
+    previous = regular_cvs = plan = None
     for depth in range(max_level + 1):
-        regular = face_regular(level)
-        emit = np.flatnonzero(level.target & regular)
-        need = level.target & ~regular
+        repeat = previous is not None and same_structure(previous, level)
+        if not repeat:
+            regular = face_regular(level)
+            emit = np.flatnonzero(level.target & regular)
+            need = level.target & ~regular
+            regular_cvs = None
+            plan = None
         last = depth == max_level or not need.any()
         faces = np.flatnonzero(need) if last else np.array([], dtype=np.int64)
         if last and np.any(level.topo.counts[faces] != 4):
             raise ValueError("non-quad faces need at least one level of refinement")
-        for sel, make in ((emit, regular_patch_cvs), (faces, None)):
-            if len(sel) == 0:
-                continue
-            if make is None:
-                cvs = end_cap_cvs(level.topo, _walls(level), _sharp_corners(level), sel)
-            else:
-                cvs = make(level.topo, _walls(level), sel)
-            _check_exact(level, cvs, "an end-cap" if make is None else "a regular")
-            parts.append((cvs @ level.stencil, level.ptex[sel], level.origin[sel],
-                          0.5 ** level.depth[sel]))
+        walls = _walls(level)
+        if len(emit):
+            if regular_cvs is None:
+                regular_cvs = regular_patch_cvs(level.topo, walls, emit)
+                _check_exact(level, regular_cvs, "a regular")
+            parts.append((regular_cvs @ level.stencil, None, level.ptex[emit],
+                          level.origin[emit], 0.5 ** level.depth[emit]))
+        if len(faces):
+            gregory, cvs = end_cap_patches(level.topo, walls, _sharp_corners(level), faces)
+            _check_exact(level, gregory, "an end-cap")
+            parts.append((cvs @ level.stencil, gregory @ level.stencil, level.ptex[faces],
+                          level.origin[faces], 0.5 ** level.depth[faces]))
         if last:
             break
-        level = subdivide(level, grow(level.topo, need, rings), need)
+        if plan is None:
+            plan = refinement(level, grow(level.topo, need, rings), need)
+        previous, level = level, subdivide(level, None, None, plan)
     return _assemble(parts, base.stencil.shape[1])
 
 
@@ -362,19 +503,27 @@ def _assemble(parts, n_points):
     rows = sp.vstack([p[0] for p in parts]).tocsr()
     rows.eliminate_zeros()
     nnz = np.diff(rows.indptr)
-    plain = nnz == 1
-    plain &= np.isclose(rows.data[np.minimum(rows.indptr[:-1], len(rows.data) - 1)], 1.0,
-                        rtol=0, atol=1e-14)
-    first_col = rows.indices[np.minimum(rows.indptr[:-1], len(rows.indices) - 1)]
+    first = np.minimum(rows.indptr[:-1], max(len(rows.data) - 1, 0))
+    plain = (nnz == 1) & np.isclose(rows.data[first], 1.0, rtol=0, atol=1e-14)
     cv_id = np.empty(rows.shape[0], dtype=np.int64)
-    cv_id[plain] = first_col[plain]
+    cv_id[plain] = rows.indices[first][plain]
     other = np.flatnonzero(~plain)
     cv_id[other] = n_points + np.arange(len(other))
-    stencils = sp.vstack([sp.identity(n_points, format="csr"), rows[other]]).tocsr()
+    blocks = [sp.identity(n_points, format="csr"), rows[other]]
+    n_patches = [p[0].shape[0] // 16 for p in parts]
+    gregory = np.full((sum(n_patches), 20), -1, dtype=np.int64)
+    start, next_cv = 0, n_points + len(other)
+    for part, count in zip(parts, n_patches, strict=True):
+        if part[1] is not None:
+            gregory[start:start + count] = next_cv + np.arange(20 * count).reshape(-1, 20)
+            blocks.append(part[1].tocsr())
+            next_cv += 20 * count
+        start += count
     return PatchTable(
-        stencils=stencils,
+        stencils=sp.vstack(blocks).tocsr(),
         cvs=cv_id.reshape(-1, 16).astype(np.int32),
-        face=np.concatenate([p[1] for p in parts]).astype(np.int32),
-        origin=np.concatenate([p[2] for p in parts]).astype(float),
-        size=np.concatenate([p[3] for p in parts]).astype(float),
+        face=np.concatenate([p[2] for p in parts]).astype(np.int32),
+        origin=np.concatenate([p[3] for p in parts]).astype(float),
+        size=np.concatenate([p[4] for p in parts]).astype(float),
+        gregory=gregory.astype(np.int32) if (gregory >= 0).any() else None,
     )

@@ -108,8 +108,9 @@ def _face_points(t):
     return sp.csr_matrix((w, (t.face, t.vert)), shape=(t.n_faces, t.n_vertices))
 
 
-def _edge_points(level, fmat):
-    """(E, V) sparse edge-point masks: smooth, sharp, or their fractional blend."""
+def _edge_points(level, fmat, edges):
+    """(len(edges), V) sparse edge-point masks of ``edges``: smooth, sharp, or their
+    fractional blend (and Sdc's smooth-triangle weights where asked)."""
     t = level.topo
     ne = len(t.edges)
     w_end, w_face = edge_masks(level.edge_sharpness)
@@ -123,16 +124,21 @@ def _edge_points(level, fmat):
     boundary = t.edge_faces == 1
     w_end = np.where(boundary, 0.5, w_end)
     w_face = np.where(boundary, 0.0, w_face)
-    rows = np.repeat(np.arange(ne), 2)
-    ev = sp.csr_matrix((np.repeat(w_end, 2), (rows, t.edges.ravel())),
-                       shape=(ne, t.n_vertices))
-    ef = sp.csr_matrix((w_face[t.edge], (t.edge, t.face)), shape=(ne, t.n_faces))
+    row = np.full(ne, -1)
+    row[edges] = np.arange(len(edges))
+    n = len(edges)
+    ev = sp.csr_matrix((np.repeat(w_end[edges], 2), (np.repeat(np.arange(n), 2),
+                                                      t.edges[edges].ravel())),
+                       shape=(n, t.n_vertices))
+    h = np.flatnonzero(row[t.edge] >= 0)
+    ef = sp.csr_matrix((w_face[t.edge[h]], (row[t.edge[h]], t.face[h])), shape=(n, t.n_faces))
     return ev + ef @ fmat
 
 
-def _vertex_points(level, fmat):
-    """(V, V) sparse vertex-point masks, blending parent and child rules where the
-    rule changes as sharpness decays (Sdc ``ComputeVertexVertexMask``)."""
+def _vertex_points(level, fmat, verts):
+    """(len(verts), V) sparse vertex-point masks of ``verts``, blending parent and
+    child rules where the rule changes as sharpness decays (Sdc
+    ``ComputeVertexVertexMask``)."""
     t = level.topo
     nv = t.n_vertices
     valence = t.vertex_edges()
@@ -142,26 +148,49 @@ def _vertex_points(level, fmat):
     pv, cv = level.vertex_sharpness, decay(level.vertex_sharpness)
     p_rule = vertex_rule(pv, np.bincount(ends, pe > 0, minlength=nv))
     c_rule = vertex_rule(cv, np.bincount(ends, ce > 0, minlength=nv))
-    w_parent = np.where(p_rule == c_rule, 1.0, fractional_weight(pv, cv, pe, ce, ends))
+    wp = np.where(p_rule == c_rule, 1.0, fractional_weight(pv, cv, pe, ce, ends))
+    p_self, p_ring, p_face, p_crease = vertex_masks(p_rule, valence)
+    c_self, c_ring, c_face, c_crease = vertex_masks(c_rule, valence)
+    w_self = wp * p_self + (1 - wp) * c_self
+    w_face = wp * p_face + (1 - wp) * c_face
+    w_nbr = (wp[ends] * (p_ring[ends] + np.where(pe > 0, p_crease[ends], 0.0))
+             + (1 - wp[ends]) * (c_ring[ends] + np.where(ce > 0, c_crease[ends], 0.0)))
+    row = np.full(nv, -1)
+    row[verts] = np.arange(len(verts))
+    n = len(verts)
+    pair = np.flatnonzero(row[ends] >= 0)
+    h = np.flatnonzero(row[t.vert] >= 0)
+    m = sp.csr_matrix((np.concatenate([w_self[verts], w_nbr[pair]]),
+                       (np.concatenate([np.arange(n), row[ends[pair]]]),
+                        np.concatenate([verts, others[pair]]))), shape=(n, nv))
+    faces = sp.csr_matrix((w_face[t.vert[h]], (row[t.vert[h]], t.face[h])), shape=(n, t.n_faces))
+    return m + faces @ fmat
 
-    def mask(rule, edge_sharp, weight):
-        w_self, w_ring, w_face, w_crease = (w * weight for w in vertex_masks(rule, valence))
-        w_nbr = w_ring[ends] + np.where(edge_sharp > 0, w_crease[ends], 0.0)
-        m = sp.csr_matrix((w_nbr, (ends, others)), shape=(nv, nv))
-        m = m + sp.diags(w_self)
-        face_w = w_face[t.vert]
-        return m + sp.csr_matrix((face_w, (t.vert, t.face)), shape=(nv, t.n_faces)) @ fmat
 
-    return mask(p_rule, pe, w_parent) + mask(c_rule, ce, 1.0 - w_parent)
+@dataclass(frozen=True)
+class Refinement:
+    """What refining some faces of a level produces that does not depend on where
+    the level sits (its points or ptex placement): reusable by an identical level.
 
-
-def subdivide(level, keep, target):
-    """Refine the faces ``keep`` of ``level`` once; their children form the next level.
-
-    keep: (F,) faces to subdivide (the irregular ones and the rings around them that
-    their children's patches need); target: (F,) faces whose children are still to
-    be covered by patches. Returns the child :class:`Level`.
+    mask: (n_child_points, V) sparse subdivision masks; topo, edge_sharpness,
+    vertex_sharpness, true_boundary, valid, target: of the child level; face, corner:
+    (F_child,) parent face and corner of each child; quad: parent is a quad.
     """
+
+    mask: sp.csr_matrix
+    topo: object
+    edge_sharpness: np.ndarray
+    vertex_sharpness: np.ndarray
+    true_boundary: np.ndarray
+    valid: np.ndarray
+    target: np.ndarray
+    face: np.ndarray
+    corner: np.ndarray
+    quad: np.ndarray
+
+
+def refinement(level, keep, target):
+    """Refine the faces ``keep`` of ``level`` once (see :func:`subdivide`)."""
     t = level.topo
     fmat = _face_points(t)
     h = np.flatnonzero(keep[t.face])
@@ -175,15 +204,14 @@ def subdivide(level, keep, target):
     eid[edges] = nf + np.arange(ne)
     vid = np.full(t.n_vertices, -1)
     vid[verts] = nf + ne + np.arange(len(verts))
-    mask = sp.vstack([fmat[faces], _edge_points(level, fmat)[edges],
-                      _vertex_points(level, fmat)[verts]]).tocsr()
+    mask = sp.vstack([fmat[faces], _edge_points(level, fmat, edges),
+                      _vertex_points(level, fmat, verts)]).tocsr()
 
     # validity: exact inputs, and a mask built from a complete neighbourhood
     bad_support = (abs(mask) @ (~level.valid).astype(float)) > 0
     edge_ok = (t.edge_faces == 2) | level.true_boundary
     vert_ok = np.bincount(t.edges.ravel(), np.repeat(~edge_ok, 2), minlength=t.n_vertices) == 0
     complete = np.concatenate([np.ones(nf, bool), edge_ok[edges], vert_ok[verts]])
-    valid = complete & ~bad_support
 
     # children: corner k of face f is [v_k, e_k, f, e_(k-1)] in the parent's turning sense
     f = t.face[h]
@@ -207,23 +235,58 @@ def subdivide(level, keep, target):
     np.maximum.at(edge_sharp, child_topo.edge, h_sharp)
     true_boundary = np.zeros(n_child_edges, dtype=bool)
     true_boundary[child_topo.edge[h_bound]] = True
-    vertex_sharp = np.concatenate([np.zeros(nf + ne), decay(level.vertex_sharpness[verts])])
+    return Refinement(
+        mask=mask,
+        topo=child_topo,
+        edge_sharpness=edge_sharp,
+        vertex_sharpness=np.concatenate([np.zeros(nf + ne),
+                                         decay(level.vertex_sharpness[verts])]),
+        true_boundary=true_boundary,
+        valid=complete & ~bad_support,
+        target=target[f] & ~level.hole[f],
+        face=f,
+        corner=k,
+        quad=quad,
+    )
 
+
+def subdivide(level, keep, target, plan=None):
+    """Refine the faces ``keep`` of ``level`` once; their children form the next level.
+
+    keep: (F,) faces to subdivide (the irregular ones and the rings around them that
+    their children's patches need); target: (F,) faces whose children are still to
+    be covered by patches; plan: their :func:`refinement`, when already known (a
+    level identical in structure to one refined before). Returns the child
+    :class:`Level`.
+    """
+    plan = refinement(level, keep, target) if plan is None else plan
+    f, k, quad = plan.face, plan.corner, plan.quad
     size = 0.5 ** (level.depth[f] + 1)
     ptex_base = level.ptex[f]
     return Level(
-        topo=child_topo,
-        edge_sharpness=edge_sharp,
-        vertex_sharpness=vertex_sharp,
-        stencil=(mask @ level.stencil).tocsr(),
-        valid=valid,
-        true_boundary=true_boundary,
+        topo=plan.topo,
+        edge_sharpness=plan.edge_sharpness,
+        vertex_sharpness=plan.vertex_sharpness,
+        stencil=(plan.mask @ level.stencil).tocsr(),
+        valid=plan.valid,
+        true_boundary=plan.true_boundary,
         ptex=np.where(quad, ptex_base, ptex_base + k),
         depth=np.where(quad, level.depth[f] + 1, 0),
-        origin=np.where(quad[:, None], level.origin[f] + _CORNER_OFFSETS[k] * size[:, None], 0.0),
+        origin=np.where(quad[:, None],
+                        level.origin[f] + _CORNER_OFFSETS[k % 4] * size[:, None], 0.0),
         hole=level.hole[f],
-        target=target[f] & ~level.hole[f],
+        target=plan.target,
     )
+
+
+def same_structure(a, b):
+    """Whether levels ``a`` and ``b`` refine alike: equal topology, sharpness, validity,
+    boundaries, holes and targets (deep levels around isolated features repeat)."""
+    pairs = ((a.topo.counts, b.topo.counts), (a.topo.vert, b.topo.vert),
+             (a.edge_sharpness, b.edge_sharpness), (a.vertex_sharpness, b.vertex_sharpness),
+             (a.valid, b.valid), (a.true_boundary, b.true_boundary), (a.hole, b.hole),
+             (a.target, b.target))
+    return all(x.shape == y.shape and np.array_equal(x, y) for x, y in pairs)
 
 
 def base_level(topo, n_points, edge_sharpness, vertex_sharpness, hole, ptex,
