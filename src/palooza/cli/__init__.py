@@ -21,9 +21,9 @@ def cli():
 
 
 def _register():
-    from palooza.cli import roll
+    from palooza.cli import cycle, orient, retime, roll
 
-    for module in (roll,):
+    for module in (roll, orient, cycle, retime):
         cli.add_command(module.command)
 
 

@@ -36,6 +36,20 @@ def parse_vector(text, name):
     return v
 
 
+def parse_axis(text, name):
+    """A unit 3-vector from an axis such as ``"+Z"`` / ``"-x"`` or from ``"x,y,z"``."""
+    axes = {"X": 0, "Y": 1, "Z": 2}
+    token = text.strip().upper()
+    if token.lstrip("+-") in axes and len(token) <= 2:
+        v = np.zeros(3)
+        v[axes[token[-1]]] = -1.0 if token.startswith("-") else 1.0
+        return v
+    v = parse_vector(text, name)
+    if not np.linalg.norm(v) > 0.0:
+        raise PaloozaError(f"{name} must not be zero (got {text!r})")
+    return v / np.linalg.norm(v)
+
+
 def track(sequence, description):
     """Progress bar on stderr for long per-frame loops (quiet when not a terminal)."""
     from palooza.cli import stderr

@@ -1,0 +1,39 @@
+"""``palooza cycle``: link a walk cycle to a character's speed (options shared with retime)."""
+
+import click
+from rich.console import Console
+
+from palooza.cli.options import parse_axis
+from palooza.shot.cycle import cycle_shot
+
+SHOT = click.argument("shot", type=click.Path(dir_okay=False))
+PRIM = click.option("--prim", required=True, help="Prim path of the character.")
+STRIDE = click.option("--stride", type=float, required=True,
+                       help="Distance travelled in one full cycle (two steps), stage units.")
+CYCLE_LENGTH = click.option("--cycle-length", type=float, required=True,
+                       help="Frames in one full cycle.")
+OUTPUT = click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+                       help="Output layer (.usda/.usdc); it sublayers SHOT.")
+
+
+@click.command("cycle")
+@SHOT
+@PRIM
+@STRIDE
+@CYCLE_LENGTH
+@click.option("--forward", default="+Z", show_default=True,
+              help="The character's forward axis at rest (moving against it runs backwards).")
+@click.option("--start", type=float, default=0.0, show_default=True,
+              help="Cycle frame shown on the first frame.")
+@OUTPUT
+def command(shot, prim, stride, cycle_length, forward, start, output):
+    """Link a walk cycle to the character's speed and write OUTPUT over SHOT.
+
+    A cycle asset referenced on the character is played with USD value clips;
+    otherwise the cycle frame is written as palooza:cycleFrame.
+    """
+    frames, phase, asset = cycle_shot(shot, prim, output, stride, cycle_length,
+                                      forward=parse_axis(forward, "--forward"), start=start)
+    how = f"value clips of {asset.path.name}" if asset else "palooza:cycleFrame"
+    Console().print(f"linked {prim} over {len(frames)} frames, {phase[-1] - phase[0]:.1f} "
+                    f"cycle frames, as {how} -> {output}")

@@ -1,0 +1,167 @@
+"""Link a walk cycle to a shot's character, or retime its blocking to the cycle.
+
+``palooza cycle`` and ``palooza retime`` as functions. A cycle that is a USD asset
+referenced on the character is played with value clips; otherwise the cycle frame is
+authored as ``palooza:cycleFrame`` for the rig to read.
+"""
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pxr import Sdf, Usd, UsdGeom, Vt
+
+from palooza import cycle
+from palooza.errors import PaloozaError
+from palooza.geometry import quaternion
+from palooza.geometry.path import keyed_curve
+from palooza.shot.track import read_track, world_rotations
+from palooza.usd import layer, stage
+
+CYCLE_FRAME = "palooza:cycleFrame"
+SOURCE_TIME = "palooza:sourceTime"
+
+
+@dataclass(frozen=True)
+class CycleAsset:
+    """An animated layer referenced on the character: the cycle to play through clips."""
+
+    path: Path
+    prim_path: Sdf.Path
+    start: float
+
+
+def _animated(layer_handle):
+    found = []
+
+    def visit(path):
+        if path.IsPropertyPath() and layer_handle.ListTimeSamplesForPath(path):
+            found.append(path)
+
+    layer_handle.Traverse(Sdf.Path.absoluteRootPath, visit)
+    return bool(found)
+
+
+def referenced_cycle(prim):
+    """The animated asset referenced on ``prim`` (a :class:`CycleAsset`), or None.
+
+    A reference counts when its layer holds time samples; two such references are
+    ambiguous and rejected.
+    """
+    found = []
+    for spec in prim.GetPrimStack():
+        for ref in spec.referenceList.GetAddedOrExplicitItems():
+            if not ref.assetPath:
+                continue
+            path = Path(spec.layer.ComputeAbsolutePath(ref.assetPath))
+            asset = Sdf.Layer.FindOrOpen(str(path))
+            if asset is None or not _animated(asset):
+                continue
+            prim_path = ref.primPath if not ref.primPath.isEmpty else \
+                Sdf.Path.absoluteRootPath.AppendChild(asset.defaultPrim)
+            start = asset.startTimeCode if asset.HasStartTimeCode() else 0.0
+            found.append(CycleAsset(path, prim_path, float(start)))
+    unique = list(dict.fromkeys(found))
+    if len(unique) > 1:
+        names = ", ".join(str(a.path.name) for a in unique)
+        raise PaloozaError(f"{prim.GetPath()} references several animated assets ({names}): "
+                           f"cannot tell which is the cycle")
+    return unique[0] if unique else None
+
+
+def clip_times(frames, phase, cycle_length, start):
+    """(stage time, clip time) pairs playing a looping cycle at the unwrapped ``phase``.
+
+    Each frame maps to ``start + phase mod cycle_length``. Where the phase crosses a
+    multiple of the cycle length between two frames, a jump discontinuity (two pairs at
+    the same stage time, USD's notation) wraps the clip at the exact crossing time.
+    """
+    c = cycle_length
+    pairs = [(frames[0], start + np.mod(phase[0], c))]
+    for i in range(1, len(frames)):
+        a, b = phase[i - 1], phase[i]
+        if b > a:
+            wraps = np.arange(np.floor(a / c) + 1, np.floor(b / c) + 1)
+            ends = (start + c, start)
+        else:
+            wraps = np.arange(np.floor(a / c), np.floor(b / c), -1)
+            ends = (start, start + c)
+        for k in wraps:
+            when = frames[i - 1] + (k * c - a) / (b - a) * (frames[i] - frames[i - 1])
+            pairs.extend((float(when), e) for e in ends)
+        pairs.append((frames[i], start + np.mod(b, c)))
+    return [p for i, p in enumerate(pairs) if i == 0 or p != pairs[i - 1]]
+
+
+def author_clips(prim, asset, times, output_path):
+    """Play ``asset`` on ``prim`` through value clips with the given ``times`` pairs."""
+    clips = Usd.ClipsAPI(prim)
+    relative = Path(os.path.relpath(asset.path, Path(output_path).resolve().parent))
+    clips.SetClipAssetPaths(Sdf.AssetPathArray([relative.as_posix()]))
+    clips.SetClipPrimPath(str(asset.prim_path))
+    clips.SetClipActive(Vt.Vec2dArray([(float(times[0][0]), 0.0)]))
+    clips.SetClipTimes(Vt.Vec2dArray([(float(t), float(c)) for t, c in times]))
+
+
+def cycle_shot(input_path, prim_path, output_path, stride, cycle_length, forward=(0, 0, 1),
+               start=0.0):
+    """Link a walk cycle to the character at ``prim_path``; write a layer over the input.
+
+    The cycle advances with the distance the character travels along the ground
+    (:func:`palooza.cycle.cycle_frames`, backwards where it moves against its
+    ``forward`` axis). If an animated asset is referenced on the character it is the
+    cycle, played by value clips (clip time = the asset's startTimeCode + cycle frame);
+    otherwise ``palooza:cycleFrame`` (in [0, cycle_length)) is authored on every frame.
+    Returns the frames, the unwrapped cycle frames and the asset (or None).
+    """
+    shot = stage.open_stage(input_path)
+    up = stage.stage_info(shot).up
+    track = read_track(shot, prim_path)
+    facing = quaternion.rotate(track.rotations, np.asarray(forward, dtype=float))
+    phase = cycle.cycle_frames(track.positions, stride, cycle_length, normals=up,
+                               facing=facing, start=start, wrap=False)
+    asset = referenced_cycle(shot.GetPrimAtPath(prim_path))
+    with layer.override_stage(input_path, output_path) as out:
+        prim = out.OverridePrim(prim_path)
+        if asset is not None:
+            author_clips(prim, asset, clip_times(track.frames, phase, cycle_length,
+                                                 asset.start), output_path)
+        else:
+            attr = prim.CreateAttribute(CYCLE_FRAME, Sdf.ValueTypeNames.Double)
+            for t, c in zip(track.frames, np.mod(phase, cycle_length), strict=True):
+                attr.Set(float(c), Usd.TimeCode(float(t)))
+    return track.frames, phase, asset
+
+
+def retime_shot(input_path, prim_path, output_path, stride, cycle_length, ease=0.0,
+                min_speed=None):
+    """Retime the blocking of ``prim_path`` to the cycle's speed; write a layer over the input.
+
+    The output frames start at the prim's first frame; output frame k shows the prim's
+    world pose at source time ``first + retime(...)[k]`` (:func:`palooza.cycle.retime`):
+    the position on the keyed path, the rotation as USD interpolates it. The source time
+    is authored as ``palooza:sourceTime`` so other animation can follow the same timing.
+    Returns the output frames and source times.
+    """
+    shot = stage.open_stage(input_path)
+    track = read_track(shot, prim_path)
+    source = cycle.retime(track.positions, stride, cycle_length, ease=ease,
+                          min_speed=min_speed)
+    first = track.frames[0]
+    frames = first + np.arange(len(source), dtype=float)
+    prim = shot.GetPrimAtPath(prim_path)
+    positions = keyed_curve(track.positions)(source)
+    rotations = world_rotations(prim, first + source)
+    with layer.override_stage(input_path, output_path) as out:
+        over = out.OverridePrim(prim_path)
+        if not over.IsA(UsdGeom.Xformable):
+            raise PaloozaError(f"{prim_path} is not Xformable")
+        layer.author_world_pose(over, frames, positions, rotations,
+                                stage.parent_matrices(prim, frames), track.scale)
+        attr = over.CreateAttribute(SOURCE_TIME, Sdf.ValueTypeNames.Double)
+        for t, src in zip(frames, first + source, strict=True):
+            attr.Set(float(src), Usd.TimeCode(float(t)))
+        if out.HasAuthoredMetadata("endTimeCode") and out.GetEndTimeCode() < frames[-1]:
+            out.SetEndTimeCode(frames[-1])
+    return frames, first + source
