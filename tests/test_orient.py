@@ -90,6 +90,17 @@ def test_without_normals_a_hump_pitches_the_character_without_rolling_it():
     np.testing.assert_allclose(np.einsum("ij,ij->i", up, chords(p)), 0.0, atol=1e-12)
 
 
+def test_without_normals_walking_back_down_a_slope_turns_round_not_over():
+    along = unit(np.array([1.0, 0.5, 0.0]))
+    s = np.r_[np.arange(20), 19 - np.arange(1, 20)] * 0.1
+    p = s[:, None] * along
+    q = aim(p)
+    up = quat.rotate(q, UP)
+    assert np.all(up[:, 1] > 0.8)
+    np.testing.assert_allclose(up[20:], np.tile(up[0], (19, 1)), atol=1e-12)
+    np.testing.assert_allclose(quat.rotate(q[20:], FWD), np.tile(-along, (19, 1)), atol=1e-12)
+
+
 def test_sloped_ground_aims_along_the_slope_with_up_on_the_normal():
     n = unit(np.array([0.3, 1.0, -0.2]))
     across = unit(np.cross(n, [1.0, 0.0, 0.0]))

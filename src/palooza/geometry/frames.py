@@ -37,7 +37,9 @@ def transport(tangents, up):
     Each step turns the previous vector by the shortest rotation from tangent i-1 to
     tangent i, about ``t[i-1] x t[i]`` (a discrete rotation-minimising frame, the
     "rotation method" of Bloomenthal 1990 / Wang et al. 2008): the vector never flips at
-    inflections and is carried unchanged along straight runs. ``up`` (3,) gives frame 0,
+    inflections and is carried unchanged along straight runs. An exact reversal (no
+    shortest rotation exists) turns half a turn about ``up``'s part perpendicular to the
+    tangent, so the character turns round rather than over. ``up`` (3,) gives frame 0,
     after removing its part along ``tangents[0]`` (it must not be parallel to it).
     Returns (N, 3) unit vectors perpendicular to the tangents.
     """
@@ -45,6 +47,13 @@ def transport(tangents, up):
     n = len(tangents)
     steps = np.tile(quat.IDENTITY, (n, 1))
     steps[1:] = quat.between(tangents[:-1], tangents[1:])
+    back = np.flatnonzero(np.einsum("ij,ij->i", tangents[:-1], tangents[1:]) < -1.0 + 1e-12)
+    if len(back):
+        t = tangents[back]
+        axis = up - (t @ up)[:, None] * t
+        upright = np.linalg.norm(axis, axis=1) > 1e-9
+        back, axis = back[upright], _unit(axis[upright])
+        steps[back + 1] = quat.from_axis_angle(axis, np.full(len(back), np.pi))
     block = max(1, int(np.sqrt(n)))
     local, anchors = quat.chain_blocks(steps, quat.IDENTITY, block)
     turns = quat.multiply(local, anchors[np.arange(n) // block])
