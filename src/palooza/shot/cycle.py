@@ -113,6 +113,9 @@ def cycle_shot(input_path, prim_path, output_path, stride, cycle_length, forward
     ``forward`` axis). If an animated asset is referenced on the character it is the
     cycle, played by value clips (clip time = the asset's startTimeCode + cycle frame);
     otherwise ``palooza:cycleFrame`` (in [0, cycle_length)) is authored on every frame.
+    Clip values are as strong as the output layer, so they win over same-named attributes
+    in the shot: a cycle asset should animate the prims below its root, not the root's
+    own transform (the character's path).
     Returns the frames, the unwrapped cycle frames and the asset (or None).
     """
     shot = stage.open_stage(input_path)
