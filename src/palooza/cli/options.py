@@ -1,7 +1,6 @@
-"""Parsing helpers shared by the commands: frame ranges, vectors, progress."""
+"""Parsing helpers shared by the commands: frame ranges and vectors."""
 
 import numpy as np
-from rich.progress import track as rich_track
 
 from palooza.errors import PaloozaError
 
@@ -48,11 +47,3 @@ def parse_axis(text, name):
     if not np.linalg.norm(v) > 0.0:
         raise PaloozaError(f"{name} must not be zero (got {text!r})")
     return v / np.linalg.norm(v)
-
-
-def track(sequence, description):
-    """Progress bar on stderr for long per-frame loops (quiet when not a terminal)."""
-    from palooza.cli import stderr
-
-    return rich_track(sequence, description=description, console=stderr, transient=True,
-                      disable=not stderr.is_terminal)

@@ -54,8 +54,6 @@ def transport(tangents, up):
         upright = np.linalg.norm(axis, axis=1) > 1e-9
         back, axis = back[upright], _unit(axis[upright])
         steps[back + 1] = quat.from_axis_angle(axis, np.full(len(back), np.pi))
-    block = max(1, int(np.sqrt(n)))
-    local, anchors = quat.chain_blocks(steps, quat.IDENTITY, block)
-    turns = quat.multiply(local, anchors[np.arange(n) // block])
+    turns = quat.chain(steps)
     first = _unit(up - np.dot(up, tangents[0]) * tangents[0])
     return _unit(quat.rotate(turns, first))

@@ -16,7 +16,8 @@ from palooza import cycle
 from palooza.errors import PaloozaError
 from palooza.geometry import quaternion
 from palooza.geometry.path import keyed_curve
-from palooza.shot.track import read_track, world_rotations
+from palooza.shot.rig import world_rotations
+from palooza.shot.track import read_track
 from palooza.usd import layer, stage
 
 CYCLE_FRAME = "palooza:cycleFrame"
@@ -155,13 +156,14 @@ def retime_shot(input_path, prim_path, output_path, stride, cycle_length, ease=0
     frames = first + np.arange(len(source), dtype=float)
     prim = shot.GetPrimAtPath(prim_path)
     positions = keyed_curve(track.positions)(source)
-    rotations = world_rotations(prim, first + source)
+    rotations = world_rotations(stage.procedural_matrices(prim, first + source))
     with layer.override_stage(input_path, output_path) as out:
         over = out.OverridePrim(prim_path)
         if not over.IsA(UsdGeom.Xformable):
             raise PaloozaError(f"{prim_path} is not Xformable")
         layer.author_world_pose(over, frames, positions, rotations,
-                                stage.parent_matrices(prim, frames), track.scale)
+                                stage.parent_matrices(prim, frames), track.scale,
+                                keep=track.custom)
         attr = over.CreateAttribute(SOURCE_TIME, Sdf.ValueTypeNames.Double)
         for t, src in zip(frames, first + source, strict=True):
             attr.Set(float(src), Usd.TimeCode(float(t)))

@@ -30,5 +30,5 @@ def orient_shot(input_path, prim_path, output_path, forward=(0, 0, 1), ball=None
         if not prim.IsA(UsdGeom.Xformable):
             raise PaloozaError(f"{prim_path} is not Xformable")
         layer.author_world_pose(prim, track.frames, track.positions, q, track.parents,
-                                track.scale)
+                                track.scale, keep=track.custom)
     return track, q
