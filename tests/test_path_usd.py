@@ -151,6 +151,28 @@ def test_linked_cycle_on_the_oriented_shot_keeps_feet_planted_in_usd(tmp_path):
     assert stance_slide(loose, stance) > 0.05 * STRIDE
 
 
+def test_an_asset_given_on_the_command_line_is_attached_below_the_character(tmp_path):
+    (tmp_path / "cycles").mkdir()
+    write_walk_cycle(tmp_path / "cycles" / "walk.usda", STRIDE, LENGTH)
+    p = walk_path(60)
+    shot = write_shot(tmp_path / "shot.usda", p)
+    out = tmp_path / "out" / "walking.usda"
+    assert run("cycle", shot, "--prim", "/World/Character", "--stride", STRIDE,
+               "--cycle-length", LENGTH, "--asset", tmp_path / "cycles" / "walk.usda",
+               "-o", out) == 0
+    stage = Usd.Stage.Open(str(out))
+    holder = stage.GetPrimAtPath("/World/Character/Cycle")
+    assert Usd.ClipsAPI(holder).GetClipAssetPaths()[0].path == "../cycles/walk.usda"
+    asset = Usd.Stage.Open(str(tmp_path / "cycles" / "walk.usda"))
+    source = asset.GetPrimAtPath("/WalkCycle/RightFoot").GetAttribute("xformOp:translate")
+    played = stage.GetPrimAtPath("/World/Character/Cycle/RightFoot").GetAttribute(
+        "xformOp:translate")
+    phase = cycle_frames(p, STRIDE, LENGTH, normals=(0, 1, 0))
+    for t, c in zip(1001.0 + np.arange(60), phase, strict=True):
+        np.testing.assert_allclose(played.Get(t), source.Get(c), atol=1e-9)
+    assert Usd.Stage.Open(str(shot)).GetPrimAtPath("/World/Character/Cycle").IsValid() is False
+
+
 def test_without_a_cycle_asset_the_cycle_frame_is_a_time_sampled_attribute(tmp_path):
     p = walk_path(80)
     shot = write_shot(tmp_path / "shot.usda", p)

@@ -25,15 +25,20 @@ OUTPUT = click.option("-o", "--output", required=True, type=click.Path(dir_okay=
               help="The character's forward axis at rest (moving against it runs backwards).")
 @click.option("--start", type=float, default=0.0, show_default=True,
               help="Cycle frame shown on the first frame.")
+@click.option("--asset", default=None, type=click.Path(dir_okay=False),
+              help="Cycle asset (USD) to attach as PRIM/Cycle; default: the animated asset "
+                   "already referenced on the character or a child.")
 @OUTPUT
-def command(shot, prim, stride, cycle_length, forward, start, output):
+def command(shot, prim, stride, cycle_length, forward, start, asset, output):
     """Link a walk cycle to the character's speed and write OUTPUT over SHOT.
 
-    A cycle asset referenced on the character is played with USD value clips;
-    otherwise the cycle frame is written as palooza:cycleFrame.
+    A cycle asset (--asset, or one referenced on the character) is played with USD
+    value clips; without one the cycle frame is written as palooza:cycleFrame.
     """
-    frames, phase, asset = cycle_shot(shot, prim, output, stride, cycle_length,
-                                      forward=parse_axis(forward, "--forward"), start=start)
-    how = f"value clips of {asset.path.name}" if asset else "palooza:cycleFrame"
+    frames, phase, found = cycle_shot(shot, prim, output, stride, cycle_length,
+                                      forward=parse_axis(forward, "--forward"), start=start,
+                                      asset=asset)
+    how = f"value clips of {found[1].path.name} on {found[0]}" if found else \
+        "palooza:cycleFrame"
     Console().print(f"linked {prim} over {len(frames)} frames, {phase[-1] - phase[0]:.1f} "
                     f"cycle frames, as {how} -> {output}")

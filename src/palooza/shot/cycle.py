@@ -37,38 +37,44 @@ def _animated(layer_handle):
     found = []
 
     def visit(path):
-        if path.IsPropertyPath() and layer_handle.ListTimeSamplesForPath(path):
+        if not found and path.IsPropertyPath() and layer_handle.ListTimeSamplesForPath(path):
             found.append(path)
 
     layer_handle.Traverse(Sdf.Path.absoluteRootPath, visit)
     return bool(found)
 
 
-def referenced_cycle(prim):
-    """The animated asset referenced on ``prim`` (a :class:`CycleAsset`), or None.
+def cycle_asset(path, prim_path=None):
+    """The cycle in the USD file at ``path``: its ``prim_path``, else its defaultPrim."""
+    asset = Sdf.Layer.FindOrOpen(str(path)) if Path(path).is_file() else None
+    if asset is None:
+        raise PaloozaError(f"{path}: no such cycle asset")
+    if not _animated(asset):
+        raise PaloozaError(f"{path}: no time samples, so it is not a cycle")
+    if prim_path is None or prim_path.isEmpty:
+        if not asset.defaultPrim:
+            raise PaloozaError(f"{path}: no defaultPrim to play as the cycle")
+        prim_path = Sdf.Path.absoluteRootPath.AppendChild(asset.defaultPrim)
+    start = asset.startTimeCode if asset.HasStartTimeCode() else 0.0
+    return CycleAsset(Path(asset.realPath).resolve(), prim_path, float(start))
 
-    A reference counts when its layer holds time samples; two such references are
-    ambiguous and rejected.
-    """
-    found = []
-    for spec in prim.GetPrimStack():
-        for ref in spec.referenceList.GetAddedOrExplicitItems():
-            if not ref.assetPath:
-                continue
-            path = Path(spec.layer.ComputeAbsolutePath(ref.assetPath))
-            asset = Sdf.Layer.FindOrOpen(str(path))
-            if asset is None or not _animated(asset):
-                continue
-            prim_path = ref.primPath if not ref.primPath.isEmpty else \
-                Sdf.Path.absoluteRootPath.AppendChild(asset.defaultPrim)
-            start = asset.startTimeCode if asset.HasStartTimeCode() else 0.0
-            found.append(CycleAsset(path, prim_path, float(start)))
-    unique = list(dict.fromkeys(found))
-    if len(unique) > 1:
-        names = ", ".join(str(a.path.name) for a in unique)
-        raise PaloozaError(f"{prim.GetPath()} references several animated assets ({names}): "
+
+def referenced_cycle(prim):
+    """``(holder path, CycleAsset)`` of the animated asset referenced on ``prim`` or on
+    one of its children, or None; two such references are ambiguous and rejected."""
+    found = {}
+    for holder in (prim, *prim.GetChildren()):
+        for spec in holder.GetPrimStack():
+            for ref in spec.referenceList.GetAddedOrExplicitItems():
+                path = ref.assetPath and spec.layer.ComputeAbsolutePath(ref.assetPath)
+                asset = Sdf.Layer.FindOrOpen(path) if path else None
+                if asset is not None and _animated(asset):
+                    found[holder.GetPath(), path] = cycle_asset(path, ref.primPath)
+    if len(found) > 1:
+        names = ", ".join(f"{Path(a).name} on {h}" for h, a in found)
+        raise PaloozaError(f"{prim.GetPath()} has several animated references ({names}): "
                            f"cannot tell which is the cycle")
-    return unique[0] if unique else None
+    return next(((h, a) for (h, _), a in found.items()), None)
 
 
 def clip_times(frames, phase, cycle_length, start):
@@ -95,29 +101,31 @@ def clip_times(frames, phase, cycle_length, start):
     return [p for i, p in enumerate(pairs) if i == 0 or p != pairs[i - 1]]
 
 
-def author_clips(prim, asset, times, output_path):
-    """Play ``asset`` on ``prim`` through value clips with the given ``times`` pairs."""
+def author_clips(prim, asset, asset_path, times):
+    """Play ``asset`` on ``prim`` through value clips with the given ``times`` pairs;
+    ``asset_path`` is its path as written (relative to the output layer)."""
     clips = Usd.ClipsAPI(prim)
-    relative = Path(os.path.relpath(asset.path, Path(output_path).resolve().parent))
-    clips.SetClipAssetPaths(Sdf.AssetPathArray([relative.as_posix()]))
+    clips.SetClipAssetPaths(Sdf.AssetPathArray([Path(asset_path).as_posix()]))
     clips.SetClipPrimPath(str(asset.prim_path))
     clips.SetClipActive(Vt.Vec2dArray([(float(times[0][0]), 0.0)]))
     clips.SetClipTimes(Vt.Vec2dArray([(float(t), float(c)) for t, c in times]))
 
 
 def cycle_shot(input_path, prim_path, output_path, stride, cycle_length, forward=(0, 0, 1),
-               start=0.0):
+               start=0.0, asset=None):
     """Link a walk cycle to the character at ``prim_path``; write a layer over the input.
 
     The cycle advances with the distance the character travels along the ground
     (:func:`palooza.cycle.cycle_frames`, backwards where it moves against its
-    ``forward`` axis). If an animated asset is referenced on the character it is the
-    cycle, played by value clips (clip time = the asset's startTimeCode + cycle frame);
-    otherwise ``palooza:cycleFrame`` (in [0, cycle_length)) is authored on every frame.
+    ``forward`` axis). The cycle asset is ``asset`` (a USD file, referenced by the output
+    on a new child ``<prim>/Cycle``) or else the animated asset already referenced on the
+    character or one of its children; it is played by value clips (clip time = the
+    asset's startTimeCode + cycle frame). With no asset at all, ``palooza:cycleFrame``
+    (in [0, cycle_length)) is authored on every frame for the rig to read.
     Clip values are as strong as the output layer, so they win over same-named attributes
     in the shot: a cycle asset should animate the prims below its root, not the root's
     own transform (the character's path).
-    Returns the frames, the unwrapped cycle frames and the asset (or None).
+    Returns the frames, the unwrapped cycle frames and the (holder path, asset) or None.
     """
     shot = stage.open_stage(input_path)
     up = stage.stage_info(shot).up
@@ -125,17 +133,25 @@ def cycle_shot(input_path, prim_path, output_path, stride, cycle_length, forward
     facing = quaternion.rotate(track.rotations, np.asarray(forward, dtype=float))
     phase = cycle.cycle_frames(track.positions, stride, cycle_length, normals=up,
                                facing=facing, start=start, wrap=False)
-    asset = referenced_cycle(shot.GetPrimAtPath(prim_path))
+    if asset is not None:
+        found = (Sdf.Path(prim_path).AppendChild("Cycle"), cycle_asset(asset))
+    else:
+        found = referenced_cycle(shot.GetPrimAtPath(prim_path))
     with layer.override_stage(input_path, output_path) as out:
         prim = out.OverridePrim(prim_path)
-        if asset is not None:
-            author_clips(prim, asset, clip_times(track.frames, phase, cycle_length,
-                                                 asset.start), output_path)
-        else:
+        if found is None:
             attr = prim.CreateAttribute(CYCLE_FRAME, Sdf.ValueTypeNames.Double)
             for t, c in zip(track.frames, np.mod(phase, cycle_length), strict=True):
                 attr.Set(float(c), Usd.TimeCode(float(t)))
-    return track.frames, phase, asset
+        else:
+            holder, clip = found
+            relative = os.path.relpath(clip.path, Path(output_path).resolve().parent)
+            if asset is not None:
+                out.DefinePrim(holder).GetReferences().AddReference(
+                    Path(relative).as_posix(), clip.prim_path)
+            author_clips(out.GetPrimAtPath(holder), clip, relative,
+                         clip_times(track.frames, phase, cycle_length, clip.start))
+    return track.frames, phase, found
 
 
 def retime_shot(input_path, prim_path, output_path, stride, cycle_length, ease=0.0,
