@@ -32,8 +32,8 @@ def accelerating_arc(radius, n=600):
 
 def slide(p, phase):
     q = aim(p, normals=UP)
-    local, stance = feet(phase, STRIDE, LENGTH)
-    return stance_slide(p[:, None, :] + quat.rotate(q[:, None, :], local), stance) / STRIDE
+    local, step = feet(phase, STRIDE, LENGTH)
+    return stance_slide(p[:, None, :] + quat.rotate(q[:, None, :], local), step) / STRIDE
 
 
 def foot_slide_table():
@@ -42,7 +42,7 @@ def foot_slide_table():
     print(f"{'radius (strides)':>17} {'linked':>9} {'unlinked':>9}")
     for radius in (np.inf, 50.0, 20.0, 10.0, 7.0, 5.0, 3.0):
         p = accelerating_arc(radius)
-        linked = slide(p, cycle_frames(p, STRIDE, LENGTH, normals=UP))
+        linked = slide(p, cycle_frames(p, STRIDE, LENGTH, normals=UP, wrap=False))
         unlinked = slide(p, np.arange(len(p), dtype=float))
         print(f"{radius:>17g} {100 * linked:>8.3f}% {100 * unlinked:>8.1f}%")
 

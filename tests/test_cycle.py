@@ -63,39 +63,50 @@ def test_cycle_runs_backwards_when_walking_backwards():
 def test_feet_do_not_slide_on_a_curved_accelerating_path(radius):
     p = arc(radius=radius * STRIDE)
     q = aim(p, normals=UP)
-    phase = cycle_frames(p, STRIDE, LENGTH, normals=UP)
-    local, stance = feet(phase, STRIDE, LENGTH)
+    phase = cycle_frames(p, STRIDE, LENGTH, normals=UP, wrap=False)
+    local, step = feet(phase, STRIDE, LENGTH)
     world = p[:, None, :] + quat.rotate(q[:, None, :], local)
-    assert np.sum(np.diff(stance.astype(int), axis=0) == 1) >= 6  # several planted steps
-    assert stance_slide(world, stance) < 0.01 * STRIDE
+    assert len(np.unique(step[step >= 0])) >= 6  # several planted steps
+    assert stance_slide(world, step) < 0.01 * STRIDE
 
 
 def test_feet_are_exactly_planted_on_a_straight_accelerating_path():
     t = np.arange(200.0)
     p = np.stack((0.02 * t + 2e-4 * t**2, np.zeros(200), np.zeros(200)), axis=1)
     q = aim(p, normals=UP)
-    local, stance = feet(cycle_frames(p, STRIDE, LENGTH, normals=UP), STRIDE, LENGTH)
+    local, step = feet(cycle_frames(p, STRIDE, LENGTH, normals=UP, wrap=False), STRIDE, LENGTH)
     world = p[:, None, :] + quat.rotate(q[:, None, :], local)
-    assert stance_slide(world, stance) < 1e-12
+    assert stance_slide(world, step) < 1e-12
 
 
 def test_an_unlinked_cycle_slides_so_the_measure_can_fail():
     p = arc()
     q = aim(p, normals=UP)
     phase = np.arange(len(p)) * 1.0  # the cycle's own speed, not the character's
-    local, stance = feet(phase, STRIDE, LENGTH)
+    local, step = feet(phase, STRIDE, LENGTH)
     world = p[:, None, :] + quat.rotate(q[:, None, :], local)
-    assert stance_slide(world, stance) > 0.1 * STRIDE
+    assert stance_slide(world, step) > 0.1 * STRIDE
 
 
 def test_walk_cycle_alternates_feet_with_double_support():
-    local, stance = feet(np.arange(24.0), STRIDE, LENGTH, duty=0.6)
-    assert stance.sum(axis=0).tolist() == [15, 15]  # 0.6 of 24, rounded up at the edges
+    local, step = feet(np.arange(48.0), STRIDE, LENGTH, duty=0.6)
+    stance = step >= 0
+    assert stance.sum(axis=0).tolist() == [30, 30]  # 0.6 of 24 frames, twice, rounded up
     assert np.all(stance.any(axis=1))
     np.testing.assert_allclose(local[stance][:, 1], 0.0)
     assert np.all(local[~stance][:, 1] >= 0.0)
+    assert sorted(set(step[:, 0]) - {-1}) == [0, 1] and sorted(set(step[:, 1]) - {-1}) == [0, 1, 2]
     lateral = local[:, :, 0]
     assert np.all(lateral[:, 0] > 0) and np.all(lateral[:, 1] < 0)
+
+
+def test_stances_are_told_apart_even_when_a_swing_falls_between_two_frames():
+    phase = np.array([0.0, 10.0, 25.0])  # 25 = one cycle and 1 frame: a new stance
+    _, step = feet(phase, STRIDE, LENGTH)
+    assert step[:, 0].tolist() == [0, 0, 1]
+    world = np.zeros((3, 2, 3))
+    world[2, 0] = [STRIDE, 0.0, 0.0]
+    assert stance_slide(world, step) == 0.0
 
 
 def arc_lengths(p, times):

@@ -6,6 +6,9 @@ from pxr import Gf, Sdf, Usd, UsdGeom
 
 from palooza.cli import main
 from palooza.cycle import cycle_frames
+from palooza.demo import scene
+from palooza.demo.run import WALK
+from palooza.demo.run import run as run_demo
 from palooza.geometry import quaternion as quat
 from palooza.geometry.path import keyed_curve
 from palooza.shot.cycle import CYCLE_FRAME, SOURCE_TIME, clip_times
@@ -142,13 +145,14 @@ def test_linked_cycle_on_the_oriented_shot_keeps_feet_planted_in_usd(tmp_path):
     frames = 1001.0 + np.arange(len(p))
     feet_world = np.stack([world(stage, f"/World/Character/{n}", frames)[:, 3, :3]
                            for n in FEET], axis=1)
-    _, stance = feet(cycle_frames(p, STRIDE, LENGTH, normals=(0, 1, 0)), STRIDE, LENGTH)
-    assert stance_slide(feet_world, stance) < 0.01 * STRIDE
+    phase = cycle_frames(p, STRIDE, LENGTH, normals=(0, 1, 0), wrap=False)
+    _, step = feet(phase, STRIDE, LENGTH)
+    assert stance_slide(feet_world, step) < 0.01 * STRIDE
     # The same feet without the link (the asset on its own clock) slide a lot.
     unlinked = Usd.Stage.Open(str(tmp_path / "o.usda"))
     loose = np.stack([world(unlinked, f"/World/Character/{n}", frames)[:, 3, :3]
                       for n in FEET], axis=1)
-    assert stance_slide(loose, stance) > 0.05 * STRIDE
+    assert stance_slide(loose, step) > 0.05 * STRIDE
 
 
 def test_an_asset_given_on_the_command_line_is_attached_below_the_character(tmp_path):
@@ -254,3 +258,25 @@ def test_two_animated_references_are_ambiguous(tmp_path):
     layer.Save()
     assert run("cycle", shot, "--prim", "/World/Character", "--stride", 1, "--cycle-length",
                20, "-o", tmp_path / "out.usda") == 2
+
+
+def test_demo_character_faces_the_ball_motion_and_walks_at_its_speed(tmp_path):
+    files = run_demo(tmp_path)
+    stage = Usd.Stage.Open(str(files["walking"]))
+    frames = np.arange(float(scene.FIRST), scene.LAST + 1.0)
+    rhino = world(stage, scene.CHARACTER, frames)
+    ball = world(stage, scene.BALL, frames)[:, 3, :3]
+    travel = np.diff(ball, axis=0) * [1, 0, 1]
+    forward = rhino[1:, 2, :3]
+    facing = np.einsum("ij,ij->i", forward, travel / np.linalg.norm(travel, axis=1)[:, None])
+    assert np.median(facing) > 0.99 and facing.min() > 0.5
+    np.testing.assert_allclose(rhino[:, 1, :3], np.tile([0.0, 1.0, 0.0], (len(frames), 1)),
+                               atol=1e-6)
+    phase = cycle_frames(rhino[:, 3, :3], WALK["stride"], WALK["cycle_length"],
+                         normals=(0, 1, 0))
+    asset = Usd.Stage.Open(str(files["cycle"]))
+    source = asset.GetPrimAtPath("/WalkCycle/LeftFoot").GetAttribute("xformOp:translate")
+    played = stage.GetPrimAtPath(f"{scene.CHARACTER}/Cycle/LeftFoot").GetAttribute(
+        "xformOp:translate")
+    for t, c in zip(frames[::7], phase[::7], strict=True):
+        np.testing.assert_allclose(played.Get(t), source.Get(c), atol=1e-9)

@@ -20,7 +20,8 @@ def feet(phase, stride, cycle_length, duty=0.6, width=0.2, lift=0.1, forward=(0,
     swings forward (smoothstep along ``forward``, a sine arc of height ``lift * stride``
     along ``up``). The right foot runs half a cycle after the left.
 
-    phase: (N,) cycle frames (any real numbers; the cycle repeats).
+    phase: (N,) cycle frames (any real numbers; the cycle repeats). Pass the unwrapped
+        phase (``cycle_frames(..., wrap=False)``) for the stance numbers to count steps.
     stride: distance travelled in one full cycle (two steps). cycle_length: its frames.
     duty: fraction of the cycle a foot is planted, in (0.5, 1) for a walk (double support).
     width: distance between the feet, as a fraction of the stride.
@@ -28,7 +29,9 @@ def feet(phase, stride, cycle_length, duty=0.6, width=0.2, lift=0.1, forward=(0,
     forward, up: the character's perpendicular unit axes; the left foot is on the
         ``up x forward`` side.
 
-    Returns ``(positions, stance)``: (N, 2, 3) local positions (left, right) and (N, 2) bool.
+    Returns ``(positions, step)``: (N, 2, 3) local positions (left, right) and (N, 2)
+    ints, the number of the foot's current stance (cycles since cycle frame 0; two frames
+    with the same number are in the same stance) or -1 while it swings.
     """
     stride = check_positive(stride, "stride")
     cycle_length = check_positive(cycle_length, "cycle_length")
@@ -37,7 +40,8 @@ def feet(phase, stride, cycle_length, duty=0.6, width=0.2, lift=0.1, forward=(0,
     f = np.asarray(forward, dtype=float)
     u = np.asarray(up, dtype=float)
     side = np.cross(u, f)
-    cycle = np.mod(np.asarray(phase, dtype=float)[:, None] / cycle_length + [0.0, 0.5], 1.0)
+    count = np.asarray(phase, dtype=float)[:, None] / cycle_length + [0.0, 0.5]
+    cycle = np.mod(count, 1.0)
     stance = cycle < duty
     swing = np.clip((cycle - duty) / (1.0 - duty), 0.0, 1.0)
     ahead = np.where(stance, 0.5 * duty - cycle,
@@ -45,22 +49,20 @@ def feet(phase, stride, cycle_length, duty=0.6, width=0.2, lift=0.1, forward=(0,
     height = np.where(stance, 0.0, lift * stride * np.sin(np.pi * swing))
     lateral = np.array([0.5, -0.5]) * width * stride
     positions = (ahead[..., None] * f + height[..., None] * u + lateral[:, None] * side)
-    return positions, stance
+    step = np.where(stance, np.floor(count).astype(int), -1)
+    return positions, step
 
 
-def stance_slide(world_feet, stance):
+def stance_slide(world_feet, step):
     """Largest world-space distance a foot moves during one stance, over all stances.
 
-    world_feet: (N, 2, 3) world positions of the feet per frame; stance: (N, 2) bool.
-    Each stance (a run of consecutive stance frames of one foot) is measured from its
-    first frame.
+    world_feet: (N, 2, 3) world positions of the feet per frame; step: (N, 2) stance
+    numbers from :func:`feet` (-1 in swing). Each stance is measured from its first frame.
     """
     worst = 0.0
     for foot in range(world_feet.shape[1]):
-        flags = stance[:, foot]
-        edges = np.flatnonzero(np.diff(flags.astype(np.int8))) + 1
-        for run in np.split(np.arange(len(flags)), edges):
-            if len(run) > 1 and flags[run[0]]:
-                moved = np.linalg.norm(world_feet[run, foot] - world_feet[run[0], foot], axis=1)
-                worst = max(worst, float(moved.max()))
+        for k in np.unique(step[:, foot][step[:, foot] >= 0]):
+            frames = np.flatnonzero(step[:, foot] == k)
+            moved = np.linalg.norm(world_feet[frames, foot] - world_feet[frames[0], foot], axis=1)
+            worst = max(worst, float(moved.max()))
     return worst

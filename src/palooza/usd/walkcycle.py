@@ -15,11 +15,13 @@ from palooza.io.atomic import atomic_path
 FEET = ("LeftFoot", "RightFoot")
 
 
-def write_walk_cycle(path, stride, cycle_length, up_axis="Y", forward=(0, 0, 1), **shape):
-    """Write the cycle to ``path`` (.usda/.usdc) with one sample per cycle frame.
+def write_walk_cycle(path, stride, cycle_length, up_axis="Y", forward=(0, 0, 1), ground=0.0,
+                     **shape):
+    """Write the cycle to ``path`` (.usda/.usdc) with one sample per cycle frame; returns it.
 
     up_axis: "Y" or "Z", the asset's upAxis and the feet's up; forward: the character's
-    forward axis (perpendicular to up); shape: ``duty``, ``width``, ``lift`` of
+    forward axis (perpendicular to up); ground: height of the planted feet along up,
+    relative to the character's root; shape: ``duty``, ``width``, ``lift`` of
     :func:`palooza.walkcycle.feet`. The asset spans startTimeCode 0 to endTimeCode
     ``cycle_length``; the foot size is a tenth of the stride.
     """
@@ -28,6 +30,7 @@ def write_walk_cycle(path, stride, cycle_length, up_axis="Y", forward=(0, 0, 1),
     up = {"Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}[up_axis]
     phase = np.arange(int(cycle_length) + 1, dtype=float)
     feet, _ = walkcycle.feet(phase, stride, cycle_length, forward=forward, up=up, **shape)
+    feet = feet + float(ground) * np.asarray(up)
     layer_stage = Usd.Stage.CreateInMemory()
     UsdGeom.SetStageUpAxis(layer_stage, up_axis)
     layer_stage.SetStartTimeCode(0.0)
@@ -44,3 +47,4 @@ def write_walk_cycle(path, stride, cycle_length, up_axis="Y", forward=(0, 0, 1),
     with atomic_path(path) as tmp:
         if not layer_stage.GetRootLayer().Export(str(tmp)):
             raise PaloozaError(f"{path}: could not write the cycle asset")
+    return path
