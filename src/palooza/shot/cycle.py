@@ -67,7 +67,7 @@ def referenced_cycle(prim):
         for spec in holder.GetPrimStack():
             for ref in spec.referenceList.GetAddedOrExplicitItems():
                 path = ref.assetPath and spec.layer.ComputeAbsolutePath(ref.assetPath)
-                asset = Sdf.Layer.FindOrOpen(path) if path else None
+                asset = Sdf.Layer.FindOrOpen(path) if path and Path(path).is_file() else None
                 if asset is not None and _animated(asset):
                     found[holder.GetPath(), path] = cycle_asset(path, ref.primPath)
     if len(found) > 1:
