@@ -21,9 +21,9 @@ def cli():
 
 
 def _register():
-    from palooza.cli import demo, rig, roll
+    from palooza.cli import cycle, demo, orient, retime, rig, roll
 
-    for module in (roll, rig, demo):
+    for module in (roll, rig, orient, cycle, retime, demo):
         cli.add_command(module.command)
 
 
