@@ -21,9 +21,9 @@ def cli():
 
 
 def _register():
-    from palooza.cli import demo, rig, roll, view
+    from palooza.cli import cycle, demo, orient, retime, rig, roll, view
 
-    for module in (roll, rig, demo, view):
+    for module in (roll, rig, orient, cycle, retime, demo, view):
         cli.add_command(module.command)
 
 
