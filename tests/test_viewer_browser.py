@@ -10,6 +10,7 @@ from viewer_support import (
     grid_mesh,
     quad_split,
     require_browser,
+    rolling_hills,
     screenshot_rgb,
     terrain_with_triangles,
     viewer_page,
@@ -88,8 +89,10 @@ def test_vertex_shader_surface_matches_the_engine_within_1e4_of_the_diagonal(chr
     cv = table.control_vertices(mesh.points)[table.cvs[patch]]
     drawn = np.einsum("nk,nkc->nc", patch_weights(st[:, 0], st[:, 1])[0], cv)
     gpu_only = np.linalg.norm(gpu[:, :3] - drawn, axis=1).max() / diagonal
-    print(f"GPU vs engine: max |P| error {error:.2e} of the diagonal over {k} vertices "
-          f"({gpu_only:.2e} against the same patches in float64)")
+    print(
+        f"GPU vs engine: max |P| error {error:.2e} of the diagonal over {k} vertices "
+        f"({gpu_only:.2e} against the same patches in float64)"
+    )
     assert error < 1e-4
     assert gpu_only < 1e-6
 
@@ -192,3 +195,24 @@ def test_limit_surface_lies_below_a_convex_stand_in_and_above_a_concave_one(chro
     assert np.abs(valley - np.array(SURFACE) * 255).max() < 30, (
         f"limit should show in the valley: {valley}"
     )
+
+
+def test_animated_ground_moves_on_screen_with_its_frame(chromium, tmp_path):
+    points, counts, indices = grid_mesh(6, height=rolling_hills)
+
+    def lift(frame):
+        return points + np.array([0.0, 0.5 * (frame - 1), 0.0])
+
+    shot = write_shot(
+        tmp_path / "lift.usda", points, counts, indices, frames=(1, 4), animate_ground=lift
+    )
+    tops = []
+    with viewer_page(chromium, shot) as (page, _):
+        page.evaluate("d => palooza.setDisplay(d)", FLAT)
+        page.evaluate("palooza.setCamera([0, 1, -40], [0, 1, 0])")
+        for frame in (1, 4):
+            page.evaluate(f"palooza.setFrame({frame})")
+            surface = np.all(screenshot_rgb(page) == np.array(SURFACE) * 255, axis=-1)
+            tops.append(np.argmax(surface.any(axis=1)))
+    # 1.5 units higher at 40 units: about 0.0375 / tan(22.5 deg) of half the image height.
+    assert tops[0] - tops[1] > 0.5 * 0.0375 / np.tan(np.radians(22.5)) * 160
