@@ -47,14 +47,13 @@ def normal_cones(ctrl, normal_sign=1.0):
     ctrl: (n, 4, 4, 3) from :func:`patch_controls`; normal_sign: -1 for left-handed
     meshes, whose front faces are the other side. A half-angle of pi means no cone.
     """
-    b = np.einsum("jl,ik,plkc->pjic", BSPLINE_TO_BEZIER, BSPLINE_TO_BEZIER, ctrl)
+    b = np.einsum("jl,ik,plkc->pjic", BSPLINE_TO_BEZIER, BSPLINE_TO_BEZIER, ctrl, optimize=True)
     du = 3.0 * (b[:, :, 1:] - b[:, :, :-1])  # (n, 4 along t, 3 along s, 3): degree (2, 3)
     dv = 3.0 * (b[:, 1:] - b[:, :-1])  # (n, 3 along t, 4 along s, 3): degree (3, 2)
     cross = np.cross(du[:, :, :, None, None], dv[:, None, None])  # (n, j, i, j', i', 3)
     ws, wt = _product_weights(2, 3), _product_weights(3, 2)
-    normals = normal_sign * np.einsum("kiI,ljJ,pjiJIc->plkc", ws, wt, cross).reshape(
-        len(ctrl), -1, 3
-    )
+    normals = np.einsum("kiI,ljJ,pjiJIc->plkc", ws, wt, cross, optimize=True)
+    normals = normal_sign * normals.reshape(len(ctrl), -1, 3)
     length = np.linalg.norm(normals, axis=-1)
     scale = length.max(axis=1, keepdims=True)
     nonzero = length > 1e-12 * np.maximum(scale, 1e-300)
