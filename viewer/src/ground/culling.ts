@@ -52,6 +52,7 @@ export function cullPatches(bounds: Float32Array, cones: Float32Array, eye: THRE
   planes: Float32Array, visible: Uint8Array): CullCounts {
   const n = visible.length;
   const { coneCos, coneSin } = coneTrig(cones);
+  const ex = eye.x, ey = eye.y, ez = eye.z;
   let outside = 0, back = 0;
   for (let p = 0; p < n; p++) {
     const cx = bounds[4 * p], cy = bounds[4 * p + 1], cz = bounds[4 * p + 2], r = bounds[4 * p + 3];
@@ -70,7 +71,7 @@ export function cullPatches(bounds: Float32Array, cones: Float32Array, eye: THRE
     visible[p] = 1;
     const cosAlpha = coneCos[p];
     if (cosAlpha <= 0) continue;
-    const dx = cx - eye.x, dy = cy - eye.y, dz = cz - eye.z;
+    const dx = cx - ex, dy = cy - ey, dz = cz - ez;
     const dist = Math.sqrt(dx * dx + dy * dy + dz * dz);
     if (dist <= r) continue;
     // gamma + alpha + beta < 90 degrees without trigonometry: alpha + beta < 90 degrees

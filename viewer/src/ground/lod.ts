@@ -41,10 +41,12 @@ export class LevelSolver {
   readonly tessLevel: Int32Array;
   readonly edgeLevel: Int32Array;
   private readonly keyNeed: Float64Array;
-  /** Keys whose patch edges all have the same length take any integer level. */
-  private readonly keyUniform: Uint8Array;
   private readonly keyMinLog: Int32Array;
   private readonly keyMaxLog: Int32Array;
+  /** Per patch edge: 2^shift, and whether its key is uniform: all its patch edges have
+   * the same length, so it takes any integer level (not only powers of two). */
+  private readonly edgeScale: Float64Array;
+  private readonly edgeUniform: Uint8Array;
 
   constructor(private readonly tables: EdgeTables) {
     const n = tables.edgeKey.length / 4;
@@ -60,8 +62,13 @@ export class LevelSolver {
       this.keyMinLog[k] = Math.max(this.keyMinLog[k], shift);
       this.keyMaxLog[k] = Math.min(this.keyMaxLog[k], shift + maxLog);
     }
-    this.keyUniform = new Uint8Array(tables.keyCount);
-    for (let k = 0; k < tables.keyCount; k++) this.keyUniform[k] = this.keyMaxLog[k] - maxLog === this.keyMinLog[k] ? 1 : 0;
+    this.edgeScale = new Float64Array(4 * n);
+    this.edgeUniform = new Uint8Array(4 * n);
+    for (let e = 0; e < 4 * n; e++) {
+      const k = tables.edgeKey[e];
+      this.edgeScale[e] = 2 ** tables.edgeShift[e];
+      this.edgeUniform[e] = this.keyMaxLog[k] - maxLog === this.keyMinLog[k] ? 1 : 0;
+    }
   }
 
   /**
@@ -75,7 +82,7 @@ export class LevelSolver {
    */
   solve(curvature: Float32Array, bounds: Float32Array, visible: Uint8Array, view: LevelView): number {
     const { edgeKey, edgeShift } = this.tables;
-    const { tessLevel, edgeLevel, keyNeed, keyUniform, keyMinLog, keyMaxLog } = this;
+    const { tessLevel, edgeLevel, keyNeed, keyMinLog, keyMaxLog, edgeScale, edgeUniform } = this;
     const n = visible.length;
     keyNeed.fill(Infinity);
     const ex = view.eye.x, ey = view.eye.y, ez = view.eye.z;
@@ -94,7 +101,7 @@ export class LevelSolver {
       tessLevel[p] = need;
       if (need > uniform) uniform = need;
       for (let e = 4 * p; e < 4 * p + 4; e++) {
-        const k = edgeKey[e], density = need * (1 << edgeShift[e]);
+        const k = edgeKey[e], density = need * edgeScale[e];
         if (density < keyNeed[k]) keyNeed[k] = density;
       }
     }
@@ -104,8 +111,8 @@ export class LevelSolver {
       for (let e = 4 * p; e < 4 * p + 4; e++) {
         const k = edgeKey[e];
         let m: number;
-        if (keyUniform[k]) {
-          m = keyNeed[k] / (1 << edgeShift[e]);
+        if (edgeUniform[e]) {
+          m = keyNeed[k] / edgeScale[e];
         } else {
           const log = Math.min(keyMaxLog[k], Math.max(keyMinLog[k], Math.floor(Math.log2(keyNeed[k]))));
           m = 1 << (log - edgeShift[e]);
