@@ -18,7 +18,8 @@ from viewer_support import browser, grid_mesh, viewer_page, write_shot  # noqa: 
 FACES_PER_SIDE = 100  # 10,000 faces
 SIZE = 200.0  # metres
 VIEWPORT = (1280, 720)
-LAYOUT_CAMERA = ([-85.0, 4.0, -85.0], [-60.0, 0.5, -60.0])  # eye, target: ~2 m lens height
+# Eye 7 m above the ground near a corner, looking 35 m ahead across the whole terrain.
+LAYOUT_CAMERA = ([-85.0, 4.0, -85.0], [-60.0, 0.5, -60.0])
 
 
 def hills(x, z):
