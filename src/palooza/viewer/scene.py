@@ -22,6 +22,7 @@ from palooza.viewer.stitching import edge_tables
 
 MIN_LEVEL, MAX_LEVEL = 2, 10
 TOLERANCE = 8e-5  # of the ground's bounding-box diagonal
+BALL_COLOR, CHARACTER_COLOR = [0.85, 0.75, 0.35], [0.55, 0.55, 0.62]  # without displayColor
 GPRIMS = {
     "Mesh": "mesh",
     "Sphere": "sphere",
@@ -203,10 +204,11 @@ def export_scene(
     """
     stage = open_stage(shot)
     ground_prim = require_prim(stage, ground, UsdGeom.Mesh, "a UsdGeom.Mesh")
-    actors = [stage.GetPrimAtPath(p) for p in (ball, character) if p]
-    actors = [p for p in actors if p and p.IsValid()]
+    roles = [(ball, BALL_COLOR), (character, CHARACTER_COLOR)]
+    actors = [(stage.GetPrimAtPath(p), color) for p, color in roles if p]
+    actors = [(p, color) for p, color in actors if p and p.IsValid()]
     ball_prim = stage.GetPrimAtPath(ball) if ball else None
-    frames = shot_frames(stage, actors)
+    frames = shot_frames(stage, [p for p, _ in actors])
     info = stage_info(stage)
     pkg = ScenePackage(
         {
@@ -218,7 +220,7 @@ def export_scene(
     )
     meshes, table, box = _export_ground(pkg, ground_prim, frames)
     shapes = []
-    for actor, color in zip(actors, ([0.85, 0.75, 0.35], [0.55, 0.55, 0.62]), strict=False):
+    for actor, color in actors:
         for prim in _gprims(actor):
             shapes.append(_export_shape(pkg, prim, frames, f"shape.{len(shapes)}", color))
     pkg.meta["shapes"] = shapes

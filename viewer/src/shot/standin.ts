@@ -20,7 +20,7 @@ export class Standin {
     const faces = new THREE.BufferGeometry();
     faces.setAttribute("position", this.positions);
     faces.setIndex(new THREE.BufferAttribute(new Uint32Array(data.ints("standin.triangles")), 1));
-    this.solid = new THREE.Mesh(faces, new THREE.MeshBasicMaterial({ color: 0xd04040 }));
+    this.solid = new THREE.Mesh(faces, new THREE.MeshBasicMaterial({ color: 0xd04040, side: THREE.DoubleSide }));
     for (const o of [this.wire, this.solid]) o.frustumCulled = false;
     this.group.add(this.wire, this.solid);
     this.mode = "wire";
