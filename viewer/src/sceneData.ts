@@ -55,7 +55,6 @@ export interface SceneJson {
 
 export interface SceneData {
   json: SceneJson;
-  array(name: string): Float32Array | Int32Array;
   floats(name: string): Float32Array;
   ints(name: string): Int32Array;
   /** Row `frame` of an array whose first axis is the frame (or the only row). */
@@ -85,5 +84,5 @@ export async function loadScene(base = "scene"): Promise<SceneData> {
     const k = Math.min(Math.max(frame, 0), rows - 1);
     return floats(name).subarray(k * row, (k + 1) * row);
   };
-  return { json, array, floats, ints, frameSlice };
+  return { json, floats, ints, frameSlice };
 }
