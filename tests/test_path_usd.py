@@ -12,7 +12,7 @@ from palooza.demo.run import run as run_demo
 from palooza.geometry import quaternion as quat
 from palooza.geometry.path import keyed_curve
 from palooza.shot.cycle import CYCLE_FRAME, SOURCE_TIME, clip_times
-from palooza.shot.rig import world_rotations
+from palooza.usd import stage as usd_stage
 from palooza.usd.walkcycle import FEET, write_walk_cycle
 from palooza.walkcycle import feet, stance_slide
 
@@ -217,7 +217,7 @@ def test_retime_writes_the_path_at_the_cycle_speed(tmp_path):
     steps = np.linalg.norm(np.diff(positions, axis=0), axis=1)
     np.testing.assert_allclose(steps[5:-5], 1.2 / 24, rtol=5e-3)  # chords of the arcs
     assert stage.GetEndTimeCode() == frames[-1]
-    rotations = world_rotations(world(stage, "/World/Character", frames))
+    rotations = usd_stage.world_rotations(world(stage, "/World/Character", frames))
     np.testing.assert_allclose(rotations, np.tile(quat.IDENTITY, (len(frames), 1)), atol=1e-6)
 
 

@@ -7,7 +7,6 @@ from pxr import Gf, Sdf, Usd, UsdGeom
 
 from palooza.geometry import quaternion as quat
 from palooza.rolling import roll
-from palooza.shot.rig import world_rotations
 from palooza.usd import stage as usd_stage
 
 
@@ -29,8 +28,9 @@ def test_roll_round_trip_keeps_the_path_and_rolls_about_the_stage_up(tmp_path, u
     rolled = ball_world(out, frames)
     np.testing.assert_allclose(rolled[:, 3, :3], original[:, 3, :3], atol=1e-5)
     up = np.array([0.0, 0.0, 1.0]) if up_axis == "Z" else np.array([0.0, 1.0, 0.0])
-    expected = roll(original[:, 3, :3], 0.5, normals=up, start=world_rotations(original)[0])
-    error = quat.angle(quat.multiply(world_rotations(rolled), quat.conjugate(expected)))
+    start = usd_stage.world_rotations(original)[0]
+    expected = roll(original[:, 3, :3], 0.5, normals=up, start=start)
+    error = quat.angle(quat.multiply(usd_stage.world_rotations(rolled), quat.conjugate(expected)))
     assert error.max() < 1e-5
 
 
@@ -50,7 +50,7 @@ def test_disabled_frames_hold_the_rotation(tmp_path, ball_shot):
     out = tmp_path / "rolled.usda"
     assert run_cli("roll", ball_shot, "--ball", "/World/Ball", "--disable", "5-10",
                    "-o", out).returncode == 0
-    q = world_rotations(ball_world(out, np.arange(1.0, 25.0)))
+    q = usd_stage.world_rotations(ball_world(out, np.arange(1.0, 25.0)))
     held = quat.angle(quat.multiply(q[4:10], quat.conjugate(q[3])))
     assert held.max() < 1e-6
     assert quat.angle(quat.multiply(q[10], quat.conjugate(q[9]))) > 1e-3
@@ -66,7 +66,7 @@ def test_radius_option_and_scaled_sphere(tmp_path):
     for args, radius in (([], 0.5), (["--radius", "1.5"], 1.5)):
         out = tmp_path / f"rolled{radius}.usda"
         assert run_cli("roll", shot, "--ball", "/World/Ball", *args, "-o", out).returncode == 0
-        q = world_rotations(ball_world(out, frames))
+        q = usd_stage.world_rotations(ball_world(out, frames))
         assert quat.angle(q[-1]) == pytest.approx(quat.angle(roll(path, radius)[-1]), rel=1e-5)
         np.testing.assert_allclose(np.linalg.norm(ball_world(out, frames)[0, :3, :3], axis=1), 2.0,
                                    rtol=1e-6)
@@ -130,10 +130,10 @@ def test_animators_custom_ops_compose_on_top_of_the_roll(tmp_path):
     rolled = Usd.Stage.Open(str(out))
     order = UsdGeom.Xformable(rolled.GetPrimAtPath("/World/Ball")).GetXformOpOrderAttr().Get()
     assert list(order)[-1] == "xformOp:rotateY:custom"
-    procedural = world_rotations(ball_world(plain, frames))
+    procedural = usd_stage.world_rotations(ball_world(plain, frames))
     custom = quat.from_axis_angle(np.tile([0.0, 1.0, 0.0], (24, 1)), np.radians(10 * frames))
     expected = quat.multiply(procedural, custom)
-    error = quat.angle(quat.multiply(world_rotations(ball_world(out, frames)),
+    error = quat.angle(quat.multiply(usd_stage.world_rotations(ball_world(out, frames)),
                                      quat.conjugate(expected)))
     assert error.max() < 1e-5
     np.testing.assert_allclose(ball_world(out, frames)[:, 3, :3],

@@ -16,7 +16,6 @@ from palooza import cycle
 from palooza.errors import PaloozaError
 from palooza.geometry import quaternion
 from palooza.geometry.path import keyed_curve
-from palooza.shot.rig import world_rotations
 from palooza.shot.track import read_track
 from palooza.usd import layer, stage
 
@@ -172,7 +171,7 @@ def retime_shot(input_path, prim_path, output_path, stride, cycle_length, ease=0
     frames = first + np.arange(len(source), dtype=float)
     prim = shot.GetPrimAtPath(prim_path)
     positions = keyed_curve(track.positions)(source)
-    rotations = world_rotations(stage.procedural_matrices(prim, first + source))
+    rotations = stage.world_rotations(stage.procedural_matrices(prim, first + source))
     with layer.override_stage(input_path, output_path) as out:
         over = out.OverridePrim(prim_path)
         if not over.IsA(UsdGeom.Xformable):

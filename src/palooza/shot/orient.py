@@ -1,11 +1,8 @@
 """Orient a shot's character along its path: ``palooza orient`` as a function."""
 
-from pxr import UsdGeom
-
 from palooza import orient
-from palooza.errors import PaloozaError
-from palooza.shot.track import read_track
-from palooza.usd import layer, stage
+from palooza.shot.track import read_track, write_pose
+from palooza.usd import stage
 
 
 def orient_shot(input_path, prim_path, output_path, forward=(0, 0, 1), ball=None,
@@ -25,10 +22,5 @@ def orient_shot(input_path, prim_path, output_path, forward=(0, 0, 1), ball=None
     source = track if driver is None else driver
     q = orient.aim(source.positions, normals=up, forward=forward, up=up, min_speed=min_speed,
                    smoothing=smoothing)
-    with layer.override_stage(input_path, output_path) as out:
-        prim = out.OverridePrim(prim_path)
-        if not prim.IsA(UsdGeom.Xformable):
-            raise PaloozaError(f"{prim_path} is not Xformable")
-        layer.author_world_pose(prim, track.frames, track.positions, q, track.parents,
-                                track.scale, keep=track.custom)
+    write_pose(input_path, output_path, prim_path, track, track.positions, q)
     return track, q

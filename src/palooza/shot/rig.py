@@ -14,6 +14,7 @@ from palooza import rig
 from palooza.geometry import quaternion as quat
 from palooza.geometry import sphere
 from palooza.shot.roll import read_ball
+from palooza.shot.track import read_track
 from palooza.usd import layer, stage
 
 DEFAULT_THICKNESS_METERS = 0.02
@@ -30,12 +31,6 @@ class GuideSpec:
     rolls: object = field(default=None, repr=False)
 
 
-def world_rotations(matrices):
-    """(N, 4) world orientations of (N, 4, 4) USD matrices, scale removed."""
-    rot = matrices[:, :3, :3] / np.linalg.norm(matrices[:, :3, :3], axis=2, keepdims=True)
-    return np.array([quat.from_matrix(m.T) for m in rot])
-
-
 def rig_shot(input_path, ball_path, character_path, output_path, guides=(), offset=None,
              thickness=None, radius=None, forward=(0.0, 0.0, 1.0)):
     """Make the character ride the ball and keep its guides on the inner shell.
@@ -46,18 +41,17 @@ def rig_shot(input_path, ball_path, character_path, output_path, guides=(), offs
     """
     shot = stage.open_stage(input_path)
     info = stage.stage_info(shot)
-    ball = read_ball(shot, ball_path, radius)
+    ball, radii = read_ball(shot, ball_path, radius)
     frames = ball.frames
-    orient = world_rotations(stage.world_matrices(shot.GetPrimAtPath(ball_path), frames))
-    char_prim = stage.require_prim(shot, character_path)
-    char_world = stage.world_matrices(char_prim, frames)
+    orient = stage.world_rotations(stage.world_matrices(shot.GetPrimAtPath(ball_path), frames))
+    char = read_track(shot, character_path, frames)
     if offset is None:
-        offset = char_world[0, 3, :3] - ball.positions[0]
+        offset = char.positions[0] - ball.positions[0]
     root = rig.follow(ball.positions, offset)
-    char_orient = world_rotations(char_world)
+    char_orient = char.rotations
     if thickness is None:
         thickness = DEFAULT_THICKNESS_METERS / info.meters_per_unit
-    shell = rig.inner_radius(ball.radius, thickness)
+    shell = rig.inner_radius(radii, thickness)
     tracks = {}
     for spec in guides:
         prim = stage.require_prim(shot, spec.prim)
@@ -71,7 +65,7 @@ def rig_shot(input_path, ball_path, character_path, output_path, guides=(), offs
                                       character=char_orient, up=info.up, forward=forward)
     with layer.override_stage(input_path, output_path) as out:
         layer.author_world_pose(out.OverridePrim(character_path), frames, root, char_orient,
-                                stage.parent_matrices(char_prim, frames))
+                                char.parents, char.scale, keep=char.custom)
         for path, track in tracks.items():
             _author_guide(out, path, frames, track)
     return tracks

@@ -1,55 +1,27 @@
 """Roll a shot's ball: ``palooza roll`` as a function."""
 
-from dataclasses import dataclass
-
 import numpy as np
-from pxr import UsdGeom
 
 from palooza import rolling
 from palooza.errors import PaloozaError
-from palooza.geometry import quaternion
-from palooza.usd import layer, stage
-
-
-@dataclass
-class BallTrack:
-    """A ball's sampled motion: frames, world centres, radii and initial world orientation."""
-
-    frames: np.ndarray
-    positions: np.ndarray
-    radius: np.ndarray
-    start: np.ndarray
-    parents: np.ndarray
-    scale: np.ndarray | None
-    custom: list[str]
+from palooza.shot.track import read_track, write_pose
+from palooza.usd import stage
 
 
 def read_ball(shot_stage, ball_path, radius=None):
-    """Sample the ball prim on every frame of its animation (any xformOp stack).
-
-    Custom ops (``xformOp:*:custom``) are the animator's layer on top of the roll: the
-    track is read without them, and they are kept when the roll is authored.
-    """
-    prim = stage.require_prim(shot_stage, ball_path)
-    frames = stage.frame_range(prim)
-    matrices = stage.procedural_matrices(prim, frames)
-    positions = stage.world_positions(prim, frames, matrices)
+    """The ball's :class:`~palooza.shot.track.Track` on every frame of its animation and
+    its (N,) radius: ``radius`` if given, else the ``UsdGeom.Sphere``'s world radius."""
+    track = read_track(shot_stage, ball_path)
     if radius is None:
-        radii = stage.sphere_radii(prim, frames)
+        radii = stage.sphere_radii(shot_stage.GetPrimAtPath(ball_path), track.frames)
     else:
-        radii = np.full(len(frames), float(radius))
+        radii = np.full(len(track.frames), float(radius))
     bad = ~(np.isfinite(radii) & (radii > 0.0))
     if bad.any():
         i = int(np.argmax(bad))
         raise PaloozaError(f"ball radius must be positive and finite (got {radii[i]:g} "
-                           f"at time {frames[i]:g})")
-    world = matrices[0]
-    parents = stage.parent_matrices(prim, frames)
-    local = world @ np.linalg.inv(parents[0])
-    scale = np.linalg.norm(local[:3, :3], axis=1)
-    rot = (world[:3, :3] / np.linalg.norm(world[:3, :3], axis=1)[:, None]).T
-    return BallTrack(frames, positions, radii, quaternion.from_matrix(rot), parents,
-                     None if np.allclose(scale, 1.0) else scale, stage.custom_ops(prim))
+                           f"at time {track.frames[i]:g})")
+    return track, radii
 
 
 def roll_shot(input_path, ball_path, output_path, radius=None, disabled=None, contact=None,
@@ -64,14 +36,9 @@ def roll_shot(input_path, ball_path, output_path, radius=None, disabled=None, co
     """
     shot = stage.open_stage(input_path)
     info = stage.stage_info(shot)
-    track = read_ball(shot, ball_path, radius)
+    track, radii = read_ball(shot, ball_path, radius)
     enabled = None if disabled is None else ~disabled(track.frames)
-    q = rolling.roll(track.positions, track.radius, normals=info.up if normals is None else normals,
-                     enabled=enabled, start=track.start, contact=contact)
-    with layer.override_stage(input_path, output_path) as out:
-        prim = out.OverridePrim(ball_path)
-        if not prim.IsA(UsdGeom.Xformable):
-            raise PaloozaError(f"{ball_path} is not Xformable")
-        layer.author_world_pose(prim, track.frames, track.positions, q, track.parents,
-                                track.scale, keep=track.custom)
+    q = rolling.roll(track.positions, radii, normals=info.up if normals is None else normals,
+                     enabled=enabled, start=track.rotations[0], contact=contact)
+    write_pose(input_path, output_path, ball_path, track, track.positions, q)
     return track, q

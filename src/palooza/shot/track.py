@@ -1,15 +1,17 @@
-"""Reading a prim's animated world pose on every frame, for the path commands.
+"""A prim's animated world pose on every frame: read from a shot, written over it.
 
-Shared by ``palooza orient``, ``palooza cycle`` and ``palooza retime``. As for the roll,
-the animator's custom ops (``xformOp:*:custom``) are left out and kept on top.
+Shared by the commands that animate a prim's transform (``roll``, ``orient``, ``cycle``,
+``retime``). The animator's custom ops (``xformOp:*:custom``) are left out when reading
+and kept on top when writing.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
+from pxr import UsdGeom
 
-from palooza.shot.rig import world_rotations
-from palooza.usd import stage
+from palooza.errors import PaloozaError
+from palooza.usd import layer, stage
 
 
 @dataclass
@@ -35,5 +37,16 @@ def read_track(shot_stage, prim_path, frames=None):
     parents = stage.parent_matrices(prim, frames)
     scale = np.linalg.norm((matrices[0] @ np.linalg.inv(parents[0]))[:3, :3], axis=1)
     return Track(frames, stage.world_positions(prim, frames, matrices),
-                 world_rotations(matrices), parents,
+                 stage.world_rotations(matrices), parents,
                  None if np.allclose(scale, 1.0) else scale, stage.custom_ops(prim))
+
+
+def write_pose(input_path, output_path, prim_path, track, positions, orientations):
+    """Write ``prim_path``'s new world pose over the shot as an override layer, keeping
+    its local scale and custom ops from ``track``."""
+    with layer.override_stage(input_path, output_path) as out:
+        prim = out.OverridePrim(prim_path)
+        if not prim.IsA(UsdGeom.Xformable):
+            raise PaloozaError(f"{prim_path} is not Xformable")
+        layer.author_world_pose(prim, track.frames, positions, orientations, track.parents,
+                                track.scale, keep=track.custom)

@@ -12,6 +12,7 @@ import numpy as np
 from pxr import Sdf, Tf, Usd, UsdGeom
 
 from palooza.errors import PaloozaError
+from palooza.geometry import quaternion
 from palooza.progress import track
 
 
@@ -149,6 +150,12 @@ def parent_matrices(prim, times):
     if not parent or parent.IsPseudoRoot() or not parent.IsA(UsdGeom.Xformable):
         return np.broadcast_to(np.eye(4), (len(times), 4, 4)).copy()
     return world_matrices(parent, times)
+
+
+def world_rotations(matrices):
+    """(N, 4) world orientations (w, x, y, z) of (N, 4, 4) USD matrices, scale removed."""
+    rot = matrices[:, :3, :3] / np.linalg.norm(matrices[:, :3, :3], axis=2, keepdims=True)
+    return np.array([quaternion.from_matrix(m.T) for m in rot])
 
 
 def world_positions(prim, times, matrices=None):
