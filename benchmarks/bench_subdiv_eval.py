@@ -5,10 +5,10 @@ triangles, subdivided once), 8 x 8 locations per ptex face. OpenSubdiv:
 Far::LimitStencilTableFactory::Create (build) and LimitStencilTable::UpdateValues +
 UpdateDerivs (per frame), timed inside tests/reference/osd_eval.cpp (-O2). palooza:
 Mesh(...) + mesh.evaluator(...) (build) and ev(points, out=buffer) (per frame, into
-a buffer reused frame after frame, as OpenSubdiv writes into its own). The floor is numpy
-filling an array of the bytes ev writes (P, dPdu, dPdv). Best of several runs: the
-machine is shared, timings are noisy. One BLAS thread (OPENBLAS_NUM_THREADS=1) unless
-set otherwise.
+a buffer reused frame after frame, as OpenSubdiv writes into its own). The floor is
+numpy filling an array of the bytes ev writes (P, dPdu, dPdv). Best of three
+interleaved rounds (OpenSubdiv, then palooza): the machine is shared and its load
+drifts. One BLAS thread (OPENBLAS_NUM_THREADS=1) unless set otherwise.
 """
 
 import os
@@ -72,20 +72,27 @@ def main():
     print(f"mesh: {nf} quads, {int(((valence != 4) & (valence > 2)).sum())} interior "
           f"extraordinary vertices; {n} locations (8x8 per face)\n")
 
-    build = best(lambda: Mesh(**kw).evaluator(face, u, v), 3)
-    rows = []
-    for dtype in (np.float64, np.float32):
-        ev = mesh.evaluator(face, u, v, dtype=dtype)
-        points = kw["points"].astype(dtype)
-        buffer = ev.empty()
-        ev(points, out=buffer)
-        t_ev = best(lambda ev=ev, points=points, buffer=buffer: ev(points, out=buffer), 15)
-        out = np.empty((9, n), dtype=dtype)
-        t_floor = best(lambda out=out: out.fill(1.0), 15)
-        rows.append((np.dtype(dtype).name, t_ev, t_floor, out.nbytes))
-
     why = osd.available()
-    ref = None if why else osd.bench(kw, face, u, v, repeats=5)
+    build, ev_time, floor, nbytes = np.inf, {}, {}, {}
+    ref = {"build": np.inf, "update": np.inf} if why is None else None
+    for _ in range(3):  # rounds interleave both sides: the machine's load drifts
+        if ref is not None:
+            this = osd.bench(kw, face, u, v, repeats=3)
+            ref = {k: min(ref[k], this[k]) for k in ("build", "update")} | {
+                k: this[k] for k in ("stencils", "weights")}
+        build = min(build, best(lambda: Mesh(**kw).evaluator(face, u, v), 1))
+        for dtype in (np.float64, np.float32):
+            name = np.dtype(dtype).name
+            ev = mesh.evaluator(face, u, v, dtype=dtype)
+            points = kw["points"].astype(dtype)
+            buffer = ev.empty()
+            ev(points, out=buffer)
+            t = best(lambda ev=ev, points=points, buffer=buffer: ev(points, out=buffer), 10)
+            ev_time[name] = min(ev_time.get(name, np.inf), t)
+            out = np.empty((9, n), dtype=dtype)
+            floor[name] = min(floor.get(name, np.inf), best(lambda out=out: out.fill(1.0), 10))
+            nbytes[name] = out.nbytes
+    rows = [(name, ev_time[name], floor[name], nbytes[name]) for name in ev_time]
 
     print(f"{'':38s} {'palooza':>12s} {'OpenSubdiv':>12s} {'ratio':>8s}")
     if ref:

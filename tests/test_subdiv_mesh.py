@@ -111,7 +111,7 @@ def test_evaluator_on_new_points_equals_evaluate(grid):
             np.testing.assert_allclose(a, b, atol=1e-12)
     assert grid == (ev._grid is not None)
     if grid:
-        assert 0 < len(ev._grid.irregular) < mesh.n_ptex_faces
+        assert 0 < sum(len(c[0]) for c in ev._grid.classes) < mesh.n_ptex_faces
 
 
 def test_float32_evaluator_is_within_single_precision():

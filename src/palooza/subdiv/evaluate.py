@@ -98,8 +98,9 @@ class Evaluator:
     faces that are one regular patch are three dense GEMMs ``(3 B, 16) @ (16, L)``
     written straight into the output; each other face (next to an extraordinary
     vertex or a sharp feature) has a dense ``(3 L, R)`` matrix of limit stencils over
-    its R supporting mesh points, applied as one batched product. Other location
-    sets use per-location patch weights. ``dtype`` float32 halves the bytes written
+    its R supporting mesh points, shared by every face of the same configuration, so
+    each configuration is one more GEMM. Other location sets use per-location patch
+    weights. ``dtype`` float32 halves the bytes written
     (about 1e-7 relative precision); float64 is the default.
     """
 
@@ -158,22 +159,22 @@ class _GridPath:
         used, block_cvs = np.unique(table.cvs[block_patch], return_inverse=True)
         self.stencils = table.stencils[used].astype(dtype).tocsr()
         self.block_cvs = block_cvs.reshape(n_blocks, 16)
-        self.irregular = np.flatnonzero(~whole)
-        rest = (self.irregular[:, None] * block_len + np.arange(block_len)).ravel()
-        self.support, self.matrix = _face_stencils(table, patch[rest], s[rest], t[rest],
-                                                   block_len)
-        self.matrix = self.matrix.astype(dtype)
+        irregular = np.flatnonzero(~whole)
+        rest = (irregular[:, None] * block_len + np.arange(block_len)).ravel()
+        support, matrix = _face_stencils(table, patch[rest], s[rest], t[rest], block_len)
+        self.classes = [(irregular[members], support[members], m.astype(dtype))
+                        for members, m in _stencil_classes(support, matrix)]
 
     def __call__(self, points, out):
         cv_t = np.ascontiguousarray((self.stencils @ points).T)
         gathered = np.take(cv_t, self.block_cvs, axis=1).reshape(-1, 16)
         for o in range(3):
             np.matmul(gathered, self.grid[o], out=out[o].reshape(-1, self.block_len))
-        if len(self.irregular):
-            res = np.matmul(self.matrix, points[self.support])
-            blocks = out.reshape(3, 3, -1, self.block_len)
-            blocks[:, :, self.irregular, :] = res.reshape(
-                len(self.irregular), 3, self.block_len, 3).transpose(1, 3, 0, 2)
+        blocks = out.reshape(3, 3, -1, self.block_len)
+        for faces, support, matrix in self.classes:
+            gathered = points[support].transpose(1, 0, 2).reshape(support.shape[1], -1)
+            res = (matrix @ gathered).reshape(3, self.block_len, len(faces), 3)
+            blocks[:, :, faces, :] = res.transpose(0, 3, 2, 1)
 
 
 def _face_stencils(table, patch, s, t, block_len):
@@ -204,6 +205,35 @@ def _face_stencils(table, patch, s, t, block_len):
     matrix = np.zeros((n // block_len, 3 * block_len, width))
     matrix[r_block, limit.row % (3 * block_len), rank[slot.ravel()]] = limit.data
     return support, matrix
+
+
+def _stencil_classes(support, matrix):
+    """Group per-face stencil matrices that are equal up to the order of their support.
+
+    Faces with the same local configuration (valences, sharpness, orientation in
+    ptex) have the same limit stencils once the support columns are put in a
+    canonical order (sorted by a random projection of each column), so each group is
+    one GEMM ``(3 L, R) @ (R, 3 F_group)``. Yields ``(members, matrix)`` with
+    ``support`` reordered in place to match.
+    """
+    if len(matrix) == 0:
+        return
+    projection = np.random.default_rng(0).normal(size=matrix.shape[1])
+    order = np.argsort(np.round(matrix, 10).transpose(0, 2, 1) @ projection, axis=1,
+                       kind="stable")
+    support[:] = np.take_along_axis(support, order, 1)
+    matrix = np.take_along_axis(matrix, order[:, None, :], 2)
+    rng = np.random.default_rng(1)
+    keys = np.round(matrix, 9).reshape(len(matrix), -1) @ rng.normal(size=matrix[0].size)
+    _, first, group = np.unique(keys, return_index=True, return_inverse=True)
+    group = group.ravel()
+    # a face whose matrix differs from its group's (a hash collision) stands alone
+    alone = np.abs(matrix - matrix[first[group]]).max(axis=(1, 2)) > 1e-8
+    group = np.where(alone, len(first) + np.arange(len(group)), group)
+    _, first, group = np.unique(group, return_index=True, return_inverse=True)
+    group = group.ravel()
+    for g, rep in enumerate(first):
+        yield np.flatnonzero(group == g), matrix[rep]
 
 
 def _grid_blocks(table, patch, face, u, v):
