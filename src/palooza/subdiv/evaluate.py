@@ -185,24 +185,27 @@ def _face_stencils(table, patch, s, t, block_len):
     dP/dv (rows ``o * L + l``) on them.
     """
     n = len(patch)
+    n_blocks = n // block_len
     cvs, weights = location_weights(table, patch, s, t)
-    block, local = np.divmod(np.arange(n), block_len)
-    rows = np.concatenate([(block * 3 + o) * block_len + local for o in range(3)])
-    per_cv = sp.csr_matrix(
-        (np.concatenate([w.ravel() for w in weights]),
-         (np.repeat(rows, 20), np.tile(cvs.ravel(), 3))),
-        shape=(3 * n, table.stencils.shape[0]))
+    # rows (block, output, location): 20 control-vertex weights each, built as CSR
+    order = (np.arange(n_blocks)[:, None, None] * block_len
+             + np.arange(block_len)[None, None, :]
+             + np.arange(3)[None, :, None] * n).ravel()
+    stacked = np.concatenate(weights)[order]
+    per_cv = sp.csr_matrix((stacked.ravel(), np.tile(cvs, (3, 1))[order].ravel(),
+                            np.arange(0, 20 * 3 * n + 1, 20)),
+                           shape=(3 * n, table.stencils.shape[0]))
     limit = (per_cv @ table.stencils).tocoo()
     n_points = table.stencils.shape[1]
     r_block = limit.row // (3 * block_len)
     keys, slot = np.unique(r_block * n_points + limit.col, return_inverse=True)
     key_block = keys // n_points
-    first = np.searchsorted(key_block, np.arange(n // block_len))
+    first = np.searchsorted(key_block, np.arange(n_blocks))
     rank = np.arange(len(keys)) - first[key_block]
     width = int(rank.max()) + 1 if len(keys) else 1
-    support = np.zeros((n // block_len, width), dtype=np.int64)
+    support = np.zeros((n_blocks, width), dtype=np.int64)
     support[key_block, rank] = keys % n_points
-    matrix = np.zeros((n // block_len, 3 * block_len, width))
+    matrix = np.zeros((n_blocks, 3 * block_len, width))
     matrix[r_block, limit.row % (3 * block_len), rank[slot.ravel()]] = limit.data
     return support, matrix
 
