@@ -9,7 +9,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from palooza.errors import PaloozaError
-from palooza.subdiv.patches import gregory_weights, patch_weights
+from palooza.subdiv.endcaps import gregory_weights
+from palooza.subdiv.patches import patch_weights
 
 _BITS = 15  # quadtree depth and cell index limits of the location keys
 
