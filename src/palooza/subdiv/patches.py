@@ -188,15 +188,18 @@ def build_patch_table(base, max_level, rings=1):
         walls = _walls(level)
         if len(emit):
             if regular_cvs is None:
-                regular_cvs = regular_patch_cvs(level.topo, walls, emit)
-                _check_exact(level, regular_cvs, "a regular")
-            parts.append((regular_cvs @ level.stencil, None, level.ptex[emit],
-                          level.origin[emit], 0.5 ** level.depth[emit]))
+                cvs = regular_patch_cvs(level.topo, walls, emit)
+                _check_exact(level, cvs, "a regular")
+                regular_cvs = _shared_points(cvs)
+            vertices, ids, mixed = regular_cvs
+            rows = sp.vstack([level.stencil[vertices], mixed @ level.stencil]).tocsr()
+            parts.append((rows, ids, None, level.ptex[emit], level.origin[emit],
+                          0.5 ** level.depth[emit]))
         if len(faces):
             gregory, cvs = end_cap_patches(level.topo, walls, _sharp_corners(level), faces)
             _check_exact(level, gregory, "an end-cap")
-            parts.append((cvs @ level.stencil, gregory @ level.stencil, level.ptex[faces],
-                          level.origin[faces], 0.5 ** level.depth[faces]))
+            parts.append((cvs @ level.stencil, np.arange(cvs.shape[0]), gregory @ level.stencil,
+                          level.ptex[faces], level.origin[faces], 0.5 ** level.depth[faces]))
         if last:
             break
         if plan is None:
@@ -205,37 +208,59 @@ def build_patch_table(base, max_level, rings=1):
     return _assemble(parts, base.stencil.shape[1])
 
 
+def _plain(rows):
+    """Rows of a CSR matrix that are one column with weight 1, and that column."""
+    nnz = np.diff(rows.indptr)
+    first = np.minimum(rows.indptr[:-1], max(len(rows.data) - 1, 0))
+    plain = (nnz == 1) & np.isclose(rows.data[first], 1.0, rtol=0, atol=1e-14)
+    return plain, rows.indices[first]
+
+
+def _shared_points(cvs):
+    """Split control-vertex rows (over a level's points) into level points used as
+    they are, each kept once, and mixed rows (phantoms): ``(vertices, ids, mixed)``,
+    ``ids`` numbering the rows of ``[vertices; mixed]`` for each control vertex."""
+    cvs = cvs.tocsr()
+    cvs.eliminate_zeros()
+    plain, column = _plain(cvs)
+    vertices, ids = np.unique(column[plain], return_inverse=True)
+    out = np.empty(cvs.shape[0], dtype=np.int64)
+    out[plain] = ids.ravel()
+    mixed = np.flatnonzero(~plain)
+    out[mixed] = len(vertices) + np.arange(len(mixed))
+    return vertices, out, cvs[mixed]
+
+
 def _assemble(parts, n_points):
-    """One :class:`PatchTable` from per-level parts, sharing control vertices that are
-    plain base points (every regular patch of the base mesh reads the points directly)."""
+    """One :class:`PatchTable` from per-level parts ``(rows, ids, gregory, face, origin,
+    size)``: control vertices that are plain base points are the points themselves
+    (every regular patch of the base mesh reads them directly)."""
     if not parts:
         empty = np.zeros(0)
         return PatchTable(sp.csr_matrix((0, n_points)), np.zeros((0, 16), np.int32),
                           empty.astype(np.int32), np.zeros((0, 2)), empty)
     rows = sp.vstack([p[0] for p in parts]).tocsr()
     rows.eliminate_zeros()
-    nnz = np.diff(rows.indptr)
-    first = np.minimum(rows.indptr[:-1], max(len(rows.data) - 1, 0))
-    plain = (nnz == 1) & np.isclose(rows.data[first], 1.0, rtol=0, atol=1e-14)
-    cv_id = np.empty(rows.shape[0], dtype=np.int64)
-    cv_id[plain] = rows.indices[first][plain]
+    offsets = np.cumsum([0] + [p[0].shape[0] for p in parts])
+    plain, column = _plain(rows)
+    row_id = np.where(plain, column, n_points + np.cumsum(~plain) - 1)
     other = np.flatnonzero(~plain)
-    cv_id[other] = n_points + np.arange(len(other))
+    cv_id = np.concatenate([row_id[off + p[1]] for off, p in zip(offsets, parts, strict=False)])
     blocks = [sp.identity(n_points, format="csr"), rows[other]]
-    n_patches = [p[0].shape[0] // 16 for p in parts]
+    n_patches = [len(p[1]) // 16 for p in parts]
     gregory = np.full((sum(n_patches), 20), -1, dtype=np.int64)
     start, next_cv = 0, n_points + len(other)
     for part, count in zip(parts, n_patches, strict=True):
-        if part[1] is not None:
+        if part[2] is not None:
             gregory[start:start + count] = next_cv + np.arange(20 * count).reshape(-1, 20)
-            blocks.append(part[1].tocsr())
+            blocks.append(part[2].tocsr())
             next_cv += 20 * count
         start += count
     return PatchTable(
         stencils=sp.vstack(blocks).tocsr(),
         cvs=cv_id.reshape(-1, 16).astype(np.int32),
-        face=np.concatenate([p[2] for p in parts]).astype(np.int32),
-        origin=np.concatenate([p[3] for p in parts]).astype(float),
-        size=np.concatenate([p[4] for p in parts]).astype(float),
+        face=np.concatenate([p[3] for p in parts]).astype(np.int32),
+        origin=np.concatenate([p[4] for p in parts]).astype(float),
+        size=np.concatenate([p[5] for p in parts]).astype(float),
         gregory=gregory.astype(np.int32) if (gregory >= 0).any() else None,
     )
