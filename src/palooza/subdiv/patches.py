@@ -4,13 +4,18 @@ The limit surface is covered by regular bicubic B-spline patches. Their control
 vertices are linear combinations of the mesh points (a sparse stencil matrix built
 once from topology), so an animated mesh only re-applies the stencils each frame; the
 viewer keeps the control vertices in a float texture and each patch is 16 indices plus
-its place in the ptex face.
+its place in the ptex face. End caps (endcaps.py) also carry their Gregory points for
+exact CPU evaluation.
 """
 
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+
+from palooza.subdiv.endcaps import end_cap_patches
+from palooza.subdiv.refine import face_regular, grow, refinement, same_structure, subdivide
+from palooza.subdiv.rules import CORNER, SHARPNESS_INFINITE, vertex_rule
 
 
 @dataclass(frozen=True)
@@ -25,6 +30,9 @@ class PatchTable:
     size: (n_patches,) float64 side of the patch in ptex (u, v): ``2 ** -depth``.
     A ptex location (u, v) in patch p has local ``(s, t) = ((u, v) - origin[p]) / size[p]``
     and ``dP/du = dP/ds / size[p]``.
+    gregory: optional (n_patches, 20) int32 control vertices of the Gregory patch an
+        end-cap patch stands for (-1 rows elsewhere): exact CPU evaluation uses it
+        (:func:`gregory_weights`), the viewer draws the B-spline ``cvs``.
     """
 
     stencils: sp.csr_matrix
@@ -32,6 +40,7 @@ class PatchTable:
     face: np.ndarray
     origin: np.ndarray
     size: np.ndarray
+    gregory: np.ndarray | None = None
 
     def __len__(self):
         return len(self.cvs)
@@ -63,3 +72,195 @@ def patch_weights(s, t):
         return (b[:, :, None] * a[:, None, :]).reshape(len(a), 16)
 
     return outer(ws, wt), outer(dws, wt), outer(ws, dwt)
+
+
+# Slots of the 4x4 grid (4 * j + i) seen from face corner k: the face vertex, the two
+# points across edge k (near v_k, near v_k+1) and the diagonal point beyond v_k.
+_FACE_SLOT = (5, 6, 10, 9)
+_ACROSS_SLOTS = ((1, 2, 0), (7, 11, 3), (14, 13, 15), (8, 4, 12))
+
+
+def _point(vertex):
+    """A control point as two (vertex, weight) terms: here one vertex."""
+    return np.stack([vertex, vertex], 1), np.stack([np.ones(len(vertex)), np.zeros(len(vertex))], 1)
+
+
+def _mirror(a, b):
+    """``2 a - b`` of one-vertex points (a phantom control point), as two terms."""
+    return np.stack([a[0][:, 0], b[0][:, 0]], 1), np.tile([2.0, -1.0], (len(a[0]), 1))
+
+
+def _where(mask, a, b):
+    return np.where(mask[:, None], a[0], b[0]), np.where(mask[:, None], a[1], b[1])
+
+
+def _terms_matrix(idx, w, n_vertices):
+    """(rows, n_vertices) sparse matrix from per-row terms (rows, width)."""
+    rows = np.repeat(np.arange(idx.shape[0]), idx.shape[1])
+    keep = w.ravel() != 0
+    return sp.csr_matrix((w.ravel()[keep], (rows[keep], idx.ravel()[keep])),
+                         shape=(idx.shape[0], n_vertices))
+
+
+def regular_patch_cvs(topo, wall, faces):
+    """(16 P, V) sparse control vertices of the regular B-spline patches of ``faces``.
+
+    topo: quad-mesh :class:`~palooza.subdiv.topology.Topology` whose faces start at
+    their ptex (u, v) corner; wall: (H,) half-edges on a boundary or an inf-sharp
+    crease, where the missing row of control vertices is the mirror ``2 p1 - p2``
+    (OpenSubdiv's boundary patches, which interpolate the boundary curve).
+    """
+    h0 = topo.offsets[faces]
+    hk = [h0 + k for k in range(4)]
+    v = [_point(topo.vert[h]) for h in hk]
+    walls = [wall[h] for h in hk]
+    a, b, diag = [], [], []
+    for k in range(4):
+        t = np.maximum(topo.twin[hk[k]], 0)
+        across = topo.next[t]
+        beyond = np.maximum(topo.twin[across], 0)
+        real_a, real_b = _point(topo.vert[topo.next[across]]), _point(topo.vert[topo.prev[t]])
+        a.append(_where(walls[k], _mirror(v[k], v[k - 1]), real_a))
+        b.append(_where(walls[k], _mirror(v[(k + 1) % 4], v[(k + 2) % 4]), real_b))
+        diag.append(_point(topo.vert[topo.prev[beyond]]))
+    idx = np.zeros((len(faces), 16, 4), dtype=np.int64)
+    w = np.zeros((len(faces), 16, 4))
+    for k in range(4):
+        prev = k - 1
+        # 2 p - q of two-term points p, q: four terms
+        across_k = (np.concatenate([b[prev][0], a[prev][0]], 1),
+                    np.concatenate([2 * b[prev][1], -a[prev][1]], 1))
+        along_k = (np.concatenate([a[k][0], b[k][0]], 1),
+                   np.concatenate([2 * a[k][1], -b[k][1]], 1))
+        real = (np.pad(diag[k][0], ((0, 0), (0, 2))), np.pad(diag[k][1], ((0, 0), (0, 2))))
+        corner = _where(walls[k], across_k, _where(walls[prev], along_k, real))
+        slot_a, slot_b, slot_d = _ACROSS_SLOTS[k]
+        for slot, p in ((_FACE_SLOT[k], v[k]), (slot_a, a[k]), (slot_b, b[k])):
+            idx[:, slot, :2], w[:, slot, :2] = p
+        idx[:, slot_d], w[:, slot_d] = corner
+    return _terms_matrix(idx.reshape(-1, 4), w.reshape(-1, 4), topo.n_vertices)
+
+
+def _walls(level):
+    t = level.topo
+    return (t.twin < 0) | (level.edge_sharpness[t.edge] >= SHARPNESS_INFINITE)
+
+
+def _sharp_corners(level):
+    t = level.topo
+    inf_v = level.vertex_sharpness >= SHARPNESS_INFINITE
+    inf_e = np.bincount(t.edges.ravel(), np.repeat(level.edge_sharpness >= SHARPNESS_INFINITE, 2),
+                        minlength=t.n_vertices)
+    return vertex_rule(np.where(inf_v, level.vertex_sharpness, 0.0), inf_e) == CORNER
+
+
+def _check_exact(level, cvs, what):
+    used = np.unique(cvs.indices)
+    if not level.valid[used].all():
+        raise RuntimeError(f"internal error: {what} patch uses a point outside the refined region")
+
+
+def build_patch_table(base, max_level, rings=1):
+    """Feature-adaptive :class:`PatchTable` of a base :class:`~palooza.subdiv.refine.Level`.
+
+    Regular faces become B-spline patches at the level where they appear; faces next
+    to irregular features are refined (OpenSubdiv ``RefineAdaptive``) up to
+    ``max_level``, where the remaining ones get :func:`end_cap_patches` end caps. A deep
+    ``max_level`` (10, as OpenSubdiv's reference) makes the end caps tiny enough for
+    exact evaluation; 4 to 6 suits drawing. rings: vertex rings refined around each
+    irregular face; one is enough: every control vertex of its children's patches is
+    a vertex, edge or face point of its corners' 1-rings.
+    """
+    level, parts = base, []
+    previous = regular_cvs = plan = None
+    for depth in range(max_level + 1):
+        repeat = previous is not None and same_structure(previous, level)
+        if not repeat:
+            regular = face_regular(level)
+            emit = np.flatnonzero(level.target & regular)
+            need = level.target & ~regular
+            regular_cvs = None
+            plan = None
+        last = depth == max_level or not need.any()
+        faces = np.flatnonzero(need) if last else np.array([], dtype=np.int64)
+        if last and np.any(level.topo.counts[faces] != 4):
+            raise ValueError("non-quad faces need at least one level of refinement")
+        walls = _walls(level)
+        if len(emit):
+            if regular_cvs is None:
+                cvs = regular_patch_cvs(level.topo, walls, emit)
+                _check_exact(level, cvs, "a regular")
+                regular_cvs = _shared_points(cvs)
+            vertices, ids, mixed = regular_cvs
+            rows = sp.vstack([level.stencil[vertices], mixed @ level.stencil]).tocsr()
+            parts.append((rows, ids, None, level.ptex[emit], level.origin[emit],
+                          0.5 ** level.depth[emit]))
+        if len(faces):
+            gregory, cvs = end_cap_patches(level.topo, walls, _sharp_corners(level), faces)
+            _check_exact(level, gregory, "an end-cap")
+            parts.append((cvs @ level.stencil, np.arange(cvs.shape[0]), gregory @ level.stencil,
+                          level.ptex[faces], level.origin[faces], 0.5 ** level.depth[faces]))
+        if last:
+            break
+        if plan is None:
+            plan = refinement(level, grow(level.topo, need, rings), need)
+        previous, level = level, subdivide(level, None, None, plan)
+    return _assemble(parts, base.stencil.shape[1])
+
+
+def _plain(rows):
+    """Rows of a CSR matrix that are one column with weight 1, and that column."""
+    nnz = np.diff(rows.indptr)
+    first = np.minimum(rows.indptr[:-1], max(len(rows.data) - 1, 0))
+    plain = (nnz == 1) & np.isclose(rows.data[first], 1.0, rtol=0, atol=1e-14)
+    return plain, rows.indices[first]
+
+
+def _shared_points(cvs):
+    """Split control-vertex rows (over a level's points) into level points used as
+    they are, each kept once, and mixed rows (phantoms): ``(vertices, ids, mixed)``,
+    ``ids`` numbering the rows of ``[vertices; mixed]`` for each control vertex."""
+    cvs = cvs.tocsr()
+    cvs.eliminate_zeros()
+    plain, column = _plain(cvs)
+    vertices, ids = np.unique(column[plain], return_inverse=True)
+    out = np.empty(cvs.shape[0], dtype=np.int64)
+    out[plain] = ids.ravel()
+    mixed = np.flatnonzero(~plain)
+    out[mixed] = len(vertices) + np.arange(len(mixed))
+    return vertices, out, cvs[mixed]
+
+
+def _assemble(parts, n_points):
+    """One :class:`PatchTable` from per-level parts ``(rows, ids, gregory, face, origin,
+    size)``: control vertices that are plain base points are the points themselves
+    (every regular patch of the base mesh reads them directly)."""
+    if not parts:
+        empty = np.zeros(0)
+        return PatchTable(sp.csr_matrix((0, n_points)), np.zeros((0, 16), np.int32),
+                          empty.astype(np.int32), np.zeros((0, 2)), empty)
+    rows = sp.vstack([p[0] for p in parts]).tocsr()
+    rows.eliminate_zeros()
+    offsets = np.cumsum([0] + [p[0].shape[0] for p in parts])
+    plain, column = _plain(rows)
+    row_id = np.where(plain, column, n_points + np.cumsum(~plain) - 1)
+    other = np.flatnonzero(~plain)
+    cv_id = np.concatenate([row_id[off + p[1]] for off, p in zip(offsets, parts, strict=False)])
+    blocks = [sp.identity(n_points, format="csr"), rows[other]]
+    n_patches = [len(p[1]) // 16 for p in parts]
+    gregory = np.full((sum(n_patches), 20), -1, dtype=np.int64)
+    start, next_cv = 0, n_points + len(other)
+    for part, count in zip(parts, n_patches, strict=True):
+        if part[2] is not None:
+            gregory[start:start + count] = next_cv + np.arange(20 * count).reshape(-1, 20)
+            blocks.append(part[2].tocsr())
+            next_cv += 20 * count
+        start += count
+    return PatchTable(
+        stencils=sp.vstack(blocks).tocsr(),
+        cvs=cv_id.reshape(-1, 16).astype(np.int32),
+        face=np.concatenate([p[3] for p in parts]).astype(np.int32),
+        origin=np.concatenate([p[4] for p in parts]).astype(float),
+        size=np.concatenate([p[5] for p in parts]).astype(float),
+        gregory=gregory.astype(np.int32) if (gregory >= 0).any() else None,
+    )
