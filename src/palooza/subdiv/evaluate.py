@@ -9,7 +9,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from palooza.errors import PaloozaError
-from palooza.subdiv.patches import gregory_weights, patch_weights
+from palooza.subdiv.endcaps import gregory_weights
+from palooza.subdiv.patches import patch_weights
 
 _BITS = 15  # quadtree depth and cell index limits of the location keys
 
@@ -98,8 +99,9 @@ class Evaluator:
     faces that are one regular patch are three dense GEMMs ``(3 B, 16) @ (16, L)``
     written straight into the output; each other face (next to an extraordinary
     vertex or a sharp feature) has a dense ``(3 L, R)`` matrix of limit stencils over
-    its R supporting mesh points, applied as one batched product. Other location
-    sets use per-location patch weights. ``dtype`` float32 halves the bytes written
+    its R supporting mesh points, shared by every face of the same configuration, so
+    each configuration is one more GEMM. Other location sets use per-location patch
+    weights. ``dtype`` float32 halves the bytes written
     (about 1e-7 relative precision); float64 is the default.
     """
 
@@ -158,22 +160,22 @@ class _GridPath:
         used, block_cvs = np.unique(table.cvs[block_patch], return_inverse=True)
         self.stencils = table.stencils[used].astype(dtype).tocsr()
         self.block_cvs = block_cvs.reshape(n_blocks, 16)
-        self.irregular = np.flatnonzero(~whole)
-        rest = (self.irregular[:, None] * block_len + np.arange(block_len)).ravel()
-        self.support, self.matrix = _face_stencils(table, patch[rest], s[rest], t[rest],
-                                                   block_len)
-        self.matrix = self.matrix.astype(dtype)
+        irregular = np.flatnonzero(~whole)
+        rest = (irregular[:, None] * block_len + np.arange(block_len)).ravel()
+        support, matrix = _face_stencils(table, patch[rest], s[rest], t[rest], block_len)
+        self.classes = [(irregular[members], support[members], m.astype(dtype))
+                        for members, m in _stencil_classes(support, matrix)]
 
     def __call__(self, points, out):
         cv_t = np.ascontiguousarray((self.stencils @ points).T)
         gathered = np.take(cv_t, self.block_cvs, axis=1).reshape(-1, 16)
         for o in range(3):
             np.matmul(gathered, self.grid[o], out=out[o].reshape(-1, self.block_len))
-        if len(self.irregular):
-            res = np.matmul(self.matrix, points[self.support])
-            blocks = out.reshape(3, 3, -1, self.block_len)
-            blocks[:, :, self.irregular, :] = res.reshape(
-                len(self.irregular), 3, self.block_len, 3).transpose(1, 3, 0, 2)
+        blocks = out.reshape(3, 3, -1, self.block_len)
+        for faces, support, matrix in self.classes:
+            gathered = points[support].transpose(1, 0, 2).reshape(support.shape[1], -1)
+            res = (matrix @ gathered).reshape(3, self.block_len, len(faces), 3)
+            blocks[:, :, faces, :] = res.transpose(0, 3, 2, 1)
 
 
 def _face_stencils(table, patch, s, t, block_len):
@@ -184,26 +186,58 @@ def _face_stencils(table, patch, s, t, block_len):
     dP/dv (rows ``o * L + l``) on them.
     """
     n = len(patch)
+    n_blocks = n // block_len
     cvs, weights = location_weights(table, patch, s, t)
-    block, local = np.divmod(np.arange(n), block_len)
-    rows = np.concatenate([(block * 3 + o) * block_len + local for o in range(3)])
-    per_cv = sp.csr_matrix(
-        (np.concatenate([w.ravel() for w in weights]),
-         (np.repeat(rows, 20), np.tile(cvs.ravel(), 3))),
-        shape=(3 * n, table.stencils.shape[0]))
+    # rows (block, output, location): 20 control-vertex weights each, built as CSR
+    order = (np.arange(n_blocks)[:, None, None] * block_len
+             + np.arange(block_len)[None, None, :]
+             + np.arange(3)[None, :, None] * n).ravel()
+    stacked = np.concatenate(weights)[order]
+    per_cv = sp.csr_matrix((stacked.ravel(), np.tile(cvs, (3, 1))[order].ravel(),
+                            np.arange(0, 20 * 3 * n + 1, 20)),
+                           shape=(3 * n, table.stencils.shape[0]))
     limit = (per_cv @ table.stencils).tocoo()
     n_points = table.stencils.shape[1]
     r_block = limit.row // (3 * block_len)
     keys, slot = np.unique(r_block * n_points + limit.col, return_inverse=True)
     key_block = keys // n_points
-    first = np.searchsorted(key_block, np.arange(n // block_len))
+    first = np.searchsorted(key_block, np.arange(n_blocks))
     rank = np.arange(len(keys)) - first[key_block]
     width = int(rank.max()) + 1 if len(keys) else 1
-    support = np.zeros((n // block_len, width), dtype=np.int64)
+    support = np.zeros((n_blocks, width), dtype=np.int64)
     support[key_block, rank] = keys % n_points
-    matrix = np.zeros((n // block_len, 3 * block_len, width))
+    matrix = np.zeros((n_blocks, 3 * block_len, width))
     matrix[r_block, limit.row % (3 * block_len), rank[slot.ravel()]] = limit.data
     return support, matrix
+
+
+def _stencil_classes(support, matrix):
+    """Group per-face stencil matrices that are equal up to the order of their support.
+
+    Faces with the same local configuration (valences, sharpness, orientation in
+    ptex) have the same limit stencils once the support columns are put in a
+    canonical order (sorted by a random projection of each column), so each group is
+    one GEMM ``(3 L, R) @ (R, 3 F_group)``. Yields ``(members, matrix)`` with
+    ``support`` reordered in place to match.
+    """
+    if len(matrix) == 0:
+        return
+    projection = np.random.default_rng(0).normal(size=matrix.shape[1])
+    order = np.argsort(np.round(matrix, 10).transpose(0, 2, 1) @ projection, axis=1,
+                       kind="stable")
+    support[:] = np.take_along_axis(support, order, 1)
+    matrix = np.take_along_axis(matrix, order[:, None, :], 2)
+    rng = np.random.default_rng(1)
+    keys = np.round(matrix, 9).reshape(len(matrix), -1) @ rng.normal(size=matrix[0].size)
+    _, first, group = np.unique(keys, return_index=True, return_inverse=True)
+    group = group.ravel()
+    # a face whose matrix differs from its group's (a hash collision) stands alone
+    alone = np.abs(matrix - matrix[first[group]]).max(axis=(1, 2)) > 1e-8
+    group = np.where(alone, len(first) + np.arange(len(group)), group)
+    _, first, group = np.unique(group, return_index=True, return_inverse=True)
+    group = group.ravel()
+    for g, rep in enumerate(first):
+        yield np.flatnonzero(group == g), matrix[rep]
 
 
 def _grid_blocks(table, patch, face, u, v):
