@@ -77,7 +77,7 @@ def _lowest_points(prim, frames, axis):
     return out
 
 
-def dense_closest_point(mesh, table, points, iterations=4):
+def dense_closest_point(mesh, table, points, iterations=10):
     """Closest limit-surface points by dense sampling, then Gauss-Newton in ptex (u, v).
 
     A stand-in for the engine's ``Mesh.closest_point`` when it is absent: the nearest of
