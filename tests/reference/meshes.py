@@ -127,6 +127,19 @@ def cube_features():
                 corner_sharpnesses=[3.0], hole_indices=[1])
 
 
+def mixed_terrain(n=8):
+    """Terrain with a 2 x 2 block of quads split into triangles: quads that touch a
+    triangle only at a corner have valence-4 vertices yet are not regular patches."""
+    mesh = terrain(n, n)
+    quads = mesh["face_vertex_indices"].reshape(-1, 4)
+    rows, cols = np.divmod(np.arange(len(quads)), n)
+    split = (rows >= 3) & (rows <= 4) & (cols >= 3) & (cols <= 4)
+    faces = [f for q, cut in zip(quads.tolist(), split, strict=True)
+             for f in ([q[:3], [q[0], q[2], q[3]]] if cut else [q])]
+    return dict(points=mesh["points"], face_vertex_counts=[len(f) for f in faces],
+                face_vertex_indices=[v for f in faces for v in f])
+
+
 def cases():
     """Name -> Mesh keyword arguments of every OpenSubdiv agreement case."""
     out = {
@@ -135,6 +148,7 @@ def cases():
         "terrain": terrain(),
         "valence 3/5/6/8": valences(),
         "triangles+pentagons": polygons(),
+        "quads meeting triangles": mixed_terrain(),
         "smooth triangles": dict(polygons(), triangle_subdivision_rule="smooth"),
         "L boundary": l_shape(),
         "boundary none": dict(terrain(6, 5), interpolate_boundary="none"),

@@ -58,9 +58,11 @@ class Level:
 def vertex_regular(level):
     """(V,) vertices around which a quad is a regular B-spline patch (Vtr's tags).
 
-    Irregular: extraordinary valence, semi-sharp vertex or incident semi-sharp edge,
-    and inf-sharp features other than a straight crease (a boundary or an interior
-    pair of opposite inf-sharp edges) or a corner whose edges are all inf-sharp.
+    Irregular: extraordinary valence, an incident non-quad face (Vtr's
+    ``_incidIrregFace``: the 4x4 patch around a quad there does not exist), semi-sharp
+    vertex or incident semi-sharp edge, and inf-sharp features other than a straight
+    crease (a boundary or an interior pair of opposite inf-sharp edges) or a corner
+    whose edges are all inf-sharp.
     """
     t = level.topo
     nv = t.n_vertices
@@ -82,7 +84,8 @@ def vertex_regular(level):
     inf_regular = np.select([inf_e == 0, inf_rule == CREASE, inf_rule == CORNER],
                             [~inf_v, crease_ok, corner_ok], False)
     semi_v = (vs > 0) & ~inf_v
-    return ~xord & inf_regular & ~semi_v & (semi_e == 0)
+    non_quad = np.bincount(t.vert, t.counts[t.face] != 4, minlength=nv) > 0
+    return ~xord & ~non_quad & inf_regular & ~semi_v & (semi_e == 0)
 
 
 def face_regular(level):
