@@ -1,0 +1,77 @@
+"""Classical smoothing and fairing baselines for dent pulling, over plain V, F arrays.
+
+Each function moves only the vertices of the boolean mask ``free`` and keeps the others
+fixed (the surroundings are boundary conditions); ``iterations`` sets how far it goes.
+"""
+
+import numpy as np
+from scipy.sparse.linalg import splu
+
+from palooza.dent.fairing import polyharmonic_fill
+from palooza.dent.operators import cotangent_laplacian, mass_matrix, uniform_laplacian
+from palooza.dent.topology import adjacency
+
+
+def laplacian_smooth(V, F, free, iterations=10, step=0.5):
+    """Iterative uniform Laplacian smoothing (umbrella operator, Taubin 1995 with mu = 0).
+
+    Each iteration moves every free vertex ``step`` (0..1] of the way to the mean of its
+    neighbours. On a dent it fills the valley slowly from the rim while widening it; on a
+    fixed planar rim it converges to the plane.
+    """
+    U = uniform_laplacian(adjacency(F, len(V)))
+    X = V.copy()
+    for _ in range(iterations):
+        X[free] += step * (U @ X)[free]
+    return X
+
+
+def taubin_smooth(V, F, free, iterations=10, lam=0.5, mu=-0.53):
+    """Taubin's lambda|mu smoothing (Taubin 1995, "A signal processing approach to fairing").
+
+    Each iteration is a shrinking step ``lam`` > 0 then an inflating step ``mu`` < -lam
+    of the uniform Laplacian, a low-pass filter that removes high frequencies without
+    the shrinkage of plain Laplacian smoothing. iterations: number of lam|mu pairs.
+    """
+    U = uniform_laplacian(adjacency(F, len(V)))
+    X = V.copy()
+    for _ in range(iterations):
+        for factor in (lam, mu):
+            X[free] += factor * (U @ X)[free]
+    return X
+
+
+def curvature_flow(V, F, free, iterations=10, step=1.0):
+    """Implicit mean curvature flow with cotangent weights (Desbrun et al. 1999).
+
+    Each iteration solves (M - dt L) X' = M X for the free vertices, with L and M
+    rebuilt from the current surface and dt = ``step`` times the mean squared edge
+    length, so ``step`` is a time step in units of the mesh resolution. Stable for any
+    step; flattens the dent and, given time, every curved part of the region too.
+    """
+    X = V.copy()
+    dt = step * _mean_edge_squared(V, F)
+    fixed = ~free
+    for _ in range(iterations):
+        L, M = cotangent_laplacian(X, F), mass_matrix(X, F)
+        A = (M - dt * L).tocsr()
+        rhs = M @ X - A[:, fixed] @ X[fixed]
+        X[free] = splu(A[free][:, free].tocsc()).solve(rhs[free])
+    return X
+
+
+def biharmonic_fill(V, F, free, iterations=1):
+    """Fill the free vertices with the biharmonic surface over fixed surroundings.
+
+    Solves L M^-1 L X = 0 on the free vertices with every other vertex fixed: the thin
+    plate fairing of Botsch & Kobbelt 2004 and Jacobson et al. 2010 ("mixed finite
+    elements for variational surface modeling"); the fill meets the surroundings with
+    continuous position and tangent plane. L and M come from the input surface;
+    iterations > 1 rebuild them from the previous fill and solve again.
+    """
+    return polyharmonic_fill(V, F, free, order=2, iterations=iterations)
+
+
+def _mean_edge_squared(V, F):
+    e = V[F[:, [1, 2, 0]]] - V[F]
+    return float(np.mean(np.sum(e * e, axis=2)))

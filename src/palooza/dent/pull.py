@@ -1,0 +1,101 @@
+"""``pull``: one call for every dent-pulling method, on any polygon mesh.
+
+It validates the mesh, triangulates it, cuts out the dent region with the rings of
+surroundings the method needs, runs the method there and blends by the region weights.
+"""
+
+import numpy as np
+
+from palooza.dent.baselines import biharmonic_fill, curvature_flow, laplacian_smooth, taubin_smooth
+from palooza.dent.fairing import polyharmonic_fill
+from palooza.dent.geodesic import geodesic_pull
+from palooza.dent.topology import adjacency, rings, triangulate, validate
+from palooza.errors import PaloozaError
+
+METHODS = {
+    "fair": polyharmonic_fill,
+    "geodesic": geodesic_pull,
+    "biharmonic": biharmonic_fill,
+    "laplacian": laplacian_smooth,
+    "taubin": taubin_smooth,
+    "flow": curvature_flow,
+}
+DEFAULT = "fair"
+# Surrounding rings each method reads: a k-harmonic fill sees k rings out, and the
+# operators of the outermost ring read one more.
+_MARGIN = 5
+
+
+def pull(V, F, region, method=DEFAULT, iterations=None, **options):
+    """Pull the dents out of ``region`` of the mesh V, F; returns the new (n, 3) positions.
+
+    V: (n, 3) vertex positions. F: faces, an (m, k) index array or a sequence of index
+    sequences of any sizes (n-gons are fanned into triangles internally; the vertices
+    are the same). region: integer vertex indices (weight 1), or (n,) floats in [0, 1]
+    (a soft falloff: each vertex moves that fraction of the way to the pulled surface),
+    or an (n,) boolean mask. Vertices with weight 0 never move, and neither do those on
+    an open border of the mesh. method: one of :data:`METHODS` ("fair", the default,
+    measured best on ``benchmarks/bench_dent.py``; "geodesic", the talk's method; and
+    the baselines). iterations: the method's own count (None: its default); options go
+    to the method (see each function's docstring).
+    """
+    if method not in METHODS:
+        raise PaloozaError(f"unknown dent method {method!r}; choose from {', '.join(METHODS)}")
+    V = np.asarray(V, dtype=np.float64)
+    T = triangulate(F)
+    validate(V, T)
+    weights = region_weights(region, len(V))
+    A = adjacency(T, len(V))
+    free = (weights > 0.0) & ~border_vertices(T, len(V))
+    if not free.any():
+        raise PaloozaError("the region has no vertex that may move (all on the mesh border)")
+    near = free.copy()
+    for ring in rings(A, free, _MARGIN):
+        near |= ring
+    faces = T[near[T].any(axis=1)]
+    used = np.unique(faces)
+    local = np.full(len(V), -1)
+    local[used] = np.arange(len(used))
+    if iterations is not None:
+        options["iterations"] = int(iterations)
+    moved = METHODS[method](V[used], local[faces], free[used], **options)
+    out = V.copy()
+    w = weights[used][:, None] * free[used][:, None]
+    out[used] = V[used] + w * (moved - V[used])
+    return out
+
+
+def region_weights(region, n):
+    """(n,) weights in [0, 1] from vertex indices, a boolean mask or per-vertex weights."""
+    region = np.asarray(region)
+    if region.dtype == bool:
+        if region.shape != (n,):
+            raise PaloozaError(f"region mask has {region.size} entries for {n} vertices")
+        weights = region.astype(np.float64)
+    elif np.issubdtype(region.dtype, np.integer):
+        region = region.ravel()
+        bad = region[(region < 0) | (region >= n)]
+        if len(bad):
+            raise PaloozaError(f"region indices out of range 0..{n - 1}: {bad[:5].tolist()}")
+        weights = np.zeros(n)
+        weights[region] = 1.0
+    elif np.issubdtype(region.dtype, np.floating):
+        if region.shape != (n,):
+            raise PaloozaError(f"region weights have {region.size} entries for {n} vertices")
+        if not np.all(np.isfinite(region)) or region.min() < 0.0 or region.max() > 1.0:
+            raise PaloozaError("region weights must be finite numbers in [0, 1]")
+        weights = region.astype(np.float64)
+    else:
+        raise PaloozaError(f"region must be vertex indices or weights (got {region.dtype})")
+    if not np.any(weights > 0.0):
+        raise PaloozaError("the region is empty: no vertex has a weight above 0")
+    return weights
+
+
+def border_vertices(F, n):
+    """(n,) mask of the vertices on an open border (on an edge with a single face)."""
+    key = np.sort(F[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    edges, counts = np.unique(key, axis=0, return_counts=True)
+    mask = np.zeros(n, dtype=bool)
+    mask[edges[counts == 1].ravel()] = True
+    return mask

@@ -1,0 +1,133 @@
+"""Mesh topology for dent pulling: triangulation, edges, rings, and input validation.
+
+Plain arrays in, plain arrays out: ``V`` (n, 3) floats, ``F`` a list of index sequences
+or an (m, k) array. Everything the pulling methods rely on is checked here, once.
+"""
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+
+from palooza.errors import PaloozaError
+
+
+def triangulate(faces):
+    """(m, 3) triangles from faces of any size, by fanning each polygon from its first corner.
+
+    faces: an (m, k) integer array or a sequence of index sequences (mixed sizes allowed).
+    Triangles keep the polygon's winding; the vertices are untouched, so results map back
+    one to one.
+    """
+    if isinstance(faces, np.ndarray) and faces.ndim == 2:
+        faces = faces.astype(np.int64)
+        if faces.shape[1] < 3:
+            raise PaloozaError(f"faces need at least 3 corners (got {faces.shape[1]})")
+        k = faces.shape[1]
+        return np.concatenate([faces[:, [0, i, i + 1]] for i in range(1, k - 1)])
+    tris = []
+    for index, face in enumerate(faces):
+        face = [int(v) for v in face]
+        if len(face) < 3:
+            raise PaloozaError(f"face {index} has {len(face)} corners; faces need at least 3")
+        tris.extend((face[0], face[i], face[i + 1]) for i in range(1, len(face) - 1))
+    if not tris:
+        raise PaloozaError("the mesh has no faces")
+    return np.asarray(tris, dtype=np.int64)
+
+
+def unique_edges(F):
+    """(e, 2) sorted vertex pairs of the triangle mesh's edges, each once."""
+    half = np.sort(F[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
+    return np.unique(half, axis=0)
+
+
+def adjacency(F, n):
+    """(n, n) symmetric 0/1 CSR matrix of vertex neighbours."""
+    e = unique_edges(F)
+    a = sp.coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n))
+    return ((a + a.T) > 0).astype(np.float64).tocsr()
+
+
+def rings(A, seed, count):
+    """Boolean masks of the ``count`` successive vertex rings around the mask ``seed``.
+
+    A: adjacency from :func:`adjacency`. Ring 1 is every vertex next to ``seed`` and not
+    in it, ring 2 the next layer, and so on.
+    """
+    inside = seed.copy()
+    out = []
+    for _ in range(count):
+        ring = (A @ inside.astype(np.float64) > 0) & ~inside
+        out.append(ring)
+        inside = inside | ring
+    return out
+
+
+def validate(V, F, tol=1e-12):
+    """Raise :class:`PaloozaError` on meshes the pulling methods cannot handle.
+
+    Checks, in order: V is (n, 3) and finite; F indexes V; no degenerate triangle (a
+    repeated corner or zero area, below ``tol`` times the mean squared edge length); no
+    edge shared by more than two faces; no vertex whose faces form more than one fan.
+    Messages name the offending vertices, faces or edges.
+    """
+    if V.ndim != 2 or V.shape[1] != 3 or len(V) == 0:
+        raise PaloozaError(f"vertices must be an (n, 3) array (got shape {V.shape})")
+    bad = np.flatnonzero(~np.isfinite(V).all(axis=1))
+    if len(bad):
+        raise PaloozaError(f"{len(bad)} vertices have NaN or infinite coordinates "
+                           f"(first: {_first(bad)})")
+    if F.min() < 0 or F.max() >= len(V):
+        raise PaloozaError(f"faces index vertices outside 0..{len(V) - 1}")
+    _check_degenerate(V, F, tol)
+    _check_manifold(F, len(V))
+
+
+def _first(items, k=5):
+    return ", ".join(str(int(i)) for i in items[:k]) + (" ..." if len(items) > k else "")
+
+
+def _check_degenerate(V, F, tol):
+    repeated = (F[:, 0] == F[:, 1]) | (F[:, 1] == F[:, 2]) | (F[:, 2] == F[:, 0])
+    e1, e2 = V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]
+    area2 = np.linalg.norm(np.cross(e1, e2), axis=1)
+    scale = np.mean(np.sum(e1 * e1, axis=1))
+    bad = np.flatnonzero(repeated | (area2 <= tol * scale))
+    if len(bad):
+        raise PaloozaError(f"{len(bad)} degenerate faces (zero area or repeated corner), "
+                           f"triangles {_first(bad)}")
+
+
+def _check_manifold(F, n):
+    half = F[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+    key = np.sort(half, axis=1)
+    edges, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    inverse = inverse.ravel()
+    over = np.flatnonzero(counts > 2)
+    if len(over):
+        pairs = ", ".join(f"{a}-{b}" for a, b in edges[over[:5]])
+        raise PaloozaError(f"non-manifold mesh: {len(over)} edges are shared by more than "
+                           f"two faces (edges {pairs})")
+    # Corners (face, vertex) around one vertex join when their faces share an edge there;
+    # a manifold vertex has all its corners in one fan.
+    order = np.argsort(inverse, kind="stable")
+    paired = counts[inverse[order]] == 2
+    first, second = order[paired][0::2], order[paired][1::2]
+    fa, fb = first // 3, second // 3
+    corner = np.arange(3 * len(F)).reshape(-1, 3)
+    rows, cols = [], []
+    for end in (0, 1):
+        v = half[first, end]
+        ca = corner[fa, np.argmax(F[fa] == v[:, None], axis=1)]
+        cb = corner[fb, np.argmax(F[fb] == v[:, None], axis=1)]
+        rows.append(ca)
+        cols.append(cb)
+    rows, cols = np.concatenate(rows), np.concatenate(cols)
+    graph = sp.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(3 * len(F),) * 2)
+    _, label = connected_components(graph, directed=False)
+    fans = np.unique(np.c_[F.ravel(), label], axis=0)[:, 0]
+    per_vertex = np.bincount(fans, minlength=n)
+    bad = np.flatnonzero(per_vertex > 1)
+    if len(bad):
+        raise PaloozaError(f"non-manifold mesh: {len(bad)} vertices join separate fans of "
+                           f"faces (vertices {_first(bad)})")
