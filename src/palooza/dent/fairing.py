@@ -10,7 +10,7 @@ from scipy.sparse.linalg import splu
 from palooza.dent.operators import cotangent_laplacian, mass_matrix
 
 
-def polyharmonic_fill(V, F, free, order=3, iterations=2):
+def polyharmonic_fill(V, F, free, order=3, iterations=1):
     """Replace the free vertices by the solution of (L M^-1)^(k-1) L X = 0, k = ``order``.
 
     The discrete k-harmonic surface over fixed surroundings (Botsch & Kobbelt 2004, "An
@@ -21,9 +21,9 @@ def polyharmonic_fill(V, F, free, order=3, iterations=2):
     curvature across the dent instead of flattening it, so bent slopes stay bent.
 
     order: k, 1 (membrane) to 4; higher orders see further out and are stiffer.
-    iterations: how many times L (cotangent) and M (lumped mass) are rebuilt from the
-    previous result before solving again; 1 uses the dented input's operators, and the
-    result settles after 2 or 3.
+    iterations: how many times L (cotangent) and M (lumped mass) are built and the fill
+    solved, each time from the previous result; 1 (the default, best on the benchmark)
+    uses the dented input's operators.
     """
     X = V.copy()
     fixed = ~free

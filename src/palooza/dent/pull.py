@@ -9,7 +9,7 @@ import numpy as np
 from palooza.dent.baselines import biharmonic_fill, curvature_flow, laplacian_smooth, taubin_smooth
 from palooza.dent.fairing import polyharmonic_fill
 from palooza.dent.geodesic import geodesic_pull
-from palooza.dent.topology import adjacency, rings, triangulate, validate
+from palooza.dent.topology import adjacency, border_vertices, rings, triangulate, validate
 from palooza.errors import PaloozaError
 
 METHODS = {
@@ -91,11 +91,3 @@ def region_weights(region, n):
         raise PaloozaError("the region is empty: no vertex has a weight above 0")
     return weights
 
-
-def border_vertices(F, n):
-    """(n,) mask of the vertices on an open border (on an edge with a single face)."""
-    key = np.sort(F[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
-    edges, counts = np.unique(key, axis=0, return_counts=True)
-    mask = np.zeros(n, dtype=bool)
-    mask[edges[counts == 1].ravel()] = True
-    return mask

@@ -35,17 +35,32 @@ def triangulate(faces):
     return np.asarray(tris, dtype=np.int64)
 
 
-def unique_edges(F):
-    """(e, 2) sorted vertex pairs of the triangle mesh's edges, each once."""
-    half = np.sort(F[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2), axis=1)
-    return np.unique(half, axis=0)
+def half_edges(F):
+    """(3m, 2) directed edges of the triangles, in face order (face f owns rows 3f..3f+2)."""
+    return F[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
+
+
+def edge_keys(F, n):
+    """(3m,) one integer per half-edge naming its undirected edge: min * n + max."""
+    half = half_edges(F)
+    return np.minimum(half[:, 0], half[:, 1]) * n + np.maximum(half[:, 0], half[:, 1])
 
 
 def adjacency(F, n):
     """(n, n) symmetric 0/1 CSR matrix of vertex neighbours."""
-    e = unique_edges(F)
-    a = sp.coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n))
-    return ((a + a.T) > 0).astype(np.float64).tocsr()
+    half = half_edges(F)
+    a = sp.coo_matrix((np.ones(len(half)), (half[:, 0], half[:, 1])), shape=(n, n)).tocsr()
+    return ((a + a.T) > 0).astype(np.float64)
+
+
+def border_vertices(F, n):
+    """(n,) mask of the vertices on an open border (on an edge with a single face)."""
+    keys, counts = np.unique(edge_keys(F, n), return_counts=True)
+    mask = np.zeros(n, dtype=bool)
+    single = keys[counts == 1]
+    mask[single // n] = True
+    mask[single % n] = True
+    return mask
 
 
 def rings(A, seed, count):
@@ -99,13 +114,12 @@ def _check_degenerate(V, F, tol):
 
 
 def _check_manifold(F, n):
-    half = F[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)
-    key = np.sort(half, axis=1)
-    edges, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    half = half_edges(F)
+    keys, inverse, counts = np.unique(edge_keys(F, n), return_inverse=True, return_counts=True)
     inverse = inverse.ravel()
-    over = np.flatnonzero(counts > 2)
+    over = keys[counts > 2]
     if len(over):
-        pairs = ", ".join(f"{a}-{b}" for a, b in edges[over[:5]])
+        pairs = ", ".join(f"{k // n}-{k % n}" for k in over[:5])
         raise PaloozaError(f"non-manifold mesh: {len(over)} edges are shared by more than "
                            f"two faces (edges {pairs})")
     # Corners (face, vertex) around one vertex join when their faces share an edge there;
@@ -114,18 +128,15 @@ def _check_manifold(F, n):
     paired = counts[inverse[order]] == 2
     first, second = order[paired][0::2], order[paired][1::2]
     fa, fb = first // 3, second // 3
-    corner = np.arange(3 * len(F)).reshape(-1, 3)
     rows, cols = [], []
     for end in (0, 1):
         v = half[first, end]
-        ca = corner[fa, np.argmax(F[fa] == v[:, None], axis=1)]
-        cb = corner[fb, np.argmax(F[fb] == v[:, None], axis=1)]
-        rows.append(ca)
-        cols.append(cb)
+        rows.append(3 * fa + np.argmax(F[fa] == v[:, None], axis=1))
+        cols.append(3 * fb + np.argmax(F[fb] == v[:, None], axis=1))
     rows, cols = np.concatenate(rows), np.concatenate(cols)
     graph = sp.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(3 * len(F),) * 2)
-    _, label = connected_components(graph, directed=False)
-    fans = np.unique(np.c_[F.ravel(), label], axis=0)[:, 0]
+    count, label = connected_components(graph, directed=False)
+    fans = np.unique(F.ravel() * count + label) // count
     per_vertex = np.bincount(fans, minlength=n)
     bad = np.flatnonzero(per_vertex > 1)
     if len(bad):
