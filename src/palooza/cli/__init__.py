@@ -21,9 +21,9 @@ def cli():
 
 
 def _register():
-    from palooza.cli import roll
+    from palooza.cli import dent, roll
 
-    for module in (roll,):
+    for module in (roll, dent):
         cli.add_command(module.command)
 
 

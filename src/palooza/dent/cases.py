@@ -183,7 +183,7 @@ def belly(scale=1.0, depth=0.05, seed=2):
                  F, dent, region, duv, dF)
 
 
-def elbow(scale=1.0, angle=np.radians(60.0), seed=3):
+def elbow(scale=1.0, degrees=60.0, seed=3):
     """A cylinder bent at a joint by linear blend skinning, against rotation blending.
 
     Radius 0.25, length 2, joint at the origin, weights blending over |z| < 0.5. The
@@ -191,7 +191,7 @@ def elbow(scale=1.0, angle=np.radians(60.0), seed=3):
     mesh is the linear blend of the two bones' rigid transforms, which pinches the bend.
     """
     rng = np.random.default_rng(seed)
-    radius, blend = 0.25, 0.5
+    radius, blend, angle = 0.25, 0.5, np.radians(degrees)
 
     def weight(z):
         t = np.clip((z + blend) / (2 * blend), 0.0, 1.0)
@@ -218,8 +218,8 @@ def elbow(scale=1.0, angle=np.radians(60.0), seed=3):
     nu, nv = int(round(48 * scale)), int(round(96 * scale))
     uv, F = _grid(nu, nv, (0.0, 2 * np.pi), (-1.0, 1.0), True, 0.25, rng)
     duv, dF = _grid(4 * nu, 4 * nv, (0.0, 2 * np.pi), (-1.0, 1.0), True, 0.0, rng)
-    case = _case("elbow", "cylinder bent 60 degrees by linear blend skinning", surface, uv, F,
-                 np.zeros(len(uv)), np.abs(uv[:, 1]) < 0.62, duv, dF)
+    case = _case("elbow", f"cylinder bent {degrees:g} degrees by linear blend skinning", surface,
+                 uv, F, np.zeros(len(uv)), np.abs(uv[:, 1]) < 0.62, duv, dF)
     P, w = rest(uv), weight(uv[:, 1])
     case.dented = (1.0 - w)[:, None] * P + w[:, None] * rotate(P, np.full(len(uv), angle))
     return case

@@ -4,6 +4,7 @@ Order 2 is the classical biharmonic (thin plate) fill; order 3, the default, mee
 surroundings with continuous curvature and so carries their bending across the dent.
 """
 
+import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
@@ -26,14 +27,33 @@ def polyharmonic_fill(V, F, free, order=3, iterations=1):
     uses the dented input's operators.
     """
     X = V.copy()
-    fixed = ~free
     for _ in range(iterations):
-        L = cotangent_laplacian(X, F).tocsr()
-        inv_mass = sp.diags(1.0 / mass_matrix(X, F).diagonal())
+        X = PolyharmonicFill(X, F, free, order)(X)
+    return X
+
+
+class PolyharmonicFill:
+    """A k-harmonic fill of one region, factored once and applied to any number of frames.
+
+    Built from the surface V, F (its cotangent L and lumped M) and the boolean mask
+    ``free``; calling it with new positions (an animated frame of the same mesh) solves
+    only a back-substitution. The result is linear in the positions, so it moves exactly
+    as smoothly as the surroundings do from frame to frame.
+    """
+
+    def __init__(self, V, F, free, order=3):
+        L = cotangent_laplacian(V, F).tocsr()
+        inv_mass = sp.diags(1.0 / mass_matrix(V, F).diagonal())
         Q = L
         for _ in range(order - 1):
             Q = L @ (inv_mass @ Q)
-        Q = Q.tocsr()
-        rows = Q[free]
-        X[free] = splu(rows[:, free].tocsc()).solve(-(rows[:, fixed] @ X[fixed]))
-    return X
+        rows = Q.tocsr()[free]
+        self.free, self.fixed = free, ~free
+        self.coupling = rows[:, self.fixed]
+        self.lu = splu(rows[:, free].tocsc())
+
+    def __call__(self, V):
+        """(n, 3) positions with the free vertices filled from the others in ``V``."""
+        X = np.array(V, dtype=np.float64)
+        X[self.free] = self.lu.solve(-(self.coupling @ X[self.fixed]))
+        return X

@@ -41,28 +41,47 @@ def pull(V, F, region, method=DEFAULT, iterations=None, **options):
     """
     if method not in METHODS:
         raise PaloozaError(f"unknown dent method {method!r}; choose from {', '.join(METHODS)}")
-    V = np.asarray(V, dtype=np.float64)
-    T = triangulate(F)
-    validate(V, T)
-    weights = region_weights(region, len(V))
-    A = adjacency(T, len(V))
-    free = (weights > 0.0) & ~border_vertices(T, len(V))
-    if not free.any():
-        raise PaloozaError("the region has no vertex that may move (all on the mesh border)")
-    near = free.copy()
-    for ring in rings(A, free, _MARGIN):
-        near |= ring
-    faces = T[near[T].any(axis=1)]
-    used = np.unique(faces)
-    local = np.full(len(V), -1)
-    local[used] = np.arange(len(used))
+    patch = DentPatch(V, F, region)
     if iterations is not None:
         options["iterations"] = int(iterations)
-    moved = METHODS[method](V[used], local[faces], free[used], **options)
-    out = V.copy()
-    w = weights[used][:, None] * free[used][:, None]
-    out[used] = V[used] + w * (moved - V[used])
-    return out
+    local = patch.V[patch.vertices]
+    return patch.blend(patch.V, METHODS[method](local, patch.faces, patch.free, **options))
+
+
+class DentPatch:
+    """The part of a mesh a pull works on: the region and the rings of fixed surroundings.
+
+    Validates V, F (see :func:`palooza.dent.topology.validate`) and the region; holds
+    the patch's global vertex indices ``vertices``, its triangles ``faces`` in local
+    indices, the local mask ``free`` of the vertices that may move and their weights.
+    """
+
+    def __init__(self, V, F, region):
+        self.V = np.asarray(V, dtype=np.float64)
+        self.triangles = triangulate(F)
+        validate(self.V, self.triangles)
+        n = len(self.V)
+        weights = region_weights(region, n)
+        free = (weights > 0.0) & ~border_vertices(self.triangles, n)
+        if not free.any():
+            raise PaloozaError("the region has no vertex that may move (all on the mesh border)")
+        near = free.copy()
+        for ring in rings(adjacency(self.triangles, n), free, _MARGIN):
+            near |= ring
+        faces = self.triangles[near[self.triangles].any(axis=1)]
+        self.vertices = np.unique(faces)
+        local = np.full(n, -1)
+        local[self.vertices] = np.arange(len(self.vertices))
+        self.faces = local[faces]
+        self.free = free[self.vertices]
+        self.weights = np.where(self.free, weights[self.vertices], 0.0)
+
+    def blend(self, V, moved):
+        """Full (n, 3) positions: ``V`` with the patch moved toward ``moved`` by the weights."""
+        out = np.array(V, dtype=np.float64)
+        base = out[self.vertices]
+        out[self.vertices] = base + self.weights[:, None] * (moved - base)
+        return out
 
 
 def region_weights(region, n):
