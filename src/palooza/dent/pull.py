@@ -58,7 +58,7 @@ class DentPatch:
 
     def __init__(self, V, F, region):
         self.V = np.asarray(V, dtype=np.float64)
-        self.triangles = triangulate(F)
+        self.triangles = triangulate(F, self.V)
         validate(self.V, self.triangles)
         n = len(self.V)
         weights = region_weights(region, n)

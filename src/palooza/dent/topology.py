@@ -11,28 +11,45 @@ from scipy.sparse.csgraph import connected_components
 from palooza.errors import PaloozaError
 
 
-def triangulate(faces):
-    """(m, 3) triangles from faces of any size, by fanning each polygon from its first corner.
+def triangulate(faces, V=None):
+    """(m, 3) triangles from faces of any size, by fanning each polygon from one corner.
 
     faces: an (m, k) integer array or a sequence of index sequences (mixed sizes allowed).
-    Triangles keep the polygon's winding; the vertices are untouched, so results map back
-    one to one.
+    V: (n, 3) positions; when given, each polygon is fanned from the corner whose fan has
+    the largest smallest triangle, so collinear corners (a quad split into two along an
+    edge) never make a zero-area triangle. Triangles keep the polygon's winding and the
+    vertices are untouched, so results map back one to one.
     """
     if isinstance(faces, np.ndarray) and faces.ndim == 2:
-        faces = faces.astype(np.int64)
-        if faces.shape[1] < 3:
-            raise PaloozaError(f"faces need at least 3 corners (got {faces.shape[1]})")
-        k = faces.shape[1]
-        return np.concatenate([faces[:, [0, i, i + 1]] for i in range(1, k - 1)])
-    tris = []
-    for index, face in enumerate(faces):
-        face = [int(v) for v in face]
-        if len(face) < 3:
-            raise PaloozaError(f"face {index} has {len(face)} corners; faces need at least 3")
-        tris.extend((face[0], face[i], face[i + 1]) for i in range(1, len(face) - 1))
-    if not tris:
+        groups = [faces.astype(np.int64)]
+    else:
+        faces = [np.asarray(f, dtype=np.int64).ravel() for f in faces]
+        sizes = np.array([len(f) for f in faces])
+        groups = [np.stack([f for f in faces if len(f) == k]) for k in np.unique(sizes)]
+    if not groups or not len(groups[0]):
         raise PaloozaError("the mesh has no faces")
-    return np.asarray(tris, dtype=np.int64)
+    return np.concatenate([_fan(g, V) for g in groups])
+
+
+def _fan(faces, V):
+    """Fan triangles of same-size polygons (m, k), from their best corner when V is given."""
+    m, k = faces.shape
+    if k < 3:
+        raise PaloozaError(f"faces need at least 3 corners (got a face with {k})")
+    start = np.zeros(m, dtype=np.int64)
+    if V is not None and k > 3 and np.isfinite(V).all() and faces.min() >= 0 \
+            and faces.max() < len(V):
+        worst = np.stack([_fan_min_area(np.roll(faces, -r, axis=1), V) for r in range(k)], 1)
+        start = np.argmax(worst, axis=1)
+    rolled = faces[np.arange(m)[:, None], (start[:, None] + np.arange(k)) % k]
+    return np.concatenate([rolled[:, [0, i, i + 1]] for i in range(1, k - 1)])
+
+
+def _fan_min_area(faces, V):
+    P = V[faces]
+    areas = [np.linalg.norm(np.cross(P[:, i] - P[:, 0], P[:, i + 1] - P[:, 0]), axis=1)
+             for i in range(1, faces.shape[1] - 1)]
+    return np.min(areas, axis=0)
 
 
 def half_edges(F):

@@ -1,0 +1,196 @@
+"""Dent pulling: what ``palooza.dent.pull`` and its methods promise, on ground-truth cases."""
+
+import numpy as np
+import pytest
+
+from palooza import PaloozaError
+from palooza.dent import DEFAULT, METHODS, pull
+from palooza.dent.cases import grid_faces, neck, plane_trough
+from palooza.dent.geodesic import dent_directions, total_curvature
+from palooza.dent.topology import edge_keys, triangulate
+
+FAST = {"geodesic": 5, "laplacian": 20, "taubin": 20, "flow": 3}
+
+
+@pytest.fixture(scope="module")
+def trough():
+    return plane_trough(scale=0.4)
+
+
+def rms(case, X):
+    e = case.distance(X)[case.region]
+    return float(np.sqrt(np.mean(e ** 2)))
+
+
+def width(case, X):
+    """Area deviating by more than 10% of the initial depth, relative to the dent's."""
+    e0, e = case.distance(case.dented), case.distance(X)
+    area = case.areas()
+    threshold = 0.1 * e0.max()
+    return area[e > threshold].sum() / area[e0 > threshold].sum()
+
+
+@pytest.mark.parametrize("method", list(METHODS))
+def test_only_region_vertices_move(trough, method):
+    X = pull(trough.dented, trough.F, np.flatnonzero(trough.region), method=method,
+             iterations=FAST.get(method))
+    np.testing.assert_array_equal(X[~trough.region], trough.dented[~trough.region])
+    assert np.abs(X[trough.region] - trough.dented[trough.region]).max() > 1e-3
+
+
+def test_soft_weights_scale_how_far_each_vertex_moves(trough):
+    hard = pull(trough.dented, trough.F, trough.region)
+    weights = np.where(trough.region, 0.25, 0.0)
+    weights[np.flatnonzero(trough.region)[::2]] = 1.0
+    soft = pull(trough.dented, trough.F, weights)
+    moved = soft - trough.dented
+    np.testing.assert_allclose(moved, weights[:, None] * (hard - trough.dented), atol=1e-12)
+    assert np.abs(moved[weights == 0.25]).max() > 0.0
+
+
+def test_default_fill_restores_a_planar_trough_exactly(trough):
+    X = pull(trough.dented, trough.F, trough.region)
+    assert DEFAULT == "fair"
+    assert np.abs(X[:, 2]).max() < 1e-12 < np.abs(trough.dented[:, 2]).max()
+
+
+def test_laplacian_on_a_plane_converges_to_the_plane(trough):
+    depth = np.abs(trough.dented[:, 2]).max()
+    X = pull(trough.dented, trough.F, trough.region, method="laplacian", iterations=3000)
+    assert np.abs(X[:, 2]).max() < 1e-3 * depth
+
+
+def test_laplacian_widens_the_dent_before_it_fills_it(trough):
+    X = pull(trough.dented, trough.F, trough.region, method="laplacian", iterations=20)
+    assert rms(trough, X) < rms(trough, trough.dented)
+    assert width(trough, X) > 1.2
+
+
+def test_taubin_shrinks_a_curved_region_less_than_laplacian():
+    case = neck("along", scale=0.4)
+    axis_distance = lambda X: np.linalg.norm(X[case.region] - case.truth[case.region], axis=1)  # noqa: E731
+    lap = pull(case.truth, case.F, case.region, method="laplacian", iterations=50)
+    tau = pull(case.truth, case.F, case.region, method="taubin", iterations=50)
+    assert axis_distance(tau).mean() < 0.5 * axis_distance(lap).mean()
+
+
+def test_implicit_curvature_flow_is_stable_at_huge_steps_and_flattens(trough):
+    X = pull(trough.dented, trough.F, trough.region, method="flow", iterations=2, step=1e4)
+    assert np.isfinite(X).all()
+    assert np.abs(X[:, 2]).max() < 0.05 * np.abs(trough.dented[:, 2]).max()
+
+
+def test_biharmonic_fill_reproduces_the_plane_and_is_direct(trough):
+    X = pull(trough.dented, trough.F, trough.region, method="biharmonic")
+    assert np.abs(X[:, 2]).max() < 1e-12
+
+
+def test_total_curvature_of_a_polyline_sums_its_turning_angles():
+    t = np.linspace(0.0, np.pi / 2, 50)
+    arc = np.c_[np.cos(t), np.sin(t), np.zeros_like(t)]
+    # 48 inner corners, each turning by the sampling step.
+    assert total_curvature(arc) == pytest.approx(48 * (t[1] - t[0]), rel=1e-9)
+    assert total_curvature(np.c_[t, t, t]) == pytest.approx(0.0, abs=1e-6)
+
+
+def test_geodesic_direction_runs_across_the_trough_valley(trough):
+    idx = np.flatnonzero(trough.region)
+    d, _ = dent_directions(trough.dented, trough.F, idx, length=0.3)
+    depth = trough.distance(trough.dented)[idx]
+    core = depth > 0.3 * depth.max()
+    # The trough runs along x (the mesh's first axis); across it is y.
+    assert np.mean(np.abs(d[core, 1]) > np.abs(d[core, 0])) > 0.9
+    assert np.abs(d[core, 1]).mean() > 0.8
+
+
+def best_rms(case, method, ladder):
+    X, done, best = case.dented, 0, np.inf
+    for count in ladder:
+        X = pull(X, case.F, case.region, method=method, iterations=count - done)
+        done = count
+        best = min(best, rms(case, X))
+    return best
+
+
+@pytest.mark.parametrize("orientation", ["across", "along"])
+def test_default_beats_every_baseline_on_a_bent_neck(orientation):
+    case = neck(orientation, scale=0.6)
+    ladders = {"biharmonic": [1, 2], "laplacian": [1, 5, 20, 100], "taubin": [1, 5, 20, 100],
+               "flow": [1, 3, 10]}
+    default = rms(case, pull(case.dented, case.F, case.region))
+    baselines = {m: best_rms(case, m, ladder) for m, ladder in ladders.items()}
+    assert default < 0.5 * rms(case, case.dented)
+    assert all(default < value for value in baselines.values()), (default, baselines)
+    assert default < 0.5 * baselines["biharmonic"]
+
+
+def quad_grid(n=21):
+    x, y = np.meshgrid(np.linspace(-1, 1, n), np.linspace(-1, 1, n))
+    r2 = x.ravel() ** 2 + (y.ravel() / 0.5) ** 2
+    V = np.c_[x.ravel(), y.ravel(), -0.1 * np.clip(1 - r2 / 0.25, 0, None) ** 3]
+    idx = np.arange(n * n).reshape(n, n)
+    quads = np.stack((idx[:-1, :-1], idx[:-1, 1:], idx[1:, 1:], idx[1:, :-1]), -1).reshape(-1, 4)
+    return V, quads, r2 < 0.5
+
+
+def test_quads_give_the_same_result_as_their_triangles():
+    V, quads, region = quad_grid()
+    X = pull(V, quads, region)
+    np.testing.assert_allclose(X, pull(V, triangulate(quads, V), region), atol=1e-12)
+    assert np.abs(X[:, 2]).max() < 1e-12
+
+
+def test_ngons_with_collinear_corners_are_pulled():
+    V, quads, region = quad_grid()
+    # Merge horizontal pairs of quads into hexagons with a straight middle corner.
+    pairs = quads.reshape(20, 10, 2, 4)
+    hexes = np.concatenate((pairs[:, :, 0, :2], pairs[:, :, 1, 1:3], pairs[:, :, 0, 2:]), -1)
+    faces = [list(h) for h in hexes.reshape(-1, 6)]
+    X = pull(V, faces, region)
+    assert X.shape == V.shape
+    assert np.abs(X[:, 2]).max() < 1e-12
+
+
+def test_grid_faces_cover_the_grid_once():
+    F = grid_faces(5, 4)
+    assert len(F) == 2 * 4 * 3
+    assert len(np.unique(np.sort(F, axis=1), axis=0)) == len(F)
+
+
+def bad_input_cases():
+    case = plane_trough(scale=0.2)
+    V, F, n = case.dented, case.F, len(case.dented)
+    nan = V.copy()
+    nan[7] = np.nan
+    degenerate = np.concatenate((F, [[0, 0, 1], [2, 3, 4]]))
+    collinear = V.copy()
+    collinear[[2, 3, 4]] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]]
+    keys, counts = np.unique(edge_keys(F, n), return_counts=True)
+    interior = keys[counts == 2][len(keys) // 4]
+    fin = np.concatenate((F, [[interior // n, interior % n, n]]))
+    fin_v = np.concatenate((V, [[0.0, 0.0, 5.0]]))
+    bowtie_v = np.concatenate((V, [[5.0, 5.0, 0.0], [5.0, 6.0, 0.0], [6.0, 5.0, 0.0],
+                                   [6.0, 6.0, 0.0]]))
+    bowtie = np.concatenate((F, [[0, n, n + 1], [0, n + 2, n + 3]]))
+    return [
+        ("nan", nan, F, [10], "NaN or infinite coordinates (first: 7)"),
+        ("repeated corner", V, degenerate, [10], f"triangles {len(F)}, {len(F) + 1}"),
+        ("zero area", collinear, np.concatenate((F, [[2, 3, 4]])), [10], "degenerate faces"),
+        ("edge with three faces", fin_v, fin, [10], "shared by more than two faces"),
+        ("bowtie vertex", bowtie_v, bowtie, [10], "separate fans of faces (vertices 0)"),
+        ("index out of range", V, F, [3, n + 4], "out of range"),
+        ("empty index list", V, F, np.array([], dtype=int), "region is empty"),
+        ("all-zero weights", V, F, np.zeros(n), "region is empty"),
+        ("weights above one", V, F, np.full(n, 1.5), "in [0, 1]"),
+        ("unknown method", V, F, [10], "unknown dent method"),
+    ]
+
+
+@pytest.mark.parametrize("name, V, F, region, message", bad_input_cases(),
+                         ids=[c[0] for c in bad_input_cases()])
+def test_bad_input_is_a_clear_one_line_error(name, V, F, region, message):
+    method = "nonsense" if name == "unknown method" else DEFAULT
+    with pytest.raises(PaloozaError) as info:
+        pull(V, F, region, method=method)
+    assert message in str(info.value)
+    assert "\n" not in str(info.value)
