@@ -6,7 +6,7 @@ import pytest
 from palooza import PaloozaError
 from palooza.dent import DEFAULT, METHODS, pull
 from palooza.dent.cases import grid_faces, neck, plane_trough
-from palooza.dent.geodesic import dent_directions, total_curvature
+from palooza.dent.geodesic import dent_directions, total_curvature, trace_length
 from palooza.dent.topology import edge_keys, triangulate
 
 FAST = {"geodesic": 5, "laplacian": 20, "taubin": 20, "flow": 3}
@@ -93,12 +93,15 @@ def test_total_curvature_of_a_polyline_sums_its_turning_angles():
     assert total_curvature(np.c_[t, t, t]) == pytest.approx(0.0, abs=1e-6)
 
 
-def test_geodesic_direction_runs_across_the_trough_valley(trough):
+def test_geodesic_direction_runs_across_the_trough_valley():
+    trough = plane_trough(scale=0.6)
     idx = np.flatnonzero(trough.region)
-    d, _ = dent_directions(trough.dented, trough.F, idx, length=0.3)
+    length = trace_length(trough.dented, trough.F, trough.region)
+    d, _ = dent_directions(trough.dented, trough.F, idx, length)
     depth = trough.distance(trough.dented)[idx]
-    core = depth > 0.3 * depth.max()
-    # The trough runs along x (the mesh's first axis); across it is y.
+    # The trough runs along x (the mesh's first axis); across it is y. Near its ends
+    # the valley turns, so look at its middle.
+    core = (depth > 0.3 * depth.max()) & (np.abs(trough.dented[idx, 0]) < 0.3)
     assert np.mean(np.abs(d[core, 1]) > np.abs(d[core, 0])) > 0.9
     assert np.abs(d[core, 1]).mean() > 0.8
 

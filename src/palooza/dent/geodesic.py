@@ -8,7 +8,7 @@ import numpy as np
 import potpourri3d as pp3d
 import scipy.sparse as sp
 
-from palooza.dent.operators import vertex_normals
+from palooza.dent.operators import mass_matrix, vertex_normals
 from palooza.dent.topology import adjacency, rings
 
 
@@ -60,6 +60,11 @@ def dent_directions(V, F, vertices, length, directions=8):
     return best, best_k
 
 
+def trace_length(V, F, free):
+    """Default trace length each way: half the radius of a disc with the region's area."""
+    return 0.5 * float(np.sqrt(mass_matrix(V, F).diagonal()[free].sum() / np.pi))
+
+
 def geodesic_pull(V, F, free, iterations=30, directions=8, refresh=5, step=0.5, sharpness=2.0,
                   length=None):
     """Pull a dent by averaging each free vertex with neighbours aligned with its geodesic.
@@ -70,8 +75,8 @@ def geodesic_pull(V, F, free, iterations=30, directions=8, refresh=5, step=0.5, 
     on the dent. Each iteration then moves each free vertex ``step`` of the way to the
     weighted mean of its neighbours, with weight |cos a|^``sharpness`` for a neighbour
     whose edge makes the tangent-plane angle a with the geodesic: neighbours across the
-    valley count, those along it hardly do. length: trace length each way, default the
-    region's bounding-box diagonal (traces end at the region's border anyway).
+    valley count, those along it hardly do. length: trace length each way, default
+    :func:`trace_length` (longer traces pick up the facets' turning along the valley).
     """
     n = len(V)
     A = adjacency(F, n)
@@ -83,7 +88,7 @@ def geodesic_pull(V, F, free, iterations=30, directions=8, refresh=5, step=0.5, 
     local[used] = np.arange(len(used))
     idx = np.flatnonzero(free)
     if length is None:
-        length = float(np.linalg.norm(np.ptp(V[idx], axis=0)))
+        length = trace_length(V, F, free)
     rows, cols = A[idx].nonzero()
     i, j = idx[rows], cols
     X = V.copy()
