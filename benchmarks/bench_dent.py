@@ -39,6 +39,8 @@ def measure(case, X):
 def best_run(case, method, ladder):
     """Step the method up its iteration ladder and keep the count with the lowest RMS.
 
+    Returns (iterations, RMS, max, width, seconds spent up to it, positions).
+
     Every method's iteration is a function of the current surface alone, so stepping
     from the previous rung gives the same result as a fresh run of that many.
     """
@@ -50,7 +52,7 @@ def best_run(case, method, ladder):
         done = count
         rms, mx, width = measure(case, X)
         if best is None or rms < best[1]:
-            best = (count, rms, mx, width, spent)
+            best = (count, rms, mx, width, spent, X)
     return best
 
 
@@ -93,7 +95,7 @@ def print_tables(rows, size, times, markdown):
         lines.append(f"| **{title}** |||||| " if markdown else title)
         order = sorted(results, key=lambda m: results[m][1])
         for m in order:
-            it, rms, mx, width, _ = results[m]
+            it, rms, mx, width = results[m][:4]
             label = f"{m} (default)" if m == DEFAULT else m
             cells = ["", label, str(it), f"{rms:.4f}", f"{mx:.4f}", f"{width:.2f}"]
             lines.append(("| " + " | ".join(cells) + " |") if markdown

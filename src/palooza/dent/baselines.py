@@ -46,11 +46,12 @@ def curvature_flow(V, F, free, iterations=10, step=1.0):
 
     Each iteration solves (M - dt L) X' = M X for the free vertices, with L and M
     rebuilt from the current surface and dt = ``step`` times the mean squared edge
-    length, so ``step`` is a time step in units of the mesh resolution. Stable for any
-    step; flattens the dent and, given time, every curved part of the region too.
+    length of the fixed surroundings, so ``step`` is a time step in units of the mesh
+    resolution. Stable for any step; flattens the dent and, given time, every curved
+    part of the region too.
     """
     X = V.copy()
-    dt = step * _mean_edge_squared(V, F)
+    dt = step * _mean_edge_squared(V, F[~free[F].any(axis=1)])
     fixed = ~free
     for _ in range(iterations):
         L, M = cotangent_laplacian(X, F), mass_matrix(X, F)
