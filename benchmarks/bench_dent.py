@@ -4,7 +4,8 @@ Accuracy: on each case of :mod:`palooza.dent.cases`, the RMS and max distance of
 region to the undented surface after pulling, relative to the dent's own, and how wide
 the dent is after (area deviating by more than 10% of the initial depth, relative to
 before). Speed: a 2,000-vertex region on a ~50,000-vertex mesh. ``--quick`` for a
-smaller run, ``--markdown`` to print the tables as Markdown (for the README).
+smaller run, ``--speed`` for the speed table alone, ``--markdown`` to print the tables as
+Markdown (for the README).
 """
 
 import argparse
@@ -72,13 +73,12 @@ def speed(repeats):
     region = np.argsort(np.linalg.norm(case.truth - centre, axis=1))[:2000]
     times = {}
     for method in METHODS:
-        runs = 1 if method == "geodesic" else repeats
-        best = np.inf
-        for _ in range(runs):
+        runs = []
+        for _ in range(1 if method == "geodesic" else repeats):
             start = time.perf_counter()
             pull(case.dented, case.F, region, method=method)
-            best = min(best, time.perf_counter() - start)
-        times[method] = best
+            runs.append(time.perf_counter() - start)
+        times[method] = (min(runs), max(runs), len(runs))
     return len(case.truth), len(region), times
 
 
@@ -102,11 +102,13 @@ def print_tables(rows, size, times, markdown):
                          else sep.join(f"{c:>12}" for c in cells))
     n, k, _ = size
     lines.append("")
-    lines.append(f"Speed: {k}-vertex region on a {n}-vertex mesh, default iterations, best of runs")
+    lines.append(f"Speed: {k}-vertex region on a {n}-vertex mesh, default iterations "
+                 "(validation, patch extraction and the method; best and worst of the runs)")
     if markdown:
-        lines += ["", "| method | seconds |", "|---|---|"]
-    for m, t in sorted(times.items(), key=lambda x: x[1]):
-        lines.append(f"| {m} | {t:.3f} |" if markdown else f"{m:>12}  {t:8.3f} s")
+        lines += ["", "| method | best s | worst s | runs |", "|---|---|---|---|"]
+    for m, (best, worst, runs) in sorted(times.items(), key=lambda x: x[1]):
+        lines.append(f"| {m} | {best:.3f} | {worst:.3f} | {runs} |" if markdown
+                     else f"{m:>12}  {best:8.3f} s  (worst {worst:.3f} s, {runs} runs)")
     print("\n".join(lines))
 
 
@@ -114,9 +116,10 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="half-resolution cases")
     parser.add_argument("--markdown", action="store_true")
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=3, help="speed runs per method")
+    parser.add_argument("--speed", action="store_true", help="only the speed table")
     args = parser.parse_args()
-    rows = accuracy(0.5 if args.quick else 1.0)
+    rows = [] if args.speed else accuracy(0.5 if args.quick else 1.0)
     n, k, times = speed(args.repeats)
     print_tables(rows, (n, k, None), times, args.markdown)
 

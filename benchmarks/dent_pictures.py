@@ -44,7 +44,7 @@ def trough_profile():
 
 def error_maps():
     cases = [neck("across"), neck("along"), belly(), elbow()]
-    fig = plt.figure(figsize=(12, 9.6), dpi=70)
+    fig = plt.figure(figsize=(12, 9.6), dpi=62)
     columns = ["input"] + SHOWN
     for row, case in enumerate(cases):
         e0 = case.distance(case.dented)
@@ -80,10 +80,11 @@ def _draw(ax, X, faces, value):
     centre, half = (lo + hi) / 2, (hi - lo).max() / 2
     for setter, c in zip((ax.set_xlim, ax.set_ylim, ax.set_zlim), centre, strict=True):
         setter(c - half, c + half)
-    normal = np.cross(X[faces[:, 1]] - X[faces[:, 0]], X[faces[:, 2]] - X[faces[:, 0]]).sum(0)
-    normal /= np.linalg.norm(normal)
-    ax.view_init(elev=np.degrees(np.arcsin(normal[2])),
-                 azim=np.degrees(np.arctan2(normal[1], normal[0])))
+    # Look along the direction the shown surface extends least: the normal of a patch,
+    # the bend's axis for a bent tube.
+    view = np.linalg.svd(used - used.mean(axis=0), full_matrices=False)[2][-1]
+    ax.view_init(elev=np.degrees(np.arcsin(np.clip(view[2], -1.0, 1.0))),
+                 azim=np.degrees(np.arctan2(view[1], view[0])))
     ax.set_axis_off()
 
 
