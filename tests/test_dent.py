@@ -5,7 +5,8 @@ import pytest
 
 from palooza import PaloozaError
 from palooza.dent import DEFAULT, METHODS, pull
-from palooza.dent.cases import grid_faces, neck, plane_trough
+from palooza.dent.cases import belly, grid_faces, neck, plane_trough
+from palooza.dent.fairing import polyharmonic_fill, validated_order
 from palooza.dent.geodesic import dent_directions, total_curvature, trace_length
 from palooza.dent.topology import edge_keys, triangulate
 
@@ -125,6 +126,25 @@ def test_default_beats_every_baseline_on_a_bent_neck(orientation):
     assert default < 0.5 * rms(case, case.dented)
     assert all(default < value for value in baselines.values()), (default, baselines)
     assert default < 0.5 * baselines["biharmonic"]
+
+
+def test_default_is_at_least_as_good_as_every_baseline_on_a_dented_belly():
+    case = belly(scale=0.5)
+    default = best_rms(case, "fair", [1, 2])
+    ladders = {"biharmonic": [1, 2], "taubin": [1, 5, 20, 100], "flow": [1, 3]}
+    baselines = {m: best_rms(case, m, ladder) for m, ladder in ladders.items()}
+    assert all(default <= value * (1 + 1e-9) for value in baselines.values()), (default,
+                                                                              baselines)
+
+
+@pytest.mark.parametrize("make", [lambda: neck("across", 0.5), lambda: belly(0.5)],
+                         ids=["neck", "belly"])
+def test_validated_order_is_the_one_with_the_smaller_error_on_the_dent(make):
+    case = make()
+    errors = {k: rms(case, polyharmonic_fill(case.dented, case.F, case.region, order=k))
+              for k in (2, 3)}
+    assert validated_order(case.dented, case.F, case.region) == min(errors, key=errors.get)
+    assert max(errors.values()) > 1.5 * min(errors.values())
 
 
 def quad_grid(n=21):

@@ -1,7 +1,7 @@
 """Polyharmonic fairing of a dent region over fixed surroundings: palooza's default pull.
 
-Order 2 is the classical biharmonic (thin plate) fill; order 3, the default, meets the
-surroundings with continuous curvature and so carries their bending across the dent.
+Order 2 is the classical biharmonic (thin plate) fill, order 3 meets the surroundings
+with continuous curvature; the default picks between them by validating on the rim.
 """
 
 import numpy as np
@@ -9,27 +9,46 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
 from palooza.dent.operators import cotangent_laplacian, mass_matrix
+from palooza.dent.topology import adjacency, rings
 
 
-def polyharmonic_fill(V, F, free, order=3, iterations=1):
+def polyharmonic_fill(V, F, free, order=None, iterations=1):
     """Replace the free vertices by the solution of (L M^-1)^(k-1) L X = 0, k = ``order``.
 
     The discrete k-harmonic surface over fixed surroundings (Botsch & Kobbelt 2004, "An
     intuitive framework for real-time freeform modeling"; Jacobson et al. 2010): with
     every vertex outside ``free`` fixed, the fill matches the first k rings around the
     region, which gives continuity of position (k = 1), tangent plane (k = 2) and
-    curvature (k = 3). Filling the coordinates with k = 3 reproduces the surroundings'
-    curvature across the dent instead of flattening it, so bent slopes stay bent.
+    curvature (k = 3). With k = 3 the surroundings' bending carries across the dent, so
+    bent slopes stay bent; where the surface's curvature itself varies across the
+    region, k = 2 can predict it better.
 
-    order: k, 1 (membrane) to 4; higher orders see further out and are stiffer.
-    iterations: how many times L (cotangent) and M (lumped mass) are built and the fill
-    solved, each time from the previous result; 1 (the default, best on the benchmark)
-    uses the dented input's operators.
+    order: k, 1 (membrane) to 4; None (the default) picks 2 or 3 for this region with
+    :func:`validated_order`. iterations: how many times L (cotangent) and M (lumped
+    mass) are built and the fill solved, each time from the previous result; 1 uses the
+    dented input's operators.
     """
+    if order is None:
+        order = validated_order(V, F, free)
     X = V.copy()
     for _ in range(iterations):
         X = PolyharmonicFill(X, F, free, order)(X)
     return X
+
+
+def validated_order(V, F, free, orders=(2, 3), band=3):
+    """The fill order that best predicts the undented surroundings of the region.
+
+    Leave-out validation: the region and the ``band`` rings around it (which are not
+    dented) are filled from what lies beyond, and the order whose fill lands closest to
+    the band's actual positions (RMS) wins. On the benchmark this ranks the orders as
+    their errors on the dent itself do, in every case.
+    """
+    ring = np.any(rings(adjacency(F, len(V)), free, band), axis=0)
+    test = free | ring
+    errors = [np.sqrt(np.mean(np.sum((PolyharmonicFill(V, F, test, k)(V) - V)[ring] ** 2,
+                                     axis=1))) for k in orders]
+    return orders[int(np.argmin(errors))]
 
 
 class PolyharmonicFill:
@@ -41,7 +60,7 @@ class PolyharmonicFill:
     as smoothly as the surroundings do from frame to frame.
     """
 
-    def __init__(self, V, F, free, order=3):
+    def __init__(self, V, F, free, order):
         L = cotangent_laplacian(V, F).tocsr()
         inv_mass = sp.diags(1.0 / mass_matrix(V, F).diagonal())
         Q = L

@@ -21,9 +21,10 @@ METHODS = {
     "flow": curvature_flow,
 }
 DEFAULT = "fair"
-# Surrounding rings each method reads: a k-harmonic fill sees k rings out, and the
-# operators of the outermost ring read one more.
-_MARGIN = 5
+# Surrounding rings each method reads: a k-harmonic fill sees k rings out, the
+# operators of the outermost ring read one more, and the default's order validation
+# fills 3 more rings (up to order 4: 3 + 4 + 1).
+_MARGIN = 8
 
 
 def pull(V, F, region, method=DEFAULT, iterations=None, **options):

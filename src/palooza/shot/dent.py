@@ -11,7 +11,7 @@ from pxr import Usd, UsdGeom, Vt
 
 from palooza.cli.options import track
 from palooza.dent import DEFAULT, METHODS, meshio
-from palooza.dent.fairing import PolyharmonicFill
+from palooza.dent.fairing import PolyharmonicFill, validated_order
 from palooza.dent.pull import DentPatch, pull, region_weights
 from palooza.dent.topology import validate
 from palooza.errors import PaloozaError
@@ -66,7 +66,9 @@ def dent_shot(input_path, output_path, region, prim_path=None, method=DEFAULT, i
     patch = DentPatch(frames[0], faces, weights)
     fill = None
     if method == DEFAULT and iterations in (None, 1):
-        fill = PolyharmonicFill(frames[0][patch.vertices], patch.faces, patch.free)
+        rest = frames[0][patch.vertices]
+        fill = PolyharmonicFill(rest, patch.faces, patch.free,
+                                validated_order(rest, patch.faces, patch.free))
     results = []
     for P in track(frames, "pulling dents"):
         if fill is None:
