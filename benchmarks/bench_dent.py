@@ -15,6 +15,7 @@ import numpy as np
 
 from palooza.dent import DEFAULT, METHODS, pull
 from palooza.dent.cases import all_cases, belly
+from palooza.dent.geodesic import dent_directions, trace_length
 
 LADDERS = {
     "fair": [1, 2, 3, 5],
@@ -61,10 +62,22 @@ def accuracy(scale):
     rows = []
     for case in all_cases(scale):
         e0 = case.distance(case.dented)[case.region]
-        head = (case.name, int(case.region.sum()), np.sqrt(np.mean(e0 ** 2)), e0.max())
+        head = (case.name, int(case.region.sum()), np.sqrt(np.mean(e0 ** 2)), e0.max(),
+                orientation(case))
         results = {m: best_run(case, m, LADDERS[m]) for m in METHODS}
         rows.append((head, results))
     return rows
+
+
+def orientation(case):
+    """Share of the dent's core (over 30% of its depth) where the talk's maximal-curvature
+    geodesic, traced on the dented input, runs across the dent (within 45 degrees)."""
+    idx = np.flatnonzero(case.region)
+    depth = case.distance(case.dented)[idx]
+    core = depth > 0.3 * depth.max()
+    d, _ = dent_directions(case.dented, case.F, idx[core],
+                           trace_length(case.dented, case.F, case.region))
+    return float(np.mean(np.abs(np.sum(d * case.across[idx[core]], axis=1)) > np.sqrt(0.5)))
 
 
 def speed(repeats):
@@ -90,8 +103,9 @@ def print_tables(rows, size, times, markdown):
         lines += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     else:
         lines.append(sep.join(f"{h:>12}" for h in header))
-    for (name, count, rms0, max0), results in rows:
-        title = f"{name} ({count} region vertices, dent RMS {rms0:.4f}, max {max0:.4f})"
+    for (name, count, rms0, max0, across), results in rows:
+        title = (f"{name} ({count} region vertices, dent RMS {rms0:.4f}, max {max0:.4f}; "
+                 f"geodesic orientation across the dent at {100 * across:.0f}% of its core)")
         lines.append(f"| **{title}** |||||| " if markdown else title)
         order = sorted(results, key=lambda m: results[m][1])
         for m in order:

@@ -100,11 +100,11 @@ def test_geodesic_direction_runs_across_the_trough_valley():
     length = trace_length(trough.dented, trough.F, trough.region)
     d, _ = dent_directions(trough.dented, trough.F, idx, length)
     depth = trough.distance(trough.dented)[idx]
-    # The trough runs along x (the mesh's first axis); across it is y. Near its ends
-    # the valley turns, so look at its middle.
+    # Near its ends the valley turns, so look at its middle (it runs along x).
     core = (depth > 0.3 * depth.max()) & (np.abs(trough.dented[idx, 0]) < 0.3)
-    assert np.mean(np.abs(d[core, 1]) > np.abs(d[core, 0])) > 0.9
-    assert np.abs(d[core, 1]).mean() > 0.8
+    alignment = np.abs(np.sum(d[core] * trough.across[idx[core]], axis=1))
+    assert np.mean(alignment > np.sqrt(0.5)) > 0.95
+    assert alignment.mean() > 0.85
 
 
 def best_rms(case, method, ladder):

@@ -19,7 +19,8 @@ class DentCase:
 
     truth, dented: (n, 3) positions on faces F; region: (n,) bool mask painted over the
     dent; dense, dense_normals: a fine sampling of the true surface with its unit
-    normals, for :meth:`distance`.
+    normals, for :meth:`distance`; across: (n, 3) unit tangents of the true surface
+    pointing across the dent (its narrow direction), to check dent orientations.
     """
 
     name: str
@@ -30,6 +31,7 @@ class DentCase:
     region: np.ndarray
     dense: np.ndarray
     dense_normals: np.ndarray
+    across: np.ndarray
 
     def distance(self, X):
         """(n,) distance of each point to the true surface (to its nearest tangent plane)."""
@@ -77,14 +79,17 @@ def _bump(x, y, width, length):
     return across * along
 
 
-def _case(name, description, surface, uv, F, dent, region, dense_uv, dense_F):
+def _case(name, description, surface, uv, F, dent, region, dense_uv, dense_F, across_uv):
+    """Assemble a case; across_uv: (n, 2) or (2,) parameter-space direction across the dent."""
     truth, normals = surface(uv)
     dense, _ = surface(dense_uv)
     if np.mean(np.sum(vertex_normals(truth, F) * normals, axis=1)) < 0.0:
         F, dense_F = F[:, ::-1], dense_F[:, ::-1]
     dented = truth - dent[:, None] * normals
+    across = surface(uv + 1e-6 * np.broadcast_to(across_uv, uv.shape))[0] - truth
+    across /= np.linalg.norm(across, axis=1, keepdims=True)
     return DentCase(name, description, F, truth, dented, region, dense,
-                    vertex_normals(dense, dense_F))
+                    vertex_normals(dense, dense_F), across)
 
 
 def plane_trough(scale=1.0, depth=0.08, seed=0):
@@ -102,7 +107,7 @@ def plane_trough(scale=1.0, depth=0.08, seed=0):
     dent = depth * _bump(x, y, 0.25, 0.6)
     region = (x / 0.42) ** 2 + (y / 0.8) ** 2 < 1.0
     return _case("plane trough", "elongated trough on a plane", surface, uv, F, dent, region,
-                 duv, dF)
+                 duv, dF, (0.0, 1.0))
 
 
 def _neck_surface(radius, bend_radius, bend_angle, straight):
@@ -151,7 +156,7 @@ def neck(orientation="across", scale=1.0, depth=0.05, seed=1):
         dent = depth * _bump(phi, s, 0.12, 0.3)
         region = (phi / 0.24) ** 2 + (s / 0.42) ** 2 < 1.0
     return _case(f"neck {orientation}", f"bent tube, dent {orientation} the bend", surface, uv,
-                 F, dent, region, duv, dF)
+                 F, dent, region, duv, dF, (0.0, 1.0) if orientation == "across" else (1.0, 0.0))
 
 
 def belly(scale=1.0, depth=0.05, seed=2):
@@ -171,6 +176,7 @@ def belly(scale=1.0, depth=0.05, seed=2):
     duv, dF = _grid(4 * nu, 4 * nv, (0.0, 2 * np.pi), v_range, True, 0.0, rng)
     dent = np.zeros(len(uv))
     region = np.zeros(len(uv), dtype=bool)
+    across = np.zeros_like(uv)
     for centre_u, centre_v, angle in ((0.0, np.pi / 2, 0.0), (2.1, 1.3, np.pi / 2),
                                       (4.2, 1.9, np.pi / 4)):
         du = np.angle(np.exp(1j * (uv[:, 0] - centre_u))) * np.sin(centre_v)
@@ -178,9 +184,12 @@ def belly(scale=1.0, depth=0.05, seed=2):
         x = np.cos(angle) * du + np.sin(angle) * dv
         y = -np.sin(angle) * du + np.cos(angle) * dv
         dent += depth * _bump(x, y, 0.14, 0.35)
-        region |= (x / 0.26) ** 2 + (y / 0.5) ** 2 < 1.0
+        inside = (x / 0.26) ** 2 + (y / 0.5) ** 2 < 1.0
+        region |= inside
+        # Across is where x grows fastest on the surface (u is scaled by sin v).
+        across[inside] = (np.cos(angle) / np.sin(centre_v), np.sin(angle))
     return _case("belly", "ellipsoid with three dents of different orientation", surface, uv,
-                 F, dent, region, duv, dF)
+                 F, dent, region, duv, dF, np.where(region[:, None], across, (1.0, 0.0)))
 
 
 def elbow(scale=1.0, degrees=60.0, seed=3):
@@ -219,7 +228,7 @@ def elbow(scale=1.0, degrees=60.0, seed=3):
     uv, F = _grid(nu, nv, (0.0, 2 * np.pi), (-1.0, 1.0), True, 0.25, rng)
     duv, dF = _grid(4 * nu, 4 * nv, (0.0, 2 * np.pi), (-1.0, 1.0), True, 0.0, rng)
     case = _case("elbow", f"cylinder bent {degrees:g} degrees by linear blend skinning", surface,
-                 uv, F, np.zeros(len(uv)), np.abs(uv[:, 1]) < 0.62, duv, dF)
+                 uv, F, np.zeros(len(uv)), np.abs(uv[:, 1]) < 0.62, duv, dF, (0.0, 1.0))
     P, w = rest(uv), weight(uv[:, 1])
     case.dented = (1.0 - w)[:, None] * P + w[:, None] * rotate(P, np.full(len(uv), angle))
     return case
