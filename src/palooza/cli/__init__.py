@@ -21,9 +21,9 @@ def cli():
 
 
 def _register():
-    from palooza.cli import cycle, demo, orient, retime, rig, roll, view
+    from palooza.cli import cycle, demo, dent, orient, retime, rig, roll, view
 
-    for module in (roll, rig, orient, cycle, retime, demo, view):
+    for module in (roll, rig, orient, cycle, retime, dent, demo, view):
         cli.add_command(module.command)
 
 
