@@ -1,0 +1,109 @@
+"""A bounding-volume hierarchy over axis-aligned boxes, built and traversed with numpy.
+
+The limit-surface queries (:mod:`palooza.subdiv.queries`) cull patches with it; it knows
+nothing about patches, only boxes and the items they bound.
+"""
+
+import numpy as np
+
+
+def morton_codes(points, lo, hi):
+    """30-bit Morton (Z-order) codes of ``points`` (n, 3) quantised in the box [lo, hi].
+
+    The cells are cubes (the box's largest side over 1024), so a flat ground is split
+    along its two long axes rather than as often along its thin one.
+    """
+    extent = max(float(np.max(hi - lo)), 1e-300)
+    cell = np.clip(((points - lo) / extent * 1024.0).astype(np.int64), 0, 1023)
+    return (_spread_bits(cell[:, 0]) << 2) | (_spread_bits(cell[:, 1]) << 1) | _spread_bits(
+        cell[:, 2])
+
+
+def _spread_bits(x):
+    """Insert two zero bits after each of the low 10 bits of ``x`` (int64)."""
+    x = (x | (x << 16)) & 0x030000FF
+    x = (x | (x << 8)) & 0x0300F00F
+    x = (x | (x << 4)) & 0x030C30C3
+    return (x | (x << 2)) & 0x09249249
+
+
+def box_distance2(lo_a, hi_a, lo_b, hi_b):
+    """Squared distance between boxes [lo_a, hi_a] and [lo_b, hi_b], row by row (m, 3).
+
+    0 where they overlap; ``hi_a=None`` makes the first box the point ``lo_a``.
+    """
+    hi_a = lo_a if hi_a is None else hi_a
+    d = np.maximum(np.maximum(lo_b - hi_a, lo_a - hi_b), 0.0)
+    return np.einsum("ij,ij->i", d, d)
+
+
+def ray_box_interval(origins, inv_directions, lo, hi):
+    """Entry and exit ray parameters of each ray (m, 3) through its box [lo, hi] (m, 3).
+
+    The slab method (Kay & Kajiya 1986); ``inv_directions`` is ``1 / direction`` per
+    axis (inf for a zero component). A ray misses where entry > exit.
+    """
+    with np.errstate(invalid="ignore"):
+        t1 = (lo - origins) * inv_directions
+        t2 = (hi - origins) * inv_directions
+    # fmin/fmax skip the NaN of 0 * inf (a ray in a slab's plane, parallel to it).
+    entry = np.fmax.reduce(np.fmin(t1, t2), axis=1)
+    exit_ = np.fmin.reduce(np.fmax(t1, t2), axis=1)
+    return entry, exit_
+
+
+class BVH:
+    """A linear BVH: boxes ordered along a Morton curve, merged pairwise level by level.
+
+    The construction of Lauterbach et al. 2009 ("Fast BVH construction on GPUs") in its
+    simplest form: the item boxes are sorted by the Morton code of their centres, padded
+    to a power of two, and each level's node is the union of two consecutive nodes of
+    the level below, so building is a sort and ``log2(n)`` vectorised reductions.
+
+    lo, hi: (n, 3) corners of the item boxes. ``levels_lo[k]``, ``levels_hi[k]`` hold the
+    ``2 ** k`` node boxes of level k (level 0 is the root, the last level the leaves);
+    the children of node i are nodes 2i and 2i+1 of the next level.
+    """
+
+    def __init__(self, lo, hi):
+        lo = np.asarray(lo, dtype=float)
+        hi = np.asarray(hi, dtype=float)
+        self.size = len(lo)
+        self.depth = max(int(np.ceil(np.log2(max(self.size, 1)))), 0)
+        width = 1 << self.depth
+        codes = morton_codes((lo + hi) / 2, lo.min(axis=0), hi.max(axis=0)) if self.size else []
+        self.order = np.argsort(codes, kind="stable")
+        leaf_lo = np.full((width, 3), np.inf)
+        leaf_hi = np.full((width, 3), -np.inf)
+        leaf_lo[: self.size] = lo[self.order]
+        leaf_hi[: self.size] = hi[self.order]
+        self.levels_lo, self.levels_hi = [leaf_lo], [leaf_hi]
+        while len(self.levels_lo[0]) > 1:
+            below_lo, below_hi = self.levels_lo[0], self.levels_hi[0]
+            self.levels_lo.insert(0, np.minimum(below_lo[0::2], below_lo[1::2]))
+            self.levels_hi.insert(0, np.maximum(below_hi[0::2], below_hi[1::2]))
+
+    def descend(self, accept, query, node=None, level=0, stop=None):
+        """Move (query, node) pairs from ``level`` down to ``stop`` (default: the leaves).
+
+        Breadth-first over all queries at once: the frontier of pairs moves down one
+        level per step, keeping the pairs that pass ``accept(query, lo, hi)`` (arrays,
+        one row per pair, ``lo``/``hi`` the node's box; returns a bool mask). Starts at
+        the root when ``node`` is None. Returns the (query, node) pairs at ``stop``;
+        at the leaves, ``self.order[node]`` are the items.
+        """
+        stop = self.depth if stop is None else stop
+        query = np.asarray(query)
+        node = np.zeros(len(query), dtype=np.int64) if node is None else np.asarray(node)
+        if self.size == 0:
+            return query[:0], node[:0]
+        while True:
+            real = (node << (self.depth - level)) < self.size
+            query, node = query[real], node[real]
+            keep = accept(query, self.levels_lo[level][node], self.levels_hi[level][node])
+            query, node = query[keep], node[keep]
+            if level == stop:
+                return query, node
+            query = np.repeat(query, 2)
+            node = (2 * node[:, None] + np.array([0, 1])).ravel()
+            level += 1

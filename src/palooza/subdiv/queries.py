@@ -1,0 +1,439 @@
+"""Closest-point and ray queries on the limit surface of a :class:`PatchTable`.
+
+A BVH over the patches' Bezier hulls culls, then Newton's method on each candidate
+patch refines; results are ptex locations, so they feed straight back into evaluation.
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from palooza.errors import PaloozaError
+from palooza.subdiv.bvh import BVH, box_distance2, morton_codes, ray_box_interval
+
+# Uniform cubic B-spline span in the power basis: P(t) = [1 t t^2 t^3] @ _POWER @ p.
+_POWER = np.array([[1, 4, 1, 0], [-3, 0, 3, 0], [3, -6, 3, 0], [-1, 3, -3, 1]]) / 6.0
+# The same span's Bezier control points: b = _BEZIER @ p (Boehm's knot insertion).
+_BEZIER = np.array([[1, 4, 1, 0], [0, 4, 2, 0], [0, 2, 4, 0], [0, 1, 4, 1]]) / 6.0
+_SAMPLES = 5        # samples per patch side, for seeds and distance bounds
+_CHUNK = 1 << 15    # queries per batch: bounds the size of the candidate arrays
+_PACKET = 16        # consecutive queries that traverse the BVH together...
+_SPLIT = 4          # ...down to this many levels above the leaves
+_ITERATIONS = 12
+_STEP_TOL = 1e-5    # Newton stops after a step below this (quadratic: error ~ its square)
+
+
+class Hit(NamedTuple):
+    """Query results, one row per query.
+
+    point: (n, 3) limit-surface point; face: (n,) ptex face, -1 for a miss; u, v: (n,)
+    ptex coordinates in that face; distance: (n,) from the query point or ray origin
+    (inf for a miss); normal: (n, 3) unit ``dP/du x dP/dv`` (NaN for a miss).
+    """
+
+    point: np.ndarray
+    face: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    distance: np.ndarray
+    normal: np.ndarray
+
+
+def closest_point(table, cv, points):
+    """Closest points on the limit surface of ``table`` with control vertices ``cv``.
+
+    table: a :class:`palooza.subdiv.patches.PatchTable`; cv: (n_cv, 3) its control
+    vertices (``table.control_vertices(mesh_points)``); points: (n, 3) query points.
+    Builds a :class:`LimitSurface`; keep one to query the same surface repeatedly.
+    """
+    return LimitSurface(table, cv).closest_point(points)
+
+
+def raycast(table, cv, origins, directions):
+    """First hits of rays on the limit surface of ``table`` (see :func:`closest_point`).
+
+    origins, directions: (n, 3); directions need not be unit length. Rays start at
+    their origin (parameter 0), hit either side of the surface, and report the
+    Euclidean distance from the origin.
+    """
+    return LimitSurface(table, cv).raycast(origins, directions)
+
+
+class LimitSurface:
+    """Query structure for one set of control vertices: patch polynomials, hulls, a BVH.
+
+    Each patch is converted once to power-basis coefficients (fast evaluation of P and
+    its first and second derivatives) and to Bezier control points, whose bounding box
+    bounds the patch (convex-hull property) far more tightly than the B-spline
+    control points do. Building costs a few vectorised passes over the patches;
+    rebuild it for every new frame of an animated surface.
+
+    table: the :class:`PatchTable`; cv: (n_cv, 3) control vertices; flip: reverse the
+    reported normals (a left-handed mesh's front side is ``dP/dv x dP/du``).
+    """
+
+    def __init__(self, table, cv, flip=False):
+        cv = np.asarray(cv, dtype=float)
+        if cv.ndim != 2 or cv.shape[1] != 3:
+            raise PaloozaError(f"control vertices have shape {cv.shape}, expected (n, 3)")
+        if not np.all(np.isfinite(cv)):
+            raise PaloozaError("control vertices are not finite (NaN or inf points)")
+        self.table = table
+        self.flip = flip
+        grid = cv[table.cvs].reshape(len(table), 4, 4, 3)  # [patch, j (t), i (s), xyz]
+        self.coeffs = np.einsum("ai,bj,njik->nabk", _POWER, _POWER, grid)
+        bezier = np.einsum("ai,bj,njik->nbak", _BEZIER, _BEZIER, grid).reshape(-1, 16, 3)
+        self.lo, self.hi = bezier.min(axis=1), bezier.max(axis=1)
+        self.frame, self.frame_lo, self.frame_hi = _oriented_boxes(self.coeffs, bezier)
+        knots = np.linspace(0.0, 1.0, _SAMPLES)
+        basis = _power_basis(knots, 0)[:, 0]
+        self.samples = np.einsum("ia,jb,nabk->njik", basis, basis, self.coeffs).reshape(
+            len(table), -1, 3)
+        self.sample_s = np.tile(knots, _SAMPLES)
+        self.sample_t = np.repeat(knots, _SAMPLES)
+        self.bvh = BVH(self.lo, self.hi)
+        self.sample_tree = cKDTree(self.samples.reshape(-1, 3))
+        self.diagonal = float(np.linalg.norm(self.hi.max(0) - self.lo.min(0))) if len(
+            table) else 0.0
+
+    def closest_point(self, points):
+        """Closest limit-surface point to each of ``points`` (n, 3), as a :class:`Hit`.
+
+        Branch and bound: BVH nodes whose box is farther than the nearest patch sample
+        seen so far are dropped; each surviving patch is refined by Newton's method on
+        ``|P(s, t) - x|^2`` over the unit square (active-set projection at its edges),
+        started from the patch's nearest sample, the nearest candidate first so that its
+        exact distance prunes the rest.
+        """
+        x = _points(points, "points")
+        return self._batched(x, None, self._closest_chunk)
+
+    def raycast(self, origins, directions):
+        """First intersection of each ray with the limit surface, as a :class:`Hit`.
+
+        Rays are culled with the BVH's slab test; each candidate patch is tessellated on
+        its sample grid, and every triangle the ray hits, together with the sample
+        nearest the ray's line, seeds Newton's method on the ray written as two planes,
+        ``n_i . (P(s, t) - o) = 0`` (Kajiya 1982; Martin et al. 2000). The nearest root
+        inside a patch's domain and in front of the origin wins.
+        """
+        o = _points(origins, "ray origins")
+        d = _points(directions, "ray directions")
+        if len(o) != len(d):
+            raise PaloozaError(f"{len(o)} ray origins but {len(d)} directions")
+        length = np.linalg.norm(d, axis=1)
+        if np.any(length == 0.0):
+            raise PaloozaError("ray directions must be non-zero")
+        return self._batched(o, d / length[:, None], self._ray_chunk)
+
+    def _batched(self, x, d, solve):
+        n = len(x)
+        patch = np.full(n, -1, dtype=np.int64)
+        s, t = np.zeros(n), np.zeros(n)
+        if n and len(self.table):
+            order = np.argsort(morton_codes(x, self.lo.min(0), self.hi.max(0)), kind="stable")
+            for start in range(0, n, _CHUNK):
+                idx = order[start:start + _CHUNK]
+                patch[idx], s[idx], t[idx] = solve(x[idx], None if d is None else d[idx])
+        return self._hit(x, patch, s, t)
+
+    def _closest_chunk(self, x, _):
+        # The nearest patch sample seeds the first Newton solve; its exact distance then
+        # bounds the BVH search for the other patches that could hold a closer point.
+        near = self.sample_tree.query(x)[1]
+        patch0 = near // (_SAMPLES * _SAMPLES)
+        k0 = near % (_SAMPLES * _SAMPLES)
+        s0, t0, f0 = self._newton_closest(patch0, x, self.sample_s[k0], self.sample_t[k0])
+        q, p = self._closest_candidates(x, f0)
+        xl = np.einsum("mij,mj->mi", self.frame[p], x[q])
+        other = (p != patch0[q]) & (
+            box_distance2(xl, None, self.frame_lo[p], self.frame_hi[p]) <= f0[q] * (1.0 + 1e-9))
+        q, p = q[other], p[other]
+        k = np.argmin(_norm2(self.samples[p] - x[q][:, None, :]), axis=1)
+        s, t, f = self._newton_closest(p, x[q], self.sample_s[k], self.sample_t[k])
+        return _pick(len(x), np.concatenate((np.arange(len(x)), q)),
+                     np.concatenate((patch0, p)), np.concatenate((s0, s)),
+                     np.concatenate((t0, t)), np.concatenate((f0, f)))
+
+    def _closest_candidates(self, x, bound2):
+        """(query, patch) pairs whose patch box is within ``sqrt(bound2)`` of the query.
+
+        Packet traversal at the top of the tree: runs of consecutive (Morton-sorted)
+        queries go down together with their bounding box and largest bound, then split
+        into single queries for the last levels.
+        """
+        starts = np.arange(0, len(x), _PACKET)
+        g_lo, g_hi = np.minimum.reduceat(x, starts), np.maximum.reduceat(x, starts)
+        g_bound = np.maximum.reduceat(bound2, starts) * (1.0 + 1e-9)
+        split = max(self.bvh.depth - _SPLIT, 0)
+        g, node = self.bvh.descend(
+            lambda g, lo, hi: box_distance2(g_lo[g], g_hi[g], lo, hi) <= g_bound[g],
+            np.arange(len(starts)), stop=split)
+        size = np.minimum(starts[g] + _PACKET, len(x)) - starts[g]
+        pair = np.repeat(np.arange(len(g)), size)
+        q = starts[g][pair] + np.arange(len(pair)) - np.repeat(np.cumsum(size) - size, size)
+        bound2 = bound2 * (1.0 + 1e-9)
+        q, node = self.bvh.descend(
+            lambda q, lo, hi: box_distance2(x[q], None, lo, hi) <= bound2[q],
+            q, node[pair], level=split)
+        return q, self.bvh.order[node]
+
+    def _newton_closest(self, patch, x, s, t):
+        """Minimise ``|P(s, t) - x|^2`` on each patch over the unit square.
+
+        Newton steps on the exact Hessian, replaced by the Gauss-Newton matrix
+        ``J^T J`` where it is not positive definite; a coordinate on its bound whose
+        gradient points outward is held there (the active set). Returns the best
+        (s, t, squared distance) seen, so a result is never worse than its seed.
+        """
+        s, t = s.copy(), t.copy()
+        best_s, best_t = s.copy(), t.copy()
+        best_f = np.full(len(s), np.inf)
+        live = np.arange(len(s))
+        coeffs = self.coeffs[patch]
+        for _ in range(_ITERATIONS):
+            if not len(live):
+                break
+            cs, ct = s[live], t[live]
+            P, Ps, Pt, Pss, Pst, Ptt = _evaluate(coeffs[live], cs, ct, second=True)
+            r = P - x[live]
+            f = _norm2(r)
+            better = f < best_f[live]
+            best_f[live[better]], best_s[live[better]], best_t[live[better]] = (
+                f[better], cs[better], ct[better])
+            gs, gt = _dot(Ps, r), _dot(Pt, r)
+            a, b, c = _dot(Ps, Ps), _dot(Ps, Pt), _dot(Pt, Pt)
+            ha, hb, hc = a + _dot(Pss, r), b + _dot(Pst, r), c + _dot(Ptt, r)
+            indefinite = (ha <= 0.0) | (ha * hc - hb * hb <= 0.0)
+            ha, hb, hc = (np.where(indefinite, a, ha), np.where(indefinite, b, hb),
+                          np.where(indefinite, c, hc))
+            hold_s = ((cs <= 0.0) & (gs > 0.0)) | ((cs >= 1.0) & (gs < 0.0))
+            hold_t = ((ct <= 0.0) & (gt > 0.0)) | ((ct >= 1.0) & (gt < 0.0))
+            ds, dt = _solve2(ha, hb, hc, -gs, -gt, hold_s, hold_t)
+            s[live] = np.clip(cs + ds, 0.0, 1.0)
+            t[live] = np.clip(ct + dt, 0.0, 1.0)
+            moved = np.maximum(np.abs(s[live] - cs), np.abs(t[live] - ct)) > _STEP_TOL
+            live = live[moved]
+        f = _norm2(_evaluate(coeffs, s, t)[0] - x)
+        better = f < best_f
+        return (np.where(better, s, best_s), np.where(better, t, best_t),
+                np.where(better, f, best_f))
+
+    def _ray_chunk(self, o, d):
+        with np.errstate(divide="ignore"):
+            inv = 1.0 / d
+
+        def accept(q, lo, hi):
+            entry, exit_ = ray_box_interval(o[q], inv[q], lo, hi)
+            return (entry <= exit_) & (exit_ >= 0.0)
+
+        q, node = self.bvh.descend(accept, np.arange(len(o)))
+        p = self.bvh.order[node]
+        sq, sp, ss, st = self._ray_seeds(q, p, o, d)
+        s, t, lam, ok = self._newton_ray(sp, o[sq], d[sq], ss, st)
+        return _pick(len(o), sq[ok], sp[ok], s[ok], t[ok], lam[ok])
+
+    def _ray_seeds(self, q, p, o, d):
+        """(query, patch, s, t) seeds: triangle hits on the sample grid, nearest samples."""
+        n = _SAMPLES
+        corner = (np.arange(n - 1)[None, :] + n * np.arange(n - 1)[:, None]).ravel()
+        tri = np.concatenate((np.stack((corner, corner + 1, corner + n + 1), 1),
+                              np.stack((corner, corner + n + 1, corner + n), 1)))
+        pts = self.samples[p]
+        a, b, c = pts[:, tri[:, 0]], pts[:, tri[:, 1]], pts[:, tri[:, 2]]
+        w1, w2, lam = _ray_triangles(o[q][:, None, :], d[q][:, None, :], a, b, c)
+        hit = (w1 >= -1e-9) & (w2 >= -1e-9) & (w1 + w2 <= 1 + 1e-9) & (lam >= -self._eps())
+        pair, k = np.nonzero(hit)
+        w0 = 1.0 - w1[pair, k] - w2[pair, k]
+        corners = tri[k]
+        ts = (w0 * self.sample_s[corners[:, 0]] + w1[pair, k] * self.sample_s[corners[:, 1]]
+              + w2[pair, k] * self.sample_s[corners[:, 2]])
+        tt = (w0 * self.sample_t[corners[:, 0]] + w1[pair, k] * self.sample_t[corners[:, 1]]
+              + w2[pair, k] * self.sample_t[corners[:, 2]])
+        rel = pts - o[q][:, None, :]
+        along = np.einsum("mkj,mj->mk", rel, d[q])
+        off = _norm2(rel) - along**2
+        near = np.argmin(off, axis=1)
+        return (np.concatenate((q[pair], q)), np.concatenate((p[pair], p)),
+                np.concatenate((ts, self.sample_s[near])),
+                np.concatenate((tt, self.sample_t[near])))
+
+    def _newton_ray(self, patch, o, d, s, t):
+        """Solve ``n1 . (P - o) = n2 . (P - o) = 0`` for (s, t); the ray as two planes.
+
+        Returns (s, t, distance along the ray, converged inside the patch and in front).
+        """
+        n1 = np.cross(d, np.eye(3)[np.argmin(np.abs(d), axis=1)])
+        n1 /= np.linalg.norm(n1, axis=1)[:, None]
+        n2 = np.cross(d, n1)
+        s, t = s.copy(), t.copy()
+        live = np.arange(len(s))
+        coeffs = self.coeffs[patch]
+        for _ in range(_ITERATIONS):
+            if not len(live):
+                break
+            cs, ct = s[live], t[live]
+            P, Ps, Pt = _evaluate(coeffs[live], cs, ct)
+            r = P - o[live]
+            f1, f2 = _dot(n1[live], r), _dot(n2[live], r)
+            a, b = _dot(n1[live], Ps), _dot(n1[live], Pt)
+            c, e = _dot(n2[live], Ps), _dot(n2[live], Pt)
+            det = a * e - b * c
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ds = (-f1 * e + f2 * b) / det
+                dt = (-a * f2 + c * f1) / det
+            stuck = ~(np.isfinite(ds) & np.isfinite(dt))
+            ds, dt = np.where(stuck, 0.0, ds), np.where(stuck, 0.0, dt)
+            # Stay near the patch: a root far outside it belongs to another patch.
+            s[live] = np.clip(cs + ds, -0.5, 1.5)
+            t[live] = np.clip(ct + dt, -0.5, 1.5)
+            moved = np.maximum(np.abs(ds), np.abs(dt)) > _STEP_TOL
+            live = live[moved & ~stuck]
+        P, _, _ = _evaluate(coeffs, s, t)
+        r = P - o
+        off = np.sqrt(_dot(n1, r) ** 2 + _dot(n2, r) ** 2)
+        lam = _dot(d, r)
+        eps = self._eps()
+        inside = (s >= -1e-12) & (s <= 1 + 1e-12) & (t >= -1e-12) & (t <= 1 + 1e-12)
+        ok = inside & (off <= eps) & (lam >= -eps)
+        return np.clip(s, 0.0, 1.0), np.clip(t, 0.0, 1.0), lam, ok
+
+    def _eps(self):
+        """Geometric tolerance: far below the 1e-7-of-the-diagonal accuracy target."""
+        return 1e-10 * max(self.diagonal, 1e-300)
+
+    def _hit(self, x, patch, s, t):
+        """Assemble a :class:`Hit` from winning (patch, s, t) per query (-1: none)."""
+        n = len(x)
+        found = patch >= 0
+        point = np.full((n, 3), np.nan)
+        normal = np.full((n, 3), np.nan)
+        face = np.full(n, -1, dtype=np.int64)
+        u, v = np.full(n, np.nan), np.full(n, np.nan)
+        distance = np.full(n, np.inf)
+        if found.any():
+            p = patch[found]
+            P, Ps, Pt = _evaluate(self.coeffs[p], s[found], t[found])
+            cross = np.cross(Pt, Ps) if self.flip else np.cross(Ps, Pt)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                normal[found] = cross / np.linalg.norm(cross, axis=1)[:, None]
+            point[found] = P
+            face[found] = self.table.face[p]
+            size = self.table.size[p]
+            u[found] = self.table.origin[p, 0] + size * s[found]
+            v[found] = self.table.origin[p, 1] + size * t[found]
+            distance[found] = np.linalg.norm(P - x[found], axis=1)
+        return Hit(point, face, u, v, distance, normal)
+
+
+def _points(value, name):
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 1 and arr.shape == (3,):
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise PaloozaError(f"{name} have shape {arr.shape}, expected (n, 3)")
+    if not np.all(np.isfinite(arr)):
+        raise PaloozaError(f"{name} are not finite (NaN or inf at row "
+                           f"{int(np.argmax(~np.isfinite(arr).all(axis=1)))})")
+    return arr
+
+
+def _oriented_boxes(coeffs, bezier):
+    """Per patch a frame (n, 3, 3) (rows: dP/ds, its normal complement, the normal at
+    the centre) and the box (lo, hi) of the Bezier control points in that frame.
+
+    Tighter than the axis-aligned box for a tilted patch: it bounds only the patch's
+    bending, not its slope.
+    """
+    half = np.full(len(coeffs), 0.5)
+    _, Ps, Pt = _evaluate(coeffs, half, half)
+    n = _unit(np.cross(Ps, Pt))
+    e1 = _unit(Ps)
+    frame = np.stack((e1, np.cross(n, e1), n), axis=1)
+    local = np.einsum("nij,nkj->nki", frame, bezier)
+    return frame, local.min(axis=1), local.max(axis=1)
+
+
+def _unit(v):
+    length = np.linalg.norm(v, axis=1)
+    return v / np.where(length > 0.0, length, 1.0)[:, None]
+
+
+def _power_basis(t, order):
+    """(n, order + 1, 4): rows ``[1, t, t^2, t^3]`` and their derivatives up to ``order``."""
+    t = np.asarray(t, dtype=float)
+    t2 = t * t
+    out = np.zeros((len(t), order + 1, 4))
+    out[:, 0, 0], out[:, 0, 1], out[:, 0, 2], out[:, 0, 3] = 1.0, t, t2, t2 * t
+    if order >= 1:
+        out[:, 1, 1], out[:, 1, 2], out[:, 1, 3] = 1.0, 2.0 * t, 3.0 * t2
+    if order >= 2:
+        out[:, 2, 2], out[:, 2, 3] = 2.0, 6.0 * t
+    return out
+
+
+def _evaluate(coeffs, s, t, second=False):
+    """P, dP/ds, dP/dt (and with ``second`` d2P/ds2, d2P/dsdt, d2P/dt2) of patches.
+
+    coeffs: (m, 4, 4, 3) power-basis coefficients ``[patch, s power, t power, xyz]``.
+    """
+    order = 2 if second else 1
+    m = len(coeffs)
+    X = (_power_basis(s, order) @ coeffs.reshape(m, 4, 12)).reshape(m, order + 1, 4, 3)
+    Y = _power_basis(t, order)[:, None] @ X  # [patch, s derivative, t derivative, xyz]
+    if second:
+        return Y[:, 0, 0], Y[:, 1, 0], Y[:, 0, 1], Y[:, 2, 0], Y[:, 1, 1], Y[:, 0, 2]
+    return Y[:, 0, 0], Y[:, 1, 0], Y[:, 0, 1]
+
+
+def _ray_triangles(o, d, a, b, c):
+    """Barycentric (w1, w2) and ray parameter of rays against triangles (Moller-Trumbore)."""
+    e1, e2 = b - a, c - a
+    pv = np.cross(d, e2)
+    det = np.einsum("...k,...k->...", e1, pv)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / det
+        tv = o - a
+        w1 = np.einsum("...k,...k->...", tv, pv) * inv
+        qv = np.cross(tv, e1)
+        w2 = np.einsum("...k,...k->...", np.broadcast_to(d, qv.shape), qv) * inv
+        lam = np.einsum("...k,...k->...", e2, qv) * inv
+    bad = ~np.isfinite(inv)
+    return np.where(bad, -1.0, w1), np.where(bad, -1.0, w2), lam
+
+
+def _solve2(a, b, c, ra, rb, hold_s, hold_t):
+    """Solve ``[[a, b], [b, c]] (x, y) = (ra, rb)`` with held coordinates fixed at 0."""
+    det = a * c - b * b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = np.where(hold_t, ra / a, (ra * c - b * rb) / det)
+        y = np.where(hold_s, rb / c, (a * rb - b * ra) / det)
+    x = np.where(hold_s | ~np.isfinite(x), 0.0, x)
+    y = np.where(hold_t | ~np.isfinite(y), 0.0, y)
+    return x, y
+
+
+def _first_per_group(group, key):
+    """Index of the row with the smallest ``key`` in each group."""
+    order = np.lexsort((key, group))
+    head = np.ones(len(order), dtype=bool)
+    head[1:] = group[order[1:]] != group[order[:-1]]
+    return order[head]
+
+
+def _pick(n, q, p, s, t, key):
+    """Per query the (patch, s, t) of the smallest ``key``; patch -1 where none."""
+    patch = np.full(n, -1, dtype=np.int64)
+    ss, tt = np.zeros(n), np.zeros(n)
+    win = _first_per_group(q, key)
+    patch[q[win]], ss[q[win]], tt[q[win]] = p[win], s[win], t[win]
+    return patch, ss, tt
+
+
+def _dot(a, b):
+    return np.einsum("ij,ij->i", a, b)
+
+
+def _norm2(a):
+    return np.einsum("...k,...k->...", a, a)
