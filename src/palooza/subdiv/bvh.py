@@ -37,18 +37,27 @@ def box_distance2(lo_a, hi_a, lo_b, hi_b):
     return np.einsum("ij,ij->i", d, d)
 
 
-def ray_box_interval(origins, inv_directions, lo, hi):
-    """Entry and exit ray parameters of each ray (m, 3) through its box [lo, hi] (m, 3).
+def inverse_directions(directions):
+    """``1 / directions`` per axis for :func:`ray_box_interval`: +inf for a zero component
+    of either sign, so the slab test needs only one convention."""
+    with np.errstate(divide="ignore"):
+        return 1.0 / np.where(directions == 0.0, 0.0, directions)
 
-    The slab method (Kay & Kajiya 1986); ``inv_directions`` is ``1 / direction`` per
-    axis (inf for a zero component). A ray misses where entry > exit.
+
+def ray_box_interval(origins, inv_directions, lo, hi):
+    """Entry and exit ray parameters of rays (..., 3) through boxes [lo, hi] (..., 3).
+
+    The slab method (Kay & Kajiya 1986); ``inv_directions`` from
+    :func:`inverse_directions`. A ray misses where entry > exit.
     """
     with np.errstate(invalid="ignore"):
         t1 = (lo - origins) * inv_directions
         t2 = (hi - origins) * inv_directions
-    # fmin/fmax skip the NaN of 0 * inf (a ray in a slab's plane, parallel to it).
-    entry = np.fmax.reduce(np.fmin(t1, t2), axis=1)
-    exit_ = np.fmin.reduce(np.fmax(t1, t2), axis=1)
+    # 0 * inf: a ray parallel to a slab, starting in one of its planes, is inside it.
+    t1 = np.where(np.isnan(t1), -np.inf, t1)
+    t2 = np.where(np.isnan(t2), np.inf, t2)
+    entry = np.max(np.minimum(t1, t2), axis=-1)
+    exit_ = np.min(np.maximum(t1, t2), axis=-1)
     return entry, exit_
 
 

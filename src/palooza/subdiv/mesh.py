@@ -5,12 +5,15 @@ locations, per-frame evaluators, watertight tessellation, and the patch table th
 queries and the GPU viewer share.
 """
 
+import functools
+
 import numpy as np
 import scipy.sparse as sp
 
 from palooza.errors import PaloozaError
 from palooza.subdiv.evaluate import Evaluator, evaluate_patches, locate
 from palooza.subdiv.patches import PatchTable, build_patch_table
+from palooza.subdiv.queries import LimitSurface
 from palooza.subdiv.refine import base_level
 from palooza.subdiv.rules import SHARPNESS_INFINITE
 from palooza.subdiv.topology import build_topology, check_manifold_vertices, validate_mesh
@@ -122,6 +125,22 @@ class Mesh:
 
         face, u, v, triangles = ptex_grid(self, int(level))
         return self.evaluate(face, u, v)[0], triangles, face, u, v
+
+    def closest_point(self, points):
+        """Closest limit-surface points to ``points`` (n, 3): a
+        :class:`~palooza.subdiv.queries.Hit` (see :mod:`palooza.subdiv.queries`)."""
+        return self.limit_surface.closest_point(points)
+
+    def raycast(self, origins, directions):
+        """First limit-surface hits of rays (n, 3) each: a
+        :class:`~palooza.subdiv.queries.Hit` (see :mod:`palooza.subdiv.queries`)."""
+        return self.limit_surface.raycast(origins, directions)
+
+    @functools.cached_property
+    def limit_surface(self):
+        """The query structure over the exact patch table and the mesh's points."""
+        table = self.patch_table()
+        return LimitSurface(table, table.control_vertices(self.points))
 
     def _points(self, points):
         if points is None:

@@ -10,13 +10,21 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from palooza.errors import PaloozaError
-from palooza.subdiv.bvh import BVH, box_distance2, morton_codes, ray_box_interval
+from palooza.subdiv.bvh import (
+    BVH,
+    box_distance2,
+    inverse_directions,
+    morton_codes,
+    ray_box_interval,
+)
 
 # Uniform cubic B-spline span in the power basis: P(t) = [1 t t^2 t^3] @ _POWER @ p.
 _POWER = np.array([[1, 4, 1, 0], [-3, 0, 3, 0], [3, -6, 3, 0], [-1, 3, -3, 1]]) / 6.0
-# The same span's Bezier control points: b = _BEZIER @ p (Boehm's knot insertion).
-_BEZIER = np.array([[1, 4, 1, 0], [0, 4, 2, 0], [0, 2, 4, 0], [0, 1, 4, 1]]) / 6.0
+# Bernstein polynomials in the power basis (columns); their inverse gives Bezier points.
+_FROM_POWER = np.linalg.inv(np.array([[1, 0, 0, 0], [-3, 3, 0, 0], [3, -6, 3, 0],
+                                      [-1, 3, -3, 1]], dtype=float))
 _SAMPLES = 5        # samples per patch side, for seeds and distance bounds
+_CELLS = 4          # sub-patches per patch side whose hulls seed the ray solver
 _CHUNK = 1 << 15    # queries per batch: bounds the size of the candidate arrays
 _PACKET = 16        # consecutive queries that traverse the BVH together...
 _SPLIT = 4          # ...down to this many levels above the leaves
@@ -83,13 +91,13 @@ class LimitSurface:
         self.flip = flip
         grid = cv[table.cvs].reshape(len(table), 4, 4, 3)  # [patch, j (t), i (s), xyz]
         self.coeffs = np.einsum("ai,bj,njik->nabk", _POWER, _POWER, grid)
-        bezier = np.einsum("ai,bj,njik->nbak", _BEZIER, _BEZIER, grid).reshape(-1, 16, 3)
-        self.lo, self.hi = bezier.min(axis=1), bezier.max(axis=1)
-        self.frame, self.frame_lo, self.frame_hi = _oriented_boxes(self.coeffs, bezier)
+        self.cell_lo, self.cell_hi = _cell_boxes(self.coeffs)
+        self.lo, self.hi = self.cell_lo.min(axis=1), self.cell_hi.max(axis=1)
+        self.frame, self.frame_lo, self.frame_hi = _oriented_boxes(self.coeffs)
         knots = np.linspace(0.0, 1.0, _SAMPLES)
         basis = _power_basis(knots, 0)[:, 0]
         self.samples = np.einsum("ia,jb,nabk->njik", basis, basis, self.coeffs).reshape(
-            len(table), -1, 3)
+            len(table), _SAMPLES * _SAMPLES, 3)
         self.sample_s = np.tile(knots, _SAMPLES)
         self.sample_t = np.repeat(knots, _SAMPLES)
         self.bvh = BVH(self.lo, self.hi)
@@ -221,8 +229,7 @@ class LimitSurface:
                 np.where(better, f, best_f))
 
     def _ray_chunk(self, o, d):
-        with np.errstate(divide="ignore"):
-            inv = 1.0 / d
+        inv = inverse_directions(d)
 
         def accept(q, lo, hi):
             entry, exit_ = ray_box_interval(o[q], inv[q], lo, hi)
@@ -235,29 +242,17 @@ class LimitSurface:
         return _pick(len(o), sq[ok], sp[ok], s[ok], t[ok], lam[ok])
 
     def _ray_seeds(self, q, p, o, d):
-        """(query, patch, s, t) seeds: triangle hits on the sample grid, nearest samples."""
-        n = _SAMPLES
-        corner = (np.arange(n - 1)[None, :] + n * np.arange(n - 1)[:, None]).ravel()
-        tri = np.concatenate((np.stack((corner, corner + 1, corner + n + 1), 1),
-                              np.stack((corner, corner + n + 1, corner + n), 1)))
-        pts = self.samples[p]
-        a, b, c = pts[:, tri[:, 0]], pts[:, tri[:, 1]], pts[:, tri[:, 2]]
-        w1, w2, lam = _ray_triangles(o[q][:, None, :], d[q][:, None, :], a, b, c)
-        hit = (w1 >= -1e-9) & (w2 >= -1e-9) & (w1 + w2 <= 1 + 1e-9) & (lam >= -self._eps())
-        pair, k = np.nonzero(hit)
-        w0 = 1.0 - w1[pair, k] - w2[pair, k]
-        corners = tri[k]
-        ts = (w0 * self.sample_s[corners[:, 0]] + w1[pair, k] * self.sample_s[corners[:, 1]]
-              + w2[pair, k] * self.sample_s[corners[:, 2]])
-        tt = (w0 * self.sample_t[corners[:, 0]] + w1[pair, k] * self.sample_t[corners[:, 1]]
-              + w2[pair, k] * self.sample_t[corners[:, 2]])
-        rel = pts - o[q][:, None, :]
-        along = np.einsum("mkj,mj->mk", rel, d[q])
-        off = _norm2(rel) - along**2
-        near = np.argmin(off, axis=1)
-        return (np.concatenate((q[pair], q)), np.concatenate((p[pair], p)),
-                np.concatenate((ts, self.sample_s[near])),
-                np.concatenate((tt, self.sample_t[near])))
+        """(query, patch, s, t) seeds: the centres of the patch's cells the ray meets.
+
+        A cell's Bezier hull contains its piece of surface, so every hit has a seed
+        in its own cell.
+        """
+        entry, exit_ = ray_box_interval(o[q][:, None, :], inverse_directions(d[q])[:, None, :],
+                                        self.cell_lo[p],
+                                        self.cell_hi[p])
+        pair, cell = np.nonzero((entry <= exit_) & (exit_ >= 0.0))
+        centre = (np.arange(_CELLS) + 0.5) / _CELLS
+        return q[pair], p[pair], centre[cell % _CELLS], centre[cell // _CELLS]
 
     def _newton_ray(self, patch, o, d, s, t):
         """Solve ``n1 . (P - o) = n2 . (P - o) = 0`` for (s, t); the ray as two planes.
@@ -339,7 +334,36 @@ def _points(value, name):
     return arr
 
 
-def _oriented_boxes(coeffs, bezier):
+def _restriction(x0, h):
+    """(4, 4) map from a span's power coefficients to the Bezier points of its piece
+    ``[x0, x0 + h]``: ``(x0 + h y)^a = sum_b C(a, b) x0^(a - b) h^b y^b``."""
+    a, b = np.meshgrid(np.arange(4), np.arange(4), indexing="ij")
+    binom = np.array([[1, 0, 0, 0], [1, 1, 0, 0], [1, 2, 1, 0], [1, 3, 3, 1]], float)
+    shift = binom * np.where(a >= b, float(x0) ** np.maximum(a - b, 0), 0.0) * h**b
+    return _FROM_POWER @ shift.T
+
+
+def _bezier_nets(coeffs, starts, h):
+    """(n, k, k, 16, 3) Bezier control points of each patch's pieces
+    ``[s0, s0 + h] x [t0, t0 + h]`` for s0 and t0 in ``starts`` (k values): [patch,
+    t piece, s piece, point, xyz]."""
+    k, n = len(starts), len(coeffs)
+    rs = np.concatenate([_restriction(x0, h) for x0 in starts])  # (4k, 4)
+    along_s = (rs @ coeffs.reshape(n, 4, 12)).reshape(n, k, 4, 4, 3)  # [n, si, i, b, xyz]
+    nets = np.einsum("pb,nsibk->npsik", rs, along_s, optimize=True)  # [n, 4k (tj, j), ...]
+    return nets.reshape(n, k, 4, k, 4, 3).transpose(0, 1, 3, 4, 2, 5).reshape(n, k, k, 16, 3)
+
+
+def _cell_boxes(coeffs):
+    """(n, cells, 3) lo and hi corners of the Bezier hulls of each patch's
+    ``_CELLS x _CELLS`` cells (cell ``c`` spans s-cell ``c % _CELLS``, t-cell
+    ``c // _CELLS``); together they bound the patch far tighter than its own hull."""
+    nets = _bezier_nets(coeffs, np.arange(_CELLS) / _CELLS, 1.0 / _CELLS)
+    nets = nets.reshape(len(coeffs), _CELLS * _CELLS, 16, 3)
+    return nets.min(axis=2), nets.max(axis=2)
+
+
+def _oriented_boxes(coeffs):
     """Per patch a frame (n, 3, 3) (rows: dP/ds, its normal complement, the normal at
     the centre) and the box (lo, hi) of the Bezier control points in that frame.
 
@@ -351,7 +375,7 @@ def _oriented_boxes(coeffs, bezier):
     n = _unit(np.cross(Ps, Pt))
     e1 = _unit(Ps)
     frame = np.stack((e1, np.cross(n, e1), n), axis=1)
-    local = np.einsum("nij,nkj->nki", frame, bezier)
+    local = np.einsum("nij,nkj->nki", frame, _bezier_nets(coeffs, [0.0], 1.0)[:, 0, 0])
     return frame, local.min(axis=1), local.max(axis=1)
 
 
@@ -385,22 +409,6 @@ def _evaluate(coeffs, s, t, second=False):
     if second:
         return Y[:, 0, 0], Y[:, 1, 0], Y[:, 0, 1], Y[:, 2, 0], Y[:, 1, 1], Y[:, 0, 2]
     return Y[:, 0, 0], Y[:, 1, 0], Y[:, 0, 1]
-
-
-def _ray_triangles(o, d, a, b, c):
-    """Barycentric (w1, w2) and ray parameter of rays against triangles (Moller-Trumbore)."""
-    e1, e2 = b - a, c - a
-    pv = np.cross(d, e2)
-    det = np.einsum("...k,...k->...", e1, pv)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = 1.0 / det
-        tv = o - a
-        w1 = np.einsum("...k,...k->...", tv, pv) * inv
-        qv = np.cross(tv, e1)
-        w2 = np.einsum("...k,...k->...", np.broadcast_to(d, qv.shape), qv) * inv
-        lam = np.einsum("...k,...k->...", e2, qv) * inv
-    bad = ~np.isfinite(inv)
-    return np.where(bad, -1.0, w1), np.where(bad, -1.0, w2), lam
 
 
 def _solve2(a, b, c, ra, rb, hold_s, hold_t):
