@@ -1,0 +1,188 @@
+"""Link a walk cycle to a shot's character, or retime its blocking to the cycle.
+
+``palooza cycle`` and ``palooza retime`` as functions. A cycle that is a USD asset
+referenced on the character is played with value clips; otherwise the cycle frame is
+authored as ``palooza:cycleFrame`` for the rig to read.
+"""
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pxr import Sdf, Usd, UsdGeom, Vt
+
+from palooza import cycle
+from palooza.errors import PaloozaError
+from palooza.geometry import quaternion
+from palooza.geometry.path import keyed_curve
+from palooza.shot.rig import world_rotations
+from palooza.shot.track import read_track
+from palooza.usd import layer, stage
+
+CYCLE_FRAME = "palooza:cycleFrame"
+SOURCE_TIME = "palooza:sourceTime"
+
+
+@dataclass(frozen=True)
+class CycleAsset:
+    """An animated layer referenced on the character: the cycle to play through clips."""
+
+    path: Path
+    prim_path: Sdf.Path
+    start: float
+
+
+def _animated(layer_handle):
+    found = []
+
+    def visit(path):
+        if not found and path.IsPropertyPath() and layer_handle.ListTimeSamplesForPath(path):
+            found.append(path)
+
+    layer_handle.Traverse(Sdf.Path.absoluteRootPath, visit)
+    return bool(found)
+
+
+def cycle_asset(path, prim_path=None):
+    """The cycle in the USD file at ``path``: its ``prim_path``, else its defaultPrim."""
+    asset = Sdf.Layer.FindOrOpen(str(path)) if Path(path).is_file() else None
+    if asset is None:
+        raise PaloozaError(f"{path}: no such cycle asset")
+    if not _animated(asset):
+        raise PaloozaError(f"{path}: no time samples, so it is not a cycle")
+    if prim_path is None or prim_path.isEmpty:
+        if not asset.defaultPrim:
+            raise PaloozaError(f"{path}: no defaultPrim to play as the cycle")
+        prim_path = Sdf.Path.absoluteRootPath.AppendChild(asset.defaultPrim)
+    start = asset.startTimeCode if asset.HasStartTimeCode() else 0.0
+    return CycleAsset(Path(asset.realPath).resolve(), prim_path, float(start))
+
+
+def referenced_cycle(prim):
+    """``(holder path, CycleAsset)`` of the animated asset referenced on ``prim`` or on
+    one of its children, or None; two such references are ambiguous and rejected."""
+    found = {}
+    for holder in (prim, *prim.GetChildren()):
+        for spec in holder.GetPrimStack():
+            for ref in spec.referenceList.GetAddedOrExplicitItems():
+                path = ref.assetPath and spec.layer.ComputeAbsolutePath(ref.assetPath)
+                asset = Sdf.Layer.FindOrOpen(path) if path and Path(path).is_file() else None
+                if asset is not None and _animated(asset):
+                    found[holder.GetPath(), path] = cycle_asset(path, ref.primPath)
+    if len(found) > 1:
+        names = ", ".join(f"{Path(a).name} on {h}" for h, a in found)
+        raise PaloozaError(f"{prim.GetPath()} has several animated references ({names}): "
+                           f"cannot tell which is the cycle")
+    return next(((h, a) for (h, _), a in found.items()), None)
+
+
+def clip_times(frames, phase, cycle_length, start):
+    """(stage time, clip time) pairs playing a looping cycle at the unwrapped ``phase``.
+
+    Each frame maps to ``start + phase mod cycle_length``. Where the phase crosses a
+    multiple of the cycle length between two frames, a jump discontinuity (two pairs at
+    the same stage time, USD's notation) wraps the clip at the exact crossing time.
+    """
+    c = cycle_length
+    pairs = [(frames[0], start + np.mod(phase[0], c))]
+    for i in range(1, len(frames)):
+        a, b = phase[i - 1], phase[i]
+        if b > a:
+            wraps = np.arange(np.floor(a / c) + 1, np.floor(b / c) + 1)
+            ends = (start + c, start)
+        else:
+            wraps = np.arange(np.floor(a / c), np.floor(b / c), -1)
+            ends = (start, start + c)
+        for k in wraps:
+            when = frames[i - 1] + (k * c - a) / (b - a) * (frames[i] - frames[i - 1])
+            pairs.extend((float(when), e) for e in ends)
+        pairs.append((frames[i], start + np.mod(b, c)))
+    return [p for i, p in enumerate(pairs) if i == 0 or p != pairs[i - 1]]
+
+
+def author_clips(prim, asset, asset_path, times):
+    """Play ``asset`` on ``prim`` through value clips with the given ``times`` pairs;
+    ``asset_path`` is its path as written (relative to the output layer)."""
+    clips = Usd.ClipsAPI(prim)
+    clips.SetClipAssetPaths(Sdf.AssetPathArray([Path(asset_path).as_posix()]))
+    clips.SetClipPrimPath(str(asset.prim_path))
+    clips.SetClipActive(Vt.Vec2dArray([(float(times[0][0]), 0.0)]))
+    clips.SetClipTimes(Vt.Vec2dArray([(float(t), float(c)) for t, c in times]))
+
+
+def cycle_shot(input_path, prim_path, output_path, stride, cycle_length, forward=(0, 0, 1),
+               start=0.0, asset=None):
+    """Link a walk cycle to the character at ``prim_path``; write a layer over the input.
+
+    The cycle advances with the distance the character travels along the ground
+    (:func:`palooza.cycle.cycle_frames`, backwards where it moves against its
+    ``forward`` axis). The cycle asset is ``asset`` (a USD file, referenced by the output
+    on a new child ``<prim>/Cycle``) or else the animated asset already referenced on the
+    character or one of its children; it is played by value clips (clip time = the
+    asset's startTimeCode + cycle frame). With no asset at all, ``palooza:cycleFrame``
+    (in [0, cycle_length)) is authored on every frame for the rig to read.
+    Clip values are as strong as the output layer, so they win over same-named attributes
+    in the shot: a cycle asset should animate the prims below its root, not the root's
+    own transform (the character's path).
+    Returns the frames, the unwrapped cycle frames and the (holder path, asset) or None.
+    """
+    shot = stage.open_stage(input_path)
+    up = stage.stage_info(shot).up
+    track = read_track(shot, prim_path)
+    facing = quaternion.rotate(track.rotations, np.asarray(forward, dtype=float))
+    phase = cycle.cycle_frames(track.positions, stride, cycle_length, normals=up,
+                               facing=facing, start=start, wrap=False)
+    if asset is not None:
+        found = (Sdf.Path(prim_path).AppendChild("Cycle"), cycle_asset(asset))
+    else:
+        found = referenced_cycle(shot.GetPrimAtPath(prim_path))
+    with layer.override_stage(input_path, output_path) as out:
+        prim = out.OverridePrim(prim_path)
+        if found is None:
+            attr = prim.CreateAttribute(CYCLE_FRAME, Sdf.ValueTypeNames.Double)
+            for t, c in zip(track.frames, np.mod(phase, cycle_length), strict=True):
+                attr.Set(float(c), Usd.TimeCode(float(t)))
+        else:
+            holder, clip = found
+            relative = os.path.relpath(clip.path, Path(output_path).resolve().parent)
+            if asset is not None:
+                out.DefinePrim(holder).GetReferences().AddReference(
+                    Path(relative).as_posix(), clip.prim_path)
+            author_clips(out.GetPrimAtPath(holder), clip, relative,
+                         clip_times(track.frames, phase, cycle_length, clip.start))
+    return track.frames, phase, found
+
+
+def retime_shot(input_path, prim_path, output_path, stride, cycle_length, ease=0.0,
+                min_speed=None):
+    """Retime the blocking of ``prim_path`` to the cycle's speed; write a layer over the input.
+
+    The output frames start at the prim's first frame; output frame k shows the prim's
+    world pose at source time ``first + retime(...)[k]`` (:func:`palooza.cycle.retime`):
+    the position on the keyed path, the rotation as USD interpolates it. The source time
+    is authored as ``palooza:sourceTime`` so other animation can follow the same timing.
+    Returns the output frames and source times.
+    """
+    shot = stage.open_stage(input_path)
+    track = read_track(shot, prim_path)
+    source = cycle.retime(track.positions, stride, cycle_length, ease=ease,
+                          min_speed=min_speed)
+    first = track.frames[0]
+    frames = first + np.arange(len(source), dtype=float)
+    prim = shot.GetPrimAtPath(prim_path)
+    positions = keyed_curve(track.positions)(source)
+    rotations = world_rotations(stage.procedural_matrices(prim, first + source))
+    with layer.override_stage(input_path, output_path) as out:
+        over = out.OverridePrim(prim_path)
+        if not over.IsA(UsdGeom.Xformable):
+            raise PaloozaError(f"{prim_path} is not Xformable")
+        layer.author_world_pose(over, frames, positions, rotations,
+                                stage.parent_matrices(prim, frames), track.scale,
+                                keep=track.custom)
+        attr = over.CreateAttribute(SOURCE_TIME, Sdf.ValueTypeNames.Double)
+        for t, src in zip(frames, first + source, strict=True):
+            attr.Set(float(src), Usd.TimeCode(float(t)))
+        if out.HasAuthoredMetadata("endTimeCode") and out.GetEndTimeCode() < frames[-1]:
+            out.SetEndTimeCode(frames[-1])
+    return frames, first + source
