@@ -21,9 +21,9 @@ def cli():
 
 
 def _register():
-    from palooza.cli import cycle, demo, orient, retime, rig, roll
+    from palooza.cli import contact, cycle, demo, float_report, orient, retime, rig, roll
 
-    for module in (roll, rig, orient, cycle, retime, demo):
+    for module in (roll, rig, orient, cycle, retime, demo, contact, float_report):
         cli.add_command(module.command)
 
 

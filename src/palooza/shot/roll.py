@@ -8,6 +8,7 @@ from pxr import UsdGeom
 from palooza import rolling
 from palooza.errors import PaloozaError
 from palooza.geometry import quaternion
+from palooza.shot.ground import Ground, ball_contact
 from palooza.usd import layer, stage
 
 
@@ -53,18 +54,23 @@ def read_ball(shot_stage, ball_path, radius=None):
 
 
 def roll_shot(input_path, ball_path, output_path, radius=None, disabled=None, contact=None,
-              normals=None):
+              normals=None, ground=None, tolerance=None):
     """Roll the ball at ``ball_path`` and write the result as a layer over the input.
 
     radius: stage units, or None to read a ``UsdGeom.Sphere``'s radius. disabled: a
     function from the frame array to a bool mask of frames whose step is switched off.
     contact, normals: optional per-frame ground contact flags and normals (the ground
-    tools provide them); normals default to the stage's up axis. Returns the track and
-    the (N, 4) orientations.
+    tools provide them); normals default to the stage's up axis. ground: path of a
+    UsdGeom.Mesh whose limit surface gives both instead (see
+    :func:`palooza.shot.ground.ball_contact`; ``tolerance`` is its air-time gap).
+    Returns the track and the (N, 4) orientations.
     """
     shot = stage.open_stage(input_path)
     info = stage.stage_info(shot)
     track = read_ball(shot, ball_path, radius)
+    if ground is not None:
+        normals, contact, _ = ball_contact(Ground(shot, ground), track.frames, track.positions,
+                                           track.radius, tolerance)
     enabled = None if disabled is None else ~disabled(track.frames)
     q = rolling.roll(track.positions, track.radius, normals=info.up if normals is None else normals,
                      enabled=enabled, start=track.start, contact=contact)

@@ -1,0 +1,99 @@
+"""Ground contact on the limit surface: ``palooza contact`` as a function.
+
+A ball placed on the polygonal stand-in floats above the rendered (limit) ground, or
+sinks into it where the ground is concave (the talk, section 3). This job moves the
+ball and the named contact points (feet) onto the limit surface and reports the gap.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from palooza.errors import PaloozaError
+from palooza.shot.ground import Ground, rest_ball, signed_distance
+from palooza.shot.roll import read_ball
+from palooza.shot.track import read_track
+from palooza.usd import layer, stage
+
+
+@dataclass
+class Correction:
+    """What contact did to one prim: per frame its gap to the limit surface before
+    (positive: floating above it) and whether it was moved onto the surface."""
+
+    path: str
+    frames: np.ndarray
+    gap: np.ndarray
+    moved: np.ndarray
+
+    @property
+    def largest_float(self):
+        """(gap, frame) of the largest float corrected (0, nan when none)."""
+        return _extreme(self, np.argmax, lambda g: g > 0)
+
+    @property
+    def largest_sink(self):
+        """(gap, frame) of the deepest penetration corrected (0, nan when none)."""
+        return _extreme(self, np.argmin, lambda g: g < 0)
+
+
+def _extreme(c, pick, sign):
+    mask = c.moved & sign(c.gap)
+    if not mask.any():
+        return 0.0, float("nan")
+    i = np.flatnonzero(mask)[pick(c.gap[mask])]
+    return float(c.gap[i]), float(c.frames[i])
+
+
+def contact_shot(input_path, ground_path, output_path, ball_path=None, feet=(), radius=None,
+                 tolerance=None):
+    """Put the ball and the feet of a shot on the ground's limit surface; write a layer.
+
+    ground_path: a UsdGeomMesh (Catmull-Clark unless its subdivisionScheme says
+    otherwise), animated or not. ball_path: the ball (a UsdGeom.Sphere, or any
+    Xformable with ``radius``), placed so it touches the surface. feet: paths of
+    contact points (Xformables) moved onto the surface. tolerance: frames where a
+    prim's gap exceeds it are air time and keep their animation; default:
+    :meth:`Ground.air_tolerance`, so anything resting on the polygons is corrected.
+    Rotations, scale and custom ops are kept. Returns the
+    list of :class:`Correction`.
+    """
+    if ball_path is None and not feet:
+        raise PaloozaError("nothing to place: give a ball and/or feet")
+    shot = stage.open_stage(input_path)
+    ground = Ground(shot, ground_path)
+    ball = read_ball(shot, ball_path, radius) if ball_path is not None else None
+    tracks = [read_track(shot, path, _frames(shot, path, ball)) for path in feet]
+    first = ball.frames[0] if ball is not None else tracks[0].frames[0]
+    if tolerance is None:
+        tolerance = ground.air_tolerance(first)
+    elif not np.isfinite(tolerance) or tolerance < 0:
+        raise PaloozaError(f"tolerance must be finite and non-negative (got {tolerance})")
+    corrections, poses = [], []
+    if ball is not None:
+        placed, gap, moved, _ = rest_ball(ground, ball.frames, ball.positions, ball.radius,
+                                          tolerance)
+        rotations = read_track(shot, ball_path, ball.frames).rotations
+        corrections.append(Correction(ball_path, ball.frames, gap, moved))
+        poses.append((ball_path, ball.frames, placed, rotations, ball.parents, ball.scale,
+                      ball.custom))
+    for path, track in zip(feet, tracks, strict=True):
+        hit = ground.closest_point(track.frames, track.positions)
+        gap = signed_distance(hit, track.positions)
+        moved = gap <= tolerance
+        placed = np.where(moved[:, None], hit.point, track.positions)
+        corrections.append(Correction(path, track.frames, gap, moved))
+        poses.append((path, track.frames, placed, track.rotations, track.parents, track.scale,
+                      track.custom))
+    with layer.override_stage(input_path, output_path) as out:
+        for path, frames, placed, rotations, parents, scale, custom in poses:
+            layer.author_world_pose(out.OverridePrim(path), frames, placed, rotations,
+                                    parents, scale, keep=custom)
+    return corrections
+
+
+def _frames(shot, path, ball):
+    """A foot's frames: the ball's when there is one, else its own animation's."""
+    if ball is not None:
+        return ball.frames
+    return stage.frame_range(stage.require_prim(shot, path))

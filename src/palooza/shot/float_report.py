@@ -1,0 +1,90 @@
+"""How far a ground's polygonal stand-in sits above its limit surface: ``palooza float-report``.
+
+Characters placed on the stand-in float by these heights in the render (the talk,
+section 3); the report gives the numbers and a height map of where.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from palooza.errors import PaloozaError
+from palooza.io.atomic import atomic_path
+from palooza.shot.ground import Ground
+from palooza.usd import stage
+
+
+@dataclass
+class FloatReport:
+    """Stand-in samples and their signed heights above the limit surface at one frame.
+
+    points (n, 3) world samples on the polygons; heights (n,) positive where the
+    stand-in is above the limit surface; face (n,) USD face index; weight (n,) the
+    area each sample stands for; up (3,) the stage's up axis.
+    """
+
+    ground: str
+    frame: float
+    points: np.ndarray
+    heights: np.ndarray
+    face: np.ndarray
+    weight: np.ndarray
+    up: np.ndarray
+
+    @property
+    def highest(self):
+        return int(np.argmax(self.heights))
+
+    @property
+    def lowest(self):
+        return int(np.argmin(self.heights))
+
+    @property
+    def mean(self):
+        """Area-weighted mean height over the stand-in."""
+        return float(np.average(self.heights, weights=self.weight)) if self.weight.sum() > 0 \
+            else float(self.heights.mean())
+
+
+def float_report(input_path, ground_path, frame=None, density=3):
+    """Measure the stand-in of ``ground_path`` against its limit surface at ``frame``.
+
+    frame: a time code (default: the stage's start time code); density: samples per
+    triangle side (see :meth:`Ground.stand_in_heights`).
+    """
+    if int(density) < 1:
+        raise PaloozaError(f"density must be at least 1 (got {density})")
+    shot = stage.open_stage(input_path)
+    ground = Ground(shot, ground_path)
+    frame = float(shot.GetStartTimeCode() if frame is None else frame)
+    if not np.isfinite(frame):
+        raise PaloozaError(f"frame must be finite (got {frame})")
+    points, heights, face, weight = ground.stand_in_heights(frame, int(density))
+    return FloatReport(ground_path, frame, points, heights, face, weight,
+                       stage.stage_info(shot).up)
+
+
+def write_height_map(report, path):
+    """A PNG, seen from above, of the stand-in's height over the limit surface."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    axes = [i for i in range(3) if report.up[i] == 0.0]
+    flat = report.points[:, axes]
+    if int(np.argmax(report.up)) == 1:
+        flat = flat * [1.0, -1.0]  # Y up, seen from above: x to the right, -z upward
+    limit = max(float(np.abs(report.heights).max()), 1e-12)
+    fig, ax = plt.subplots(figsize=(7, 6), dpi=110)
+    art = ax.scatter(flat[:, 0], flat[:, 1], c=report.heights, s=4, cmap="RdBu_r",
+                     vmin=-limit, vmax=limit, linewidths=0)
+    top = report.highest
+    ax.plot(*flat[top], marker="x", color="k", markersize=10)
+    ax.set_aspect("equal")
+    ax.set_title(f"{report.ground}: stand-in height above the limit surface "
+                 f"(frame {report.frame:g})", fontsize=9)
+    fig.colorbar(art, ax=ax, label="height (stage units)")
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png")
+    plt.close(fig)

@@ -1,0 +1,165 @@
+"""A shot's ground: its Catmull-Clark limit surface in world space, frame by frame.
+
+Shared by ``palooza contact``, ``palooza float-report`` and ``palooza roll --ground``.
+The stand-in polygons are what the animator sees; the limit surface is what renders.
+"""
+
+import numpy as np
+from pxr import UsdGeom
+
+from palooza.errors import PaloozaError
+from palooza.subdiv.mesh import Mesh
+from palooza.subdiv.queries import Hit, LimitSurface
+from palooza.usd import stage
+
+_REST_ITERATIONS = 16
+
+
+class Ground:
+    """The limit surface of a UsdGeomMesh ground prim, in world space, at any frame.
+
+    The mesh (topology and patch table) is read once, or per frame if its points or
+    topology are animated; the query structure is rebuilt only when the world-space
+    points can change (deforming mesh or animated transform). Normals face the
+    mesh's front: ``dP/du x dP/dv`` for USD's default rightHanded orientation,
+    reversed for leftHanded and for a mirroring transform.
+    """
+
+    def __init__(self, shot_stage, path):
+        self.prim = stage.require_prim(shot_stage, path, UsdGeom.Mesh, "a UsdGeom.Mesh")
+        geom = UsdGeom.Mesh(self.prim)
+        self.deforming = any(attr.ValueMightBeTimeVarying() for attr in (
+            geom.GetPointsAttr(), geom.GetFaceVertexCountsAttr(),
+            geom.GetFaceVertexIndicesAttr()))
+        self.moving = len(stage.transform_times(self.prim)) > 1
+        self.left_handed = geom.GetOrientationAttr().Get() == UsdGeom.Tokens.leftHanded
+        self._mesh = self._surface = self._key = None
+
+    def _key_of(self, frame):
+        return float(frame) if (self.deforming or self.moving) else None
+
+    def mesh(self, frame):
+        """The :class:`Mesh` at ``frame`` (object space)."""
+        if self._mesh is None or self.deforming:
+            self._mesh = Mesh.from_usd(self.prim, float(frame))
+        return self._mesh
+
+    def surface(self, frame):
+        """(:class:`LimitSurface`, mesh, world points) at ``frame``; cached while valid."""
+        key = self._key_of(frame)
+        if self._surface is None or self._key != key:
+            mesh = self.mesh(frame)
+            m = stage.world_matrices(self.prim, [float(frame)])[0]
+            world = mesh.points @ m[:3, :3] + m[3, :3]
+            table = mesh.patch_table()
+            flip = self.left_handed != bool(np.linalg.det(m[:3, :3]) < 0.0)
+            self._surface = (LimitSurface(table, table.control_vertices(world), flip=flip),
+                             mesh, world)
+            self._key = key
+        return self._surface
+
+    def closest_point(self, frames, points):
+        """Closest limit-surface points to ``points`` (n, 3), row i at ``frames[i]``.
+
+        One batched query per distinct surface (a single one for a static ground).
+        Raises :class:`PaloozaError` if the ground has no surface (all holes).
+        """
+        frames = np.broadcast_to(np.asarray(frames, dtype=float), (len(points),))
+        keys = np.array([np.nan if self._key_of(f) is None else f for f in frames])
+        n = len(points)
+        out = Hit(np.empty((n, 3)), np.empty(n, dtype=np.int64), np.empty(n), np.empty(n),
+                  np.empty(n), np.empty((n, 3)))
+        for key in np.unique(keys):
+            rows = np.flatnonzero(keys == key) if np.isfinite(key) else np.flatnonzero(
+                np.isnan(keys))
+            hit = self.surface(frames[rows[0]])[0].closest_point(points[rows])
+            if np.any(hit.face < 0):
+                raise PaloozaError(f"{self.prim.GetPath()} has no limit surface (every face "
+                                   "is a hole)")
+            for field, value in zip(out, hit, strict=True):
+                field[rows] = value
+        return out
+
+    def stand_in_heights(self, frame, density=3):
+        """Signed heights of the stand-in polygons above the limit surface at ``frame``.
+
+        Each (non-hole) polygon is fanned into triangles, each sampled on a barycentric
+        grid of ``density`` steps per side (corners and edges included); a sample's
+        height is its distance to the closest limit point, signed by the limit normal
+        (positive: the stand-in floats above the surface). Returns ``(points (n, 3),
+        heights (n,), face (n,) USD face index, weight (n,) area share)``.
+        """
+        _, mesh, world = self.surface(frame)
+        topo = mesh.topology
+        faces = np.flatnonzero(~mesh.hole) if mesh.scheme == "catmullClark" else np.arange(
+            topo.n_faces)
+        fan = np.repeat(faces, topo.counts[faces] - 2)
+        k = np.arange(len(fan)) - np.repeat(np.cumsum(topo.counts[faces] - 2)
+                                            - (topo.counts[faces] - 2), topo.counts[faces] - 2)
+        start = topo.offsets[fan]
+        corners = world[np.stack((topo.vert[start], topo.vert[start + k + 1],
+                                  topo.vert[start + k + 2]), axis=1)]
+        i, j = np.meshgrid(np.arange(density + 1), np.arange(density + 1), indexing="ij")
+        keep = (i + j) <= density
+        bary = np.stack((density - i[keep] - j[keep], i[keep], j[keep]), 1) / density
+        points = np.einsum("bk,tkx->tbx", bary, corners).reshape(-1, 3)
+        area = 0.5 * np.linalg.norm(np.cross(corners[:, 1] - corners[:, 0],
+                                             corners[:, 2] - corners[:, 0]), axis=1)
+        weight = np.repeat(area / len(bary), len(bary))
+        hit = self.closest_point(np.full(len(points), float(frame)), points)
+        return points, signed_distance(hit, points), np.repeat(fan, len(bary)), weight
+
+    def stand_in_float(self, frame, density=2):
+        """The stand-in's largest height above the limit surface (0 if nowhere above)."""
+        return max(float(self.stand_in_heights(frame, density)[1].max()), 0.0)
+
+    def air_tolerance(self, frame):
+        """Default air-time gap: the stand-in's largest float, sampled, with a margin
+        of half of it for the float between samples, so anything resting on the
+        polygons counts as touching the ground."""
+        return 1.5 * self.stand_in_float(frame) + 1e-9
+
+
+def signed_distance(hit, points):
+    """Distance from ``points`` to their hits, negative behind the surface's front."""
+    side = np.einsum("ij,ij->i", points - hit.point, hit.normal)
+    return np.where(side < 0.0, -hit.distance, hit.distance)
+
+
+def rest_ball(ground, frames, centres, radii, tolerance=None):
+    """Ball centres moved along the limit normal until each touches the ground.
+
+    The centre goes to ``p + r n`` (p the closest limit point, n its normal), repeated
+    because the closest point moves with the centre, until its distance to the surface
+    is the radius. frames (N,), centres (N, 3), radii (N,); tolerance: frames whose gap
+    (distance minus radius; negative when the ball sinks in) exceeds it are in the air
+    and keep their centre (None: every frame is placed). Returns ``(centres, gap,
+    contact, hit)``, hit being the final closest points.
+    """
+    radii = np.asarray(radii, dtype=float)
+    hit = ground.closest_point(frames, centres)
+    gap = signed_distance(hit, centres) - radii
+    contact = np.ones(len(gap), dtype=bool) if tolerance is None else gap <= tolerance
+    placed = np.array(centres, dtype=float)
+    eps = 1e-10 * max(float(radii.max()), 1.0)
+    for _ in range(_REST_ITERATIONS):
+        placed[contact] = hit.point[contact] + radii[contact, None] * hit.normal[contact]
+        hit = ground.closest_point(frames, placed)
+        if np.all(np.abs(signed_distance(hit, placed) - radii)[contact] <= eps):
+            break
+    return placed, gap, contact, hit
+
+
+def ball_contact(ground, frames, centres, radii, tolerance=None):
+    """Limit normals under a ball and whether it touches: inputs of the rolling solver.
+
+    The normal is the limit normal at the closest point to each centre; the ball is on
+    the ground where its gap (distance minus radius) is at most ``tolerance``, by
+    default :meth:`Ground.air_tolerance` (a ball resting on the polygons is that close).
+    Returns ``(normals (N, 3), contact (N,), gap (N,))``.
+    """
+    if tolerance is None:
+        tolerance = ground.air_tolerance(frames[0])
+    hit = ground.closest_point(frames, centres)
+    gap = signed_distance(hit, centres) - radii
+    return hit.normal, gap <= tolerance, gap
