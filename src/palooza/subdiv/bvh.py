@@ -56,8 +56,9 @@ def ray_box_interval(origins, inv_directions, lo, hi):
     # 0 * inf: a ray parallel to a slab, starting in one of its planes, is inside it.
     t1 = np.where(np.isnan(t1), -np.inf, t1)
     t2 = np.where(np.isnan(t2), np.inf, t2)
-    entry = np.max(np.minimum(t1, t2), axis=-1)
-    exit_ = np.min(np.maximum(t1, t2), axis=-1)
+    near, far = np.minimum(t1, t2), np.maximum(t1, t2)
+    entry = np.maximum(np.maximum(near[..., 0], near[..., 1]), near[..., 2])
+    exit_ = np.minimum(np.minimum(far[..., 0], far[..., 1]), far[..., 2])
     return entry, exit_
 
 
@@ -66,8 +67,9 @@ class BVH:
 
     The construction of Lauterbach et al. 2009 ("Fast BVH construction on GPUs") in its
     simplest form: the item boxes are sorted by the Morton code of their centres, padded
-    to a power of two, and each level's node is the union of two consecutive nodes of
-    the level below, so building is a sort and ``log2(n)`` vectorised reductions.
+    to a power of two (repeating the last), and each level's node is the union of two
+    consecutive nodes of the level below, so building is a sort and ``log2(n)``
+    vectorised reductions.
 
     lo, hi: (n, 3) corners of the item boxes. ``levels_lo[k]``, ``levels_hi[k]`` hold the
     ``2 ** k`` node boxes of level k (level 0 is the root, the last level the leaves);
@@ -81,12 +83,11 @@ class BVH:
         self.depth = max(int(np.ceil(np.log2(max(self.size, 1)))), 0)
         width = 1 << self.depth
         codes = morton_codes((lo + hi) / 2, lo.min(axis=0), hi.max(axis=0)) if self.size else []
-        self.order = np.argsort(codes, kind="stable")
-        leaf_lo = np.full((width, 3), np.inf)
-        leaf_hi = np.full((width, 3), -np.inf)
-        leaf_lo[: self.size] = lo[self.order]
-        leaf_hi[: self.size] = hi[self.order]
-        self.levels_lo, self.levels_hi = [leaf_lo], [leaf_hi]
+        order = np.argsort(codes, kind="stable")
+        # Padding repeats the last item: its duplicates change no box and no answer.
+        self.order = np.concatenate((order, np.full(width - self.size, order[-1]))) if \
+            self.size else order
+        self.levels_lo, self.levels_hi = [lo[self.order]], [hi[self.order]]
         while len(self.levels_lo[0]) > 1:
             below_lo, below_hi = self.levels_lo[0], self.levels_hi[0]
             self.levels_lo.insert(0, np.minimum(below_lo[0::2], below_lo[1::2]))
@@ -99,7 +100,7 @@ class BVH:
         level per step, keeping the pairs that pass ``accept(query, lo, hi)`` (arrays,
         one row per pair, ``lo``/``hi`` the node's box; returns a bool mask). Starts at
         the root when ``node`` is None. Returns the (query, node) pairs at ``stop``;
-        at the leaves, ``self.order[node]`` are the items.
+        at the leaves, ``self.order[node]`` are the items (the last item may repeat).
         """
         stop = self.depth if stop is None else stop
         query = np.asarray(query)
@@ -107,8 +108,6 @@ class BVH:
         if self.size == 0:
             return query[:0], node[:0]
         while True:
-            real = (node << (self.depth - level)) < self.size
-            query, node = query[real], node[real]
             keep = accept(query, self.levels_lo[level][node], self.levels_hi[level][node])
             query, node = query[keep], node[keep]
             if level == stop:

@@ -26,8 +26,7 @@ _FROM_POWER = np.linalg.inv(np.array([[1, 0, 0, 0], [-3, 3, 0, 0], [3, -6, 3, 0]
 _SAMPLES = 5        # samples per patch side, for seeds and distance bounds
 _CELLS = 4          # sub-patches per patch side whose hulls seed the ray solver
 _CHUNK = 1 << 15    # queries per batch: bounds the size of the candidate arrays
-_PACKET = 16        # consecutive queries that traverse the BVH together...
-_SPLIT = 4          # ...down to this many levels above the leaves
+_PACKET = 8         # consecutive queries that traverse the BVH together
 _ITERATIONS = 12
 _STEP_TOL = 1e-5    # Newton stops after a step below this (quadratic: error ~ its square)
 
@@ -167,25 +166,23 @@ class LimitSurface:
     def _closest_candidates(self, x, bound2):
         """(query, patch) pairs whose patch box is within ``sqrt(bound2)`` of the query.
 
-        Packet traversal at the top of the tree: runs of consecutive (Morton-sorted)
-        queries go down together with their bounding box and largest bound, then split
-        into single queries for the last levels.
+        Packet traversal: runs of consecutive (Morton-sorted, so nearby) queries go down
+        the BVH together with their bounding box and largest bound; the patches that
+        survive are then tested query by query.
         """
         starts = np.arange(0, len(x), _PACKET)
         g_lo, g_hi = np.minimum.reduceat(x, starts), np.maximum.reduceat(x, starts)
-        g_bound = np.maximum.reduceat(bound2, starts) * (1.0 + 1e-9)
-        split = max(self.bvh.depth - _SPLIT, 0)
+        bound2 = bound2 * (1.0 + 1e-9)
+        g_bound = np.maximum.reduceat(bound2, starts)
         g, node = self.bvh.descend(
             lambda g, lo, hi: box_distance2(g_lo[g], g_hi[g], lo, hi) <= g_bound[g],
-            np.arange(len(starts)), stop=split)
+            np.arange(len(starts)))
         size = np.minimum(starts[g] + _PACKET, len(x)) - starts[g]
         pair = np.repeat(np.arange(len(g)), size)
         q = starts[g][pair] + np.arange(len(pair)) - np.repeat(np.cumsum(size) - size, size)
-        bound2 = bound2 * (1.0 + 1e-9)
-        q, node = self.bvh.descend(
-            lambda q, lo, hi: box_distance2(x[q], None, lo, hi) <= bound2[q],
-            q, node[pair], level=split)
-        return q, self.bvh.order[node]
+        p = self.bvh.order[node][pair]
+        keep = box_distance2(x[q], None, self.lo[p], self.hi[p]) <= bound2[q]
+        return q[keep], p[keep]
 
     def _newton_closest(self, patch, x, s, t):
         """Minimise ``|P(s, t) - x|^2`` on each patch over the unit square.
