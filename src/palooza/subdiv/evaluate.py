@@ -6,8 +6,10 @@ costs one sparse stencil product and, for grids of locations, three dense GEMMs.
 """
 
 import numpy as np
+import scipy.sparse as sp
 
 from palooza.errors import PaloozaError
+from palooza.subdiv.endcaps import gregory_weights
 from palooza.subdiv.patches import patch_weights
 
 _BITS = 15  # quadtree depth and cell index limits of the location keys
@@ -40,14 +42,16 @@ def locate(table, face, u, v):
     order = np.argsort(keys)
     sorted_keys = keys[order]
     patch = np.full(len(face), -1, dtype=np.int64)
+    todo = np.arange(len(face))
     for d in np.unique(depth):
         n = 1 << int(d)
-        iu = np.minimum((u * n).astype(np.int64), n - 1)
-        iv = np.minimum((v * n).astype(np.int64), n - 1)
-        k = _keys(face, np.full_like(face, d), iu, iv)
+        iu = np.minimum((u[todo] * n).astype(np.int64), n - 1)
+        iv = np.minimum((v[todo] * n).astype(np.int64), n - 1)
+        k = _keys(face[todo], np.full(len(todo), d), iu, iv)
         pos = np.minimum(np.searchsorted(sorted_keys, k), len(keys) - 1)
-        hit = (sorted_keys[pos] == k) & (patch < 0)
-        patch[hit] = order[pos[hit]]
+        hit = sorted_keys[pos] == k
+        patch[todo[hit]] = order[pos[hit]]
+        todo = todo[~hit]
     if np.any(patch < 0):
         i = int(np.flatnonzero(patch < 0)[0])
         raise PaloozaError(
@@ -59,72 +63,187 @@ def locate(table, face, u, v):
     return patch, s, t
 
 
+def location_weights(table, patch, s, t):
+    """Control vertices (N, 20) and weights ``[w, w_u, w_v]`` (each (N, 20)) of P,
+    dP/du, dP/dv at local (s, t) of ``patch``: B-spline patches fill 16 columns,
+    Gregory end caps all 20 (derivatives are with respect to ptex u, v)."""
+    n = len(patch)
+    cvs = np.zeros((n, 20), dtype=np.int64)
+    cvs[:, :16] = table.cvs[patch]
+    weights = [np.zeros((n, 20)) for _ in range(3)]
+    for out, w in zip(weights, patch_weights(s, t), strict=True):
+        out[:, :16] = w
+    if table.gregory is not None:
+        g = np.flatnonzero(table.gregory[patch, 0] >= 0)
+        cvs[g] = table.gregory[patch[g]]
+        for out, w in zip(weights, gregory_weights(s[g], t[g]), strict=True):
+            out[g] = w
+    scale = (1.0 / table.size[patch])[:, None]
+    return cvs, [weights[0], weights[1] * scale, weights[2] * scale]
+
+
 def evaluate_patches(table, cv, patch, s, t):
     """P, dP/du, dP/dv (each (N, 3)) at local (s, t) of ``patch`` for control vertices
     ``cv`` (n_cv, 3); derivatives are with respect to ptex (u, v)."""
-    out = []
-    for w in patch_weights(s, t):
-        out.append(np.einsum("nk,nkx->nx", w, cv[table.cvs[patch]]))
-    scale = 1.0 / table.size[patch][:, None]
-    return out[0], out[1] * scale, out[2] * scale
+    cvs, weights = location_weights(table, patch, s, t)
+    gathered = cv[cvs]
+    return tuple(np.einsum("nk,nkx->nx", w, gathered) for w in weights)
 
 
 class Evaluator:
     """Limit-surface evaluation at fixed ptex locations for any control-point positions.
 
-    Built by :meth:`palooza.subdiv.mesh.Mesh.evaluator`: locates the patches, keeps only
-    the control-vertex stencils those patches use, and precomputes the basis weights.
-    Locations given as the same (u, v) pattern repeated face after face (e.g. an 8x8
-    grid per face) take the fast path: locations on whole base-level patches are three
-    dense GEMMs ``(3 B, 16) @ (16, L)`` writing the output in place; the few others
-    (near extraordinary vertices) use per-location weights. ``dtype`` float32 halves
-    the bytes written at about 1e-7 relative precision (float64 by default).
+    Built by :meth:`palooza.subdiv.mesh.Mesh.evaluator`; precomputes everything that
+    depends only on topology and locations. Locations given as one (u, v) pattern of
+    L points repeated face after face (e.g. an 8x8 grid per face) take the fast path:
+    faces that are one regular patch are three dense GEMMs ``(3 B, 16) @ (16, L)``
+    written straight into the output; each other face (next to an extraordinary
+    vertex or a sharp feature) has a dense ``(3 L, R)`` matrix of limit stencils over
+    its R supporting mesh points, shared by every face of the same configuration, so
+    each configuration is one more GEMM. Other location sets use per-location patch
+    weights. ``dtype`` float32 halves the bytes written
+    (about 1e-7 relative precision); float64 is the default.
     """
 
     def __init__(self, table, face, u, v, dtype=np.float64):
+        face = np.asarray(face, dtype=np.int64).ravel()
+        u = np.asarray(u, dtype=float).ravel()
+        v = np.asarray(v, dtype=float).ravel()
         patch, s, t = locate(table, face, u, v)
         self.n = len(patch)
         self.dtype = np.dtype(dtype)
-        used, cvs = np.unique(table.cvs[patch], return_inverse=True)
-        self._stencils = table.stencils[used].astype(self.dtype).tocsr()
-        cvs = cvs.reshape(-1, 16)
-        scale = (1.0 / table.size[patch])[:, None]
-        weights = patch_weights(s, t)
-        self._weights = [weights[0], weights[1] * scale, weights[2] * scale]
-        self._cvs = cvs
-        self._blocks = None
-        layout = _grid_blocks(table, patch, np.asarray(face).ravel(), np.asarray(u).ravel(),
-                              np.asarray(v).ravel())
-        if layout is not None:
-            block_len, ref, rest = layout
-            rows = slice(ref * block_len, (ref + 1) * block_len)
-            grid = [w[rows].T.astype(self.dtype) for w in self._weights]
-            self._blocks = (block_len, cvs[::block_len], rest, grid)
-            self._weights = [w[rest] for w in self._weights]
-            self._cvs = cvs[rest]
+        layout = _grid_blocks(table, patch, face, u, v)
+        self._grid = None if layout is None else _GridPath(table, patch, s, t, *layout,
+                                                           dtype=self.dtype)
+        if self._grid is None:
+            cvs, weights = location_weights(table, patch, s, t)
+            used, cvs = np.unique(cvs, return_inverse=True)
+            self._stencils = table.stencils[used].astype(self.dtype).tocsr()
+            self._cvs = cvs.reshape(-1, 20)
+            self._weights = [w.astype(self.dtype) for w in weights]
 
-    def __call__(self, points):
-        """(P, dPdu, dPdv), each (N, 3), at the locations for ``points`` (n_points, 3)."""
-        cv_t = np.ascontiguousarray((self._stencils @ np.asarray(points, self.dtype)).T)
-        out = np.empty((3, 3, self.n), dtype=self.dtype)
-        rest = np.arange(self.n)
-        if self._blocks is not None:
-            block_len, block_cvs, rest, grid = self._blocks
-            gathered = cv_t[:, block_cvs].reshape(-1, 16)
+    def empty(self):
+        """A (3, 3, N) output buffer for ``__call__(points, out=...)``."""
+        return np.empty((3, 3, self.n), dtype=self.dtype)
+
+    def __call__(self, points, out=None):
+        """(P, dPdu, dPdv), each (N, 3), at the locations for ``points`` (n_points, 3).
+
+        out: optional buffer from :meth:`empty` to write into (frame after frame,
+        saving the page faults of a fresh allocation); the results are views of it.
+        """
+        points = np.asarray(points, dtype=self.dtype)
+        if out is None:
+            out = self.empty()
+        elif out.shape != (3, 3, self.n) or out.dtype != self.dtype:
+            raise PaloozaError(f"out must be a ({3}, {3}, {self.n}) {self.dtype} array")
+        if self._grid is not None:
+            self._grid(points, out)
+        else:
+            gathered = np.ascontiguousarray((self._stencils @ points).T)[:, self._cvs]
             for o in range(3):
-                np.matmul(gathered, grid[o], out=out[o].reshape(-1, block_len))
-        if len(rest):
-            gathered = cv_t[:, self._cvs]
-            for o in range(3):
-                out[o][:, rest] = np.einsum("nk,xnk->xn", self._weights[o], gathered)
+                out[o] = np.einsum("nk,xnk->xn", self._weights[o], gathered)
         return out[0].T, out[1].T, out[2].T
 
 
+class _GridPath:
+    """The fast path of :class:`Evaluator` for blocks of one (u, v) pattern per face."""
+
+    def __init__(self, table, patch, s, t, block_len, ref, whole, dtype):
+        n_blocks = len(patch) // block_len
+        self.block_len = block_len
+        rows = np.arange(ref * block_len, (ref + 1) * block_len)
+        _, weights = location_weights(table, patch[rows], s[rows], t[rows])
+        self.grid = [w[:, :16].T.astype(dtype) for w in weights]
+        # blocks off the GEMM path borrow the reference block's patch: no extra CVs
+        block_patch = np.where(whole, patch[::block_len], patch[rows[0]])
+        used, block_cvs = np.unique(table.cvs[block_patch], return_inverse=True)
+        self.stencils = table.stencils[used].astype(dtype).tocsr()
+        self.block_cvs = block_cvs.reshape(n_blocks, 16)
+        irregular = np.flatnonzero(~whole)
+        rest = (irregular[:, None] * block_len + np.arange(block_len)).ravel()
+        support, matrix = _face_stencils(table, patch[rest], s[rest], t[rest], block_len)
+        self.classes = [(irregular[members], support[members], m.astype(dtype))
+                        for members, m in _stencil_classes(support, matrix)]
+
+    def __call__(self, points, out):
+        cv_t = np.ascontiguousarray((self.stencils @ points).T)
+        gathered = np.take(cv_t, self.block_cvs, axis=1).reshape(-1, 16)
+        for o in range(3):
+            np.matmul(gathered, self.grid[o], out=out[o].reshape(-1, self.block_len))
+        blocks = out.reshape(3, 3, -1, self.block_len)
+        for faces, support, matrix in self.classes:
+            gathered = points[support].transpose(1, 0, 2).reshape(support.shape[1], -1)
+            res = (matrix @ gathered).reshape(3, self.block_len, len(faces), 3)
+            blocks[:, :, faces, :] = res.transpose(0, 3, 2, 1)
+
+
+def _face_stencils(table, patch, s, t, block_len):
+    """Limit stencils of blocks of ``block_len`` locations as dense per-block matrices.
+
+    Returns ``(support (F, R), matrix (F, 3 L, R))``: the R mesh points each block's
+    locations depend on (padded with point 0 at weight 0) and the weights of P, dP/du,
+    dP/dv (rows ``o * L + l``) on them.
+    """
+    n = len(patch)
+    n_blocks = n // block_len
+    cvs, weights = location_weights(table, patch, s, t)
+    # rows (block, output, location): 20 control-vertex weights each, built as CSR
+    order = (np.arange(n_blocks)[:, None, None] * block_len
+             + np.arange(block_len)[None, None, :]
+             + np.arange(3)[None, :, None] * n).ravel()
+    stacked = np.concatenate(weights)[order]
+    per_cv = sp.csr_matrix((stacked.ravel(), np.tile(cvs, (3, 1))[order].ravel(),
+                            np.arange(0, 20 * 3 * n + 1, 20)),
+                           shape=(3 * n, table.stencils.shape[0]))
+    limit = (per_cv @ table.stencils).tocoo()
+    n_points = table.stencils.shape[1]
+    r_block = limit.row // (3 * block_len)
+    keys, slot = np.unique(r_block * n_points + limit.col, return_inverse=True)
+    key_block = keys // n_points
+    first = np.searchsorted(key_block, np.arange(n_blocks))
+    rank = np.arange(len(keys)) - first[key_block]
+    width = int(rank.max()) + 1 if len(keys) else 1
+    support = np.zeros((n_blocks, width), dtype=np.int64)
+    support[key_block, rank] = keys % n_points
+    matrix = np.zeros((n_blocks, 3 * block_len, width))
+    matrix[r_block, limit.row % (3 * block_len), rank[slot.ravel()]] = limit.data
+    return support, matrix
+
+
+def _stencil_classes(support, matrix):
+    """Group per-face stencil matrices that are equal up to the order of their support.
+
+    Faces with the same local configuration (valences, sharpness, orientation in
+    ptex) have the same limit stencils once the support columns are put in a
+    canonical order (sorted by a random projection of each column), so each group is
+    one GEMM ``(3 L, R) @ (R, 3 F_group)``. Yields ``(members, matrix)`` with
+    ``support`` reordered in place to match.
+    """
+    if len(matrix) == 0:
+        return
+    projection = np.random.default_rng(0).normal(size=matrix.shape[1])
+    order = np.argsort(np.round(matrix, 10).transpose(0, 2, 1) @ projection, axis=1,
+                       kind="stable")
+    support[:] = np.take_along_axis(support, order, 1)
+    matrix = np.take_along_axis(matrix, order[:, None, :], 2)
+    rng = np.random.default_rng(1)
+    keys = np.round(matrix, 9).reshape(len(matrix), -1) @ rng.normal(size=matrix[0].size)
+    _, first, group = np.unique(keys, return_index=True, return_inverse=True)
+    group = group.ravel()
+    # a face whose matrix differs from its group's (a hash collision) stands alone
+    alone = np.abs(matrix - matrix[first[group]]).max(axis=(1, 2)) > 1e-8
+    group = np.where(alone, len(first) + np.arange(len(group)), group)
+    _, first, group = np.unique(group, return_index=True, return_inverse=True)
+    group = group.ravel()
+    for g, rep in enumerate(first):
+        yield np.flatnonzero(group == g), matrix[rep]
+
+
 def _grid_blocks(table, patch, face, u, v):
-    """Fast-path layout ``(L, ref, rest)`` when the locations are blocks of L on one
-    ptex face each, all with the same (u, v) pattern, else None. Blocks inside one
-    base-level patch are GEMM rows (``ref`` is one of them); ``rest`` lists the
-    locations of the other blocks, evaluated one by one."""
+    """Fast-path layout ``(L, ref, whole)`` when the locations are blocks of L on one
+    ptex face each, all with the same (u, v) pattern, else None: ``whole`` (B,) marks
+    the blocks inside one base-level patch (GEMM rows), ``ref`` is one of them."""
     n = len(patch)
     change = np.flatnonzero(face[1:] != face[:-1])
     block_len = int(change[0] + 1) if len(change) else n
@@ -137,5 +256,4 @@ def _grid_blocks(table, patch, face, u, v):
     whole = (table.size[pb[:, 0]] == 1.0) & (pb == pb[:, :1]).all(axis=1)
     if not whole.any():
         return None
-    rest = np.flatnonzero(np.repeat(~whole, block_len))
-    return block_len, int(np.flatnonzero(whole)[0]), rest
+    return block_len, int(np.flatnonzero(whole)[0]), whole
