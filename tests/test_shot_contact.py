@@ -35,15 +35,18 @@ def hills(x, y):
     return 0.8 * np.sin(0.6 * x) * np.cos(0.5 * y)
 
 
-def write_shot(path, height=hills, ball=None, feet=None, n=12):
-    """Z-up shot: /World/Ground (a moved, turned Catmull-Clark grid), a ball keyed at
-    ``ball`` (N, 3) world centres and feet keyed at ``feet`` {name: (N, 3)}."""
+def write_shot(path, height=hills, ball=None, feet=None, n=12, rise=0.0):
+    """Z-up shot: /World/Ground (a moved, turned Catmull-Clark grid, its points rising
+    by ``rise`` per frame if non-zero), a ball keyed at ``ball`` (N, 3) world centres
+    and feet keyed at ``feet`` {name: (N, 3)}."""
     stage = Usd.Stage.CreateNew(str(path))
     UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z)
     UsdGeom.Xform.Define(stage, "/World")
     ground = UsdGeom.Mesh.Define(stage, "/World/Ground")
     points, quads = grid(n, height)
-    ground.CreatePointsAttr([Gf.Vec3f(*map(float, p)) for p in points])
+    attr = ground.CreatePointsAttr([Gf.Vec3f(*map(float, p)) for p in points])
+    for f in FRAMES if rise else ():
+        attr.Set([Gf.Vec3f(*map(float, p + [0, 0, rise * f])) for p in points], f)
     ground.CreateFaceVertexCountsAttr([4] * len(quads))
     ground.CreateFaceVertexIndicesAttr([int(i) for i in quads.ravel()])
     ground.CreateSubdivisionSchemeAttr("catmullClark")
@@ -65,16 +68,15 @@ def write_shot(path, height=hills, ball=None, feet=None, n=12):
     return path
 
 
-def world_ground(path):
-    """(Mesh in world space, dense limit samples) read straight from the shot."""
+def world_ground(path, frame=1.0):
+    """The ground as a Mesh in world space, read straight from the shot."""
     stage = Usd.Stage.Open(str(path))
     prim = stage.GetPrimAtPath("/World/Ground")
-    m = usd_stage.world_matrices(prim, [1.0])[0]
-    mesh = Mesh.from_usd(prim, 1.0)
+    m = usd_stage.world_matrices(prim, [frame])[0]
+    mesh = Mesh.from_usd(prim, frame)
     world = mesh.points @ m[:3, :3] + m[3, :3]
     points, quads = grid(12, hills)
-    world_mesh = Mesh(world, [4] * len(quads), quads.ravel())
-    return world_mesh, world_mesh.tessellate(6)[0]
+    return Mesh(world, [4] * len(quads), quads.ravel())
 
 
 def stand_in_height(x, y):
@@ -122,7 +124,8 @@ def test_contact_puts_the_ball_exactly_a_radius_from_the_limit_surface(tmp_path,
     result_stage = Usd.Stage.Open(str(out))
     placed = usd_stage.world_positions(result_stage.GetPrimAtPath("/World/Ball"),
                                        np.array(FRAMES, dtype=float))
-    mesh, dense = world_ground(shot)
+    mesh = world_ground(shot)
+    dense = mesh.tessellate(6)[0]
     exact = mesh.closest_point(placed).distance
     np.testing.assert_allclose(exact, 0.5, atol=1e-9)
     sampled = cKDTree(dense).query(placed)[0]
@@ -138,7 +141,7 @@ def test_contact_reports_the_float_it_corrected(contact_case, tmp_path):
     corrections = contact_shot(shot, "/World/Ground", tmp_path / "c.usda",
                                ball_path="/World/Ball")
     (ball_fix,) = corrections
-    mesh, dense = world_ground(shot)
+    dense = world_ground(shot).tessellate(6)[0]
     gap = cKDTree(dense).query(ball)[0] - 0.5
     np.testing.assert_allclose(ball_fix.gap, gap, atol=2e-3)
     # This path both floats (over hills) and sinks (in hollows): both are reported.
@@ -157,7 +160,7 @@ def test_contact_plants_feet_on_the_limit_surface_and_leaves_steps_in_the_air(
     corrections = contact_shot(shot, "/World/Ground", out, feet=["/World/FootL", "/World/FootR"])
     result = Usd.Stage.Open(str(out))
     frames = np.array(FRAMES, dtype=float)
-    mesh, _ = world_ground(shot)
+    mesh = world_ground(shot)
     left = usd_stage.world_matrices(result.GetPrimAtPath("/World/FootL"), frames)
     right = usd_stage.world_matrices(result.GetPrimAtPath("/World/FootR"), frames)
     assert np.max(mesh.closest_point(left[:, 3, :3]).distance) < 1e-6
@@ -170,6 +173,20 @@ def test_contact_plants_feet_on_the_limit_surface_and_leaves_steps_in_the_air(
     source = Usd.Stage.Open(str(shot))
     original = usd_stage.world_matrices(source.GetPrimAtPath("/World/FootL"), frames)
     np.testing.assert_allclose(left[:, :3, :3], original[:, :3, :3], atol=1e-6)
+
+
+def test_contact_follows_an_animated_ground_frame_by_frame(tmp_path):
+    shot = write_shot(tmp_path / "rising.usda", ball=path_over_ground(), rise=0.05)
+    out = tmp_path / "contact.usda"
+    (ball,) = contact_shot(shot, "/World/Ground", out, ball_path="/World/Ball")
+    result = Usd.Stage.Open(str(out))
+    frames = np.array(FRAMES, dtype=float)
+    placed = usd_stage.world_positions(result.GetPrimAtPath("/World/Ball"), frames)
+    for i, f in enumerate(frames):
+        mesh = world_ground(shot, f)
+        assert mesh.closest_point(placed[i:i + 1]).distance[0] == pytest.approx(0.5, abs=1e-9)
+    # The ground rises under a ball keyed over its first frame: it sinks more and more.
+    assert np.all(np.diff(ball.gap) < 0)
 
 
 def test_float_report_of_a_raised_vertex_is_five_ninths_of_its_height(tmp_path):

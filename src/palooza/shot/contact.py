@@ -71,7 +71,7 @@ def contact_shot(input_path, ground_path, output_path, ball_path=None, feet=(), 
         raise PaloozaError(f"tolerance must be finite and non-negative (got {tolerance})")
     corrections, poses = [], []
     if ball is not None:
-        placed, gap, moved, _ = rest_ball(ground, ball.frames, ball.positions, ball.radius,
+        placed, gap, moved = rest_ball(ground, ball.frames, ball.positions, ball.radius,
                                           tolerance)
         rotations = read_track(shot, ball_path, ball.frames).rotations
         corrections.append(Correction(ball_path, ball.frames, gap, moved))

@@ -58,27 +58,34 @@ class Ground:
             self._key = key
         return self._surface
 
+    def groups(self, frames):
+        """(rows, surface) for each distinct surface over ``frames`` (one if static)."""
+        frames = np.asarray(frames, dtype=float)
+        keys = frames if (self.deforming or self.moving) else np.zeros(len(frames))
+        for key in np.unique(keys):
+            rows = np.flatnonzero(keys == key)
+            yield rows, self.surface(frames[rows[0]])[0]
+
     def closest_point(self, frames, points):
         """Closest limit-surface points to ``points`` (n, 3), row i at ``frames[i]``.
 
         One batched query per distinct surface (a single one for a static ground).
-        Raises :class:`PaloozaError` if the ground has no surface (all holes).
         """
         frames = np.broadcast_to(np.asarray(frames, dtype=float), (len(points),))
-        keys = np.array([np.nan if self._key_of(f) is None else f for f in frames])
         n = len(points)
         out = Hit(np.empty((n, 3)), np.empty(n, dtype=np.int64), np.empty(n), np.empty(n),
                   np.empty(n), np.empty((n, 3)))
-        for key in np.unique(keys):
-            rows = np.flatnonzero(keys == key) if np.isfinite(key) else np.flatnonzero(
-                np.isnan(keys))
-            hit = self.surface(frames[rows[0]])[0].closest_point(points[rows])
-            if np.any(hit.face < 0):
-                raise PaloozaError(f"{self.prim.GetPath()} has no limit surface (every face "
-                                   "is a hole)")
-            for field, value in zip(out, hit, strict=True):
+        for rows, surface in self.groups(frames):
+            for field, value in zip(out, self._closest(surface, points[rows]), strict=True):
                 field[rows] = value
         return out
+
+    def _closest(self, surface, points):
+        hit = surface.closest_point(points)
+        if np.any(hit.face < 0):
+            raise PaloozaError(f"{self.prim.GetPath()} has no limit surface (every face is "
+                               "a hole)")
+        return hit
 
     def stand_in_heights(self, frame, density=3):
         """Signed heights of the stand-in polygons above the limit surface at ``frame``.
@@ -134,20 +141,32 @@ def rest_ball(ground, frames, centres, radii, tolerance=None):
     is the radius. frames (N,), centres (N, 3), radii (N,); tolerance: frames whose gap
     (distance minus radius; negative when the ball sinks in) exceeds it are in the air
     and keep their centre (None: every frame is placed). Returns ``(centres, gap,
-    contact, hit)``, hit being the final closest points.
+    contact)``.
     """
-    radii = np.asarray(radii, dtype=float)
-    hit = ground.closest_point(frames, centres)
-    gap = signed_distance(hit, centres) - radii
+    centres = np.asarray(centres, dtype=float)
+    radii = np.broadcast_to(np.asarray(radii, dtype=float), (len(centres),))
+    placed, gap = centres.copy(), np.empty(len(centres))
+    for rows, surface in ground.groups(frames):
+        placed[rows], gap[rows] = _rest(ground, surface, centres[rows], radii[rows],
+                                        tolerance)
     contact = np.ones(len(gap), dtype=bool) if tolerance is None else gap <= tolerance
-    placed = np.array(centres, dtype=float)
+    return placed, gap, contact
+
+
+def _rest(ground, surface, centres, radii, tolerance):
+    hit = ground._closest(surface, centres)
+    gap = signed_distance(hit, centres) - radii
+    on = np.ones(len(gap), dtype=bool) if tolerance is None else gap <= tolerance
+    placed = centres.copy()
     eps = 1e-10 * max(float(radii.max()), 1.0)
     for _ in range(_REST_ITERATIONS):
-        placed[contact] = hit.point[contact] + radii[contact, None] * hit.normal[contact]
-        hit = ground.closest_point(frames, placed)
-        if np.all(np.abs(signed_distance(hit, placed) - radii)[contact] <= eps):
+        if not on.any():
             break
-    return placed, gap, contact, hit
+        placed[on] = hit.point[on] + radii[on, None] * hit.normal[on]
+        hit = ground._closest(surface, placed)
+        if np.all(np.abs(signed_distance(hit, placed) - radii)[on] <= eps):
+            break
+    return placed, gap
 
 
 def ball_contact(ground, frames, centres, radii, tolerance=None):
