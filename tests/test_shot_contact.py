@@ -35,15 +35,19 @@ def hills(x, y):
     return 0.8 * np.sin(0.6 * x) * np.cos(0.5 * y)
 
 
-def write_shot(path, height=hills, ball=None, feet=None, n=12, rise=0.0):
+def write_shot(path, height=hills, ball=None, feet=None, n=12, rise=0.0, left_handed=False):
     """Z-up shot: /World/Ground (a moved, turned Catmull-Clark grid, its points rising
     by ``rise`` per frame if non-zero), a ball keyed at ``ball`` (N, 3) world centres
-    and feet keyed at ``feet`` {name: (N, 3)}."""
+    and feet keyed at ``feet`` {name: (N, 3)}. ``left_handed`` winds the faces the
+    other way and says so with ``orientation``: the same surface, the same front."""
     stage = Usd.Stage.CreateNew(str(path))
     UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z)
     UsdGeom.Xform.Define(stage, "/World")
     ground = UsdGeom.Mesh.Define(stage, "/World/Ground")
     points, quads = grid(n, height)
+    if left_handed:
+        quads = quads[:, ::-1]
+        ground.CreateOrientationAttr(UsdGeom.Tokens.leftHanded)
     attr = ground.CreatePointsAttr([Gf.Vec3f(*map(float, p)) for p in points])
     for f in FRAMES if rise else ():
         attr.Set([Gf.Vec3f(*map(float, p + [0, 0, rise * f])) for p in points], f)
@@ -187,6 +191,21 @@ def test_contact_follows_an_animated_ground_frame_by_frame(tmp_path):
         assert mesh.closest_point(placed[i:i + 1]).distance[0] == pytest.approx(0.5, abs=1e-9)
     # The ground rises under a ball keyed over its first frame: it sinks more and more.
     assert np.all(np.diff(ball.gap) < 0)
+
+
+def test_a_left_handed_ground_has_the_same_front(tmp_path):
+    ball = path_over_ground()
+    placed = []
+    for left in (False, True):
+        shot = write_shot(tmp_path / f"ground{left}.usda", ball=ball, left_handed=left)
+        out = tmp_path / f"contact{left}.usda"
+        contact_shot(shot, "/World/Ground", out, ball_path="/World/Ball")
+        result = Usd.Stage.Open(str(out))
+        placed.append(usd_stage.world_positions(result.GetPrimAtPath("/World/Ball"),
+                                                np.array(FRAMES, dtype=float)))
+    # Reversed winding re-orders the ptex faces but not the surface or its front.
+    np.testing.assert_allclose(placed[0], placed[1], atol=1e-9)
+    assert np.all(placed[0][:, 2] > ball[:, 2] - 0.1)  # still on top, not below
 
 
 def test_float_report_of_a_raised_vertex_is_five_ninths_of_its_height(tmp_path):

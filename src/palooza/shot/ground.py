@@ -98,8 +98,7 @@ class Ground:
         """
         _, mesh, world = self.surface(frame)
         topo = mesh.topology
-        faces = np.flatnonzero(~mesh.hole) if mesh.scheme == "catmullClark" else np.arange(
-            topo.n_faces)
+        faces = np.flatnonzero(~mesh.hole)
         fan = np.repeat(faces, topo.counts[faces] - 2)
         k = np.arange(len(fan)) - np.repeat(np.cumsum(topo.counts[faces] - 2)
                                             - (topo.counts[faces] - 2), topo.counts[faces] - 2)
