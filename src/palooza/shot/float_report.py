@@ -77,8 +77,10 @@ def write_height_map(report, path):
         flat = flat * [1.0, -1.0]  # Y up, seen from above: x to the right, -z upward
     limit = max(float(np.abs(report.heights).max()), 1e-12)
     fig, ax = plt.subplots(figsize=(7, 6), dpi=110)
-    art = ax.scatter(flat[:, 0], flat[:, 1], c=report.heights, s=4, cmap="RdBu_r",
-                     vmin=-limit, vmax=limit, linewidths=0)
+    # Samples shared by neighbouring triangles appear once in the triangulation.
+    _, first = np.unique(np.round(flat, 9), axis=0, return_index=True)
+    art = ax.tripcolor(flat[first, 0], flat[first, 1], report.heights[first],
+                       shading="gouraud", cmap="RdBu_r", vmin=-limit, vmax=limit)
     top = report.highest
     ax.plot(*flat[top], marker="x", color="k", markersize=10)
     ax.set_aspect("equal")
