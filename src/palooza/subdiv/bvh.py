@@ -93,25 +93,22 @@ class BVH:
             self.levels_lo.insert(0, np.minimum(below_lo[0::2], below_lo[1::2]))
             self.levels_hi.insert(0, np.maximum(below_hi[0::2], below_hi[1::2]))
 
-    def descend(self, accept, query, node=None, level=0, stop=None):
-        """Move (query, node) pairs from ``level`` down to ``stop`` (default: the leaves).
+    def descend(self, accept, query):
+        """(query, leaf) pairs whose boxes pass ``accept`` from the root to the leaves.
 
-        Breadth-first over all queries at once: the frontier of pairs moves down one
-        level per step, keeping the pairs that pass ``accept(query, lo, hi)`` (arrays,
-        one row per pair, ``lo``/``hi`` the node's box; returns a bool mask). Starts at
-        the root when ``node`` is None. Returns the (query, node) pairs at ``stop``;
-        at the leaves, ``self.order[node]`` are the items (the last item may repeat).
+        Breadth-first over all queries at once: the frontier of (query, node) pairs
+        moves down one level per step, keeping the pairs that pass ``accept(query, lo,
+        hi)`` (arrays, one row per pair, ``lo``/``hi`` the node's box; returns a bool
+        mask). ``self.order[leaf]`` are the items (the last item may repeat).
         """
-        stop = self.depth if stop is None else stop
         query = np.asarray(query)
-        node = np.zeros(len(query), dtype=np.int64) if node is None else np.asarray(node)
+        node = np.zeros(len(query), dtype=np.int64)
         if self.size == 0:
-            return query[:0], node[:0]
-        while True:
+            return query[:0], node
+        for level in range(self.depth + 1):
+            if level:
+                query = np.repeat(query, 2)
+                node = (2 * node[:, None] + np.array([0, 1])).ravel()
             keep = accept(query, self.levels_lo[level][node], self.levels_hi[level][node])
             query, node = query[keep], node[keep]
-            if level == stop:
-                return query, node
-            query = np.repeat(query, 2)
-            node = (2 * node[:, None] + np.array([0, 1])).ravel()
-            level += 1
+        return query, node

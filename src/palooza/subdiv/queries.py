@@ -71,9 +71,12 @@ class LimitSurface:
     """Query structure for one set of control vertices: patch polynomials, hulls, a BVH.
 
     Each patch is converted once to power-basis coefficients (fast evaluation of P and
-    its first and second derivatives) and to Bezier control points, whose bounding box
-    bounds the patch (convex-hull property) far more tightly than the B-spline
-    control points do. Building costs a few vectorised passes over the patches;
+    its first and second derivatives) and, cut into 4 x 4 cells, to the cells' Bezier
+    control points, whose boxes bound the patch (convex-hull property) far more
+    tightly than its B-spline control points do; the BVH is built over the union of
+    each patch's cell boxes. Also kept: an oriented box per patch (a second, tighter
+    bound for tilted patches) and a 5 x 5 grid of limit samples in a k-d tree (seeds and
+    first distance bounds). Building costs a few vectorised passes over the patches;
     rebuild it for every new frame of an animated surface.
 
     table: the :class:`PatchTable`; cv: (n_cv, 3) control vertices; flip: reverse the
@@ -107,11 +110,11 @@ class LimitSurface:
     def closest_point(self, points):
         """Closest limit-surface point to each of ``points`` (n, 3), as a :class:`Hit`.
 
-        Branch and bound: BVH nodes whose box is farther than the nearest patch sample
-        seen so far are dropped; each surviving patch is refined by Newton's method on
-        ``|P(s, t) - x|^2`` over the unit square (active-set projection at its edges),
-        started from the patch's nearest sample, the nearest candidate first so that its
-        exact distance prunes the rest.
+        Branch and bound: Newton's method on ``|P(s, t) - x|^2`` over the unit square
+        (exact Hessian, active set at the edges) refines the patch of the nearest
+        sample first; its exact distance then bounds a BVH search for every other
+        patch whose box (and oriented box) could hold a closer point, each refined the
+        same way from its nearest sample. The smallest distance wins.
         """
         x = _points(points, "points")
         return self._batched(x, None, self._closest_chunk)
@@ -119,11 +122,11 @@ class LimitSurface:
     def raycast(self, origins, directions):
         """First intersection of each ray with the limit surface, as a :class:`Hit`.
 
-        Rays are culled with the BVH's slab test; each candidate patch is tessellated on
-        its sample grid, and every triangle the ray hits, together with the sample
-        nearest the ray's line, seeds Newton's method on the ray written as two planes,
-        ``n_i . (P(s, t) - o) = 0`` (Kajiya 1982; Martin et al. 2000). The nearest root
-        inside a patch's domain and in front of the origin wins.
+        Rays are culled with the BVH's slab test, then with the patches' cell boxes;
+        the centre of every cell the ray meets seeds Newton's method on the ray written
+        as two planes, ``n_i . (P(s, t) - o) = 0`` (Kajiya 1982; Martin et al. 2000,
+        "Practical ray tracing of trimmed NURBS surfaces"). The nearest root inside a
+        patch's domain and in front of the origin wins.
         """
         o = _points(origins, "ray origins")
         d = _points(directions, "ray directions")
@@ -146,8 +149,6 @@ class LimitSurface:
         return self._hit(x, patch, s, t)
 
     def _closest_chunk(self, x, _):
-        # The nearest patch sample seeds the first Newton solve; its exact distance then
-        # bounds the BVH search for the other patches that could hold a closer point.
         near = self.sample_tree.query(x)[1]
         patch0 = near // (_SAMPLES * _SAMPLES)
         k0 = near % (_SAMPLES * _SAMPLES)
@@ -245,8 +246,7 @@ class LimitSurface:
         in its own cell.
         """
         entry, exit_ = ray_box_interval(o[q][:, None, :], inverse_directions(d[q])[:, None, :],
-                                        self.cell_lo[p],
-                                        self.cell_hi[p])
+                                        self.cell_lo[p], self.cell_hi[p])
         pair, cell = np.nonzero((entry <= exit_) & (exit_ >= 0.0))
         centre = (np.arange(_CELLS) + 0.5) / _CELLS
         return q[pair], p[pair], centre[cell % _CELLS], centre[cell // _CELLS]
