@@ -15,9 +15,9 @@ from palooza.geometry import quaternion as quat
 from palooza.rolling import roll
 from palooza.shot.contact import contact_shot
 from palooza.shot.float_report import float_report
-from palooza.shot.rig import world_rotations
 from palooza.subdiv.mesh import Mesh
 from palooza.usd import stage as usd_stage
+from palooza.usd.stage import world_rotations
 
 FRAMES = range(1, 21)
 

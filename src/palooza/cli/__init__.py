@@ -21,9 +21,9 @@ def cli():
 
 
 def _register():
-    from palooza.cli import contact, cycle, demo, float_report, orient, retime, rig, roll
+    from palooza.cli import contact, cycle, demo, float_report, orient, retime, rig, roll, view
 
-    for module in (roll, rig, orient, cycle, retime, demo, contact, float_report):
+    for module in (roll, rig, orient, cycle, retime, demo, view, contact, float_report):
         cli.add_command(module.command)
 
 

@@ -62,7 +62,7 @@ def contact_shot(input_path, ground_path, output_path, ball_path=None, feet=(), 
         raise PaloozaError("nothing to place: give a ball and/or feet")
     shot = stage.open_stage(input_path)
     ground = Ground(shot, ground_path)
-    ball = read_ball(shot, ball_path, radius) if ball_path is not None else None
+    ball, radii = read_ball(shot, ball_path, radius) if ball_path is not None else (None, None)
     tracks = [read_track(shot, path, _frames(shot, path, ball)) for path in feet]
     first = ball.frames[0] if ball is not None else tracks[0].frames[0]
     if tolerance is None:
@@ -71,24 +71,20 @@ def contact_shot(input_path, ground_path, output_path, ball_path=None, feet=(), 
         raise PaloozaError(f"tolerance must be finite and non-negative (got {tolerance})")
     corrections, poses = [], []
     if ball is not None:
-        placed, gap, moved = rest_ball(ground, ball.frames, ball.positions, ball.radius,
-                                          tolerance)
-        rotations = read_track(shot, ball_path, ball.frames).rotations
+        placed, gap, moved = rest_ball(ground, ball.frames, ball.positions, radii, tolerance)
         corrections.append(Correction(ball_path, ball.frames, gap, moved))
-        poses.append((ball_path, ball.frames, placed, rotations, ball.parents, ball.scale,
-                      ball.custom))
+        poses.append((ball_path, ball, placed))
     for path, track in zip(feet, tracks, strict=True):
         hit = ground.closest_point(track.frames, track.positions)
         gap = signed_distance(hit, track.positions)
         moved = gap <= tolerance
-        placed = np.where(moved[:, None], hit.point, track.positions)
         corrections.append(Correction(path, track.frames, gap, moved))
-        poses.append((path, track.frames, placed, track.rotations, track.parents, track.scale,
-                      track.custom))
+        poses.append((path, track, np.where(moved[:, None], hit.point, track.positions)))
     with layer.override_stage(input_path, output_path) as out:
-        for path, frames, placed, rotations, parents, scale, custom in poses:
-            layer.author_world_pose(out.OverridePrim(path), frames, placed, rotations,
-                                    parents, scale, keep=custom)
+        for path, track, placed in poses:
+            layer.author_world_pose(out.OverridePrim(path), track.frames, placed,
+                                    track.rotations, track.parents, track.scale,
+                                    keep=track.custom)
     return corrections
 
 
