@@ -202,7 +202,7 @@ class LimitSurface:
             if not len(live):
                 break
             cs, ct = s[live], t[live]
-            P, Ps, Pt, Pss, Pst, Ptt = _evaluate(coeffs[live], cs, ct, second=True)
+            P, Ps, Pt, Pss, Pst, Ptt = _evaluate(coeffs[live], cs, ct, order=2)
             r = P - x[live]
             f = _norm2(r)
             better = f < best_f[live]
@@ -221,7 +221,7 @@ class LimitSurface:
             t[live] = np.clip(ct + dt, 0.0, 1.0)
             moved = np.maximum(np.abs(s[live] - cs), np.abs(t[live] - ct)) > _STEP_TOL
             live = live[moved]
-        f = _norm2(_evaluate(coeffs, s, t)[0] - x)
+        f = _norm2(_evaluate(coeffs, s, t, order=0)[0] - x)
         better = f < best_f
         return (np.where(better, s, best_s), np.where(better, t, best_t),
                 np.where(better, f, best_f))
@@ -282,7 +282,7 @@ class LimitSurface:
             t[live] = np.clip(ct + dt, -0.5, 1.5)
             moved = np.maximum(np.abs(ds), np.abs(dt)) > _STEP_TOL
             live = live[moved & ~stuck]
-        P, _, _ = _evaluate(coeffs, s, t)
+        (P,) = _evaluate(coeffs, s, t, order=0)
         r = P - o
         off = np.sqrt(_dot(n1, r) ** 2 + _dot(n2, r) ** 2)
         lam = _dot(d, r)
@@ -394,18 +394,20 @@ def _power_basis(t, order):
     return out
 
 
-def _evaluate(coeffs, s, t, second=False):
-    """P, dP/ds, dP/dt (and with ``second`` d2P/ds2, d2P/dsdt, d2P/dt2) of patches.
+def _evaluate(coeffs, s, t, order=1):
+    """Patch positions and derivatives at (s, t): ``(P,)`` for order 0, ``(P, dP/ds,
+    dP/dt)`` for 1, and also ``d2P/ds2, d2P/dsdt, d2P/dt2`` for 2.
 
     coeffs: (m, 4, 4, 3) power-basis coefficients ``[patch, s power, t power, xyz]``.
     """
-    order = 2 if second else 1
     m = len(coeffs)
     X = (_power_basis(s, order) @ coeffs.reshape(m, 4, 12)).reshape(m, order + 1, 4, 3)
     Y = _power_basis(t, order)[:, None] @ X  # [patch, s derivative, t derivative, xyz]
-    if second:
-        return Y[:, 0, 0], Y[:, 1, 0], Y[:, 0, 1], Y[:, 2, 0], Y[:, 1, 1], Y[:, 0, 2]
-    return Y[:, 0, 0], Y[:, 1, 0], Y[:, 0, 1]
+    if order == 0:
+        return (Y[:, 0, 0],)
+    if order == 1:
+        return Y[:, 0, 0], Y[:, 1, 0], Y[:, 0, 1]
+    return Y[:, 0, 0], Y[:, 1, 0], Y[:, 0, 1], Y[:, 2, 0], Y[:, 1, 1], Y[:, 0, 2]
 
 
 def _solve2(a, b, c, ra, rb, hold_s, hold_t):
