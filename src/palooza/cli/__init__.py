@@ -21,9 +21,20 @@ def cli():
 
 
 def _register():
-    from palooza.cli import cycle, demo, dent, orient, retime, rig, roll, view
+    from palooza.cli import (
+        contact,
+        cycle,
+        demo,
+        dent,
+        float_report,
+        orient,
+        retime,
+        rig,
+        roll,
+        view,
+    )
 
-    for module in (roll, rig, orient, cycle, retime, dent, demo, view):
+    for module in (roll, rig, orient, cycle, retime, contact, float_report, dent, demo, view):
         cli.add_command(module.command)
 
 
