@@ -16,7 +16,6 @@ from viewer_support import (
 from palooza.errors import PaloozaError
 from palooza.subdiv.mesh import Mesh
 from palooza.subdiv.patches import patch_weights
-from palooza.viewer.contact import dense_closest_point
 from palooza.viewer.patch_bounds import (
     bounding_spheres,
     curvature_bounds,
@@ -203,18 +202,3 @@ def test_export_refuses_a_ground_that_is_not_a_mesh(tmp_path):
         export_scene(shot, ground="/World")
     with pytest.raises(PaloozaError, match="no prim"):
         export_scene(shot, ground="/World/Nothing")
-
-
-def test_dense_closest_point_fallback_agrees_with_the_engine_query_near_the_ground():
-    if not hasattr(Mesh, "closest_point"):
-        pytest.skip("palooza.subdiv has no Mesh.closest_point yet (the query branch adds it)")
-    points, counts, indices = grid_mesh(12, height=rolling_hills)
-    mesh = Mesh(points, counts, indices)
-    face = np.arange(20, 120, 3)
-    p, du, dv = mesh.evaluate(face, np.full(len(face), 0.3), np.full(len(face), 0.7))
-    normal = np.cross(du, dv)
-    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
-    queries = p + np.linspace(-0.4, 0.4, len(face))[:, None] * normal
-    dense, _ = dense_closest_point(mesh, mesh.patch_table(2), queries)
-    engine = mesh.closest_point(queries).point
-    np.testing.assert_allclose(dense, engine, atol=1e-6)

@@ -7,6 +7,7 @@ import numpy as np
 from pxr import Usd, UsdGeom
 
 from palooza.errors import PaloozaError
+from palooza.shot.ground import Ground
 from palooza.subdiv.mesh import Mesh
 from palooza.subdiv.patches import patch_weights
 from palooza.usd.stage import open_stage, require_prim, stage_info, transform_times, world_matrices
@@ -111,9 +112,7 @@ def _export_ground(pkg, prim, frames):
     counts = np.asarray(mesh_prim.GetFaceVertexCountsAttr().Get(), dtype=np.int64)
     indices = np.asarray(mesh_prim.GetFaceVertexIndicesAttr().Get(), dtype=np.int64)
     points, animated = _ground_points(prim, frames)
-    times = frames if animated else frames[:1]
-    meshes = [Mesh.from_usd(prim, Usd.TimeCode(float(t))) for t in times]
-    table = drawing_table(meshes[0])
+    table = drawing_table(Mesh.from_usd(prim, Usd.TimeCode(float(frames[0]))))
     if len(table) == 0:
         raise PaloozaError(f"{prim.GetPath()} has no limit surface to draw")
     left = mesh_prim.GetOrientationAttr().Get() == UsdGeom.Tokens.leftHanded
@@ -139,7 +138,7 @@ def _export_ground(pkg, prim, frames):
         "normalSign": sign,
         "animated": bool(animated),
     }
-    return meshes, table, np.concatenate([points.min(axis=(0, 1)), points.max(axis=(0, 1))])
+    return np.concatenate([points.min(axis=(0, 1)), points.max(axis=(0, 1))])
 
 
 def _display(prim, default):
@@ -218,18 +217,18 @@ def export_scene(
             "timeCodesPerSecond": info.time_codes_per_second,
         }
     )
-    meshes, table, box = _export_ground(pkg, ground_prim, frames)
+    box = _export_ground(pkg, ground_prim, frames)
     shapes = []
     for actor, color in actors:
         for prim in _gprims(actor):
             shapes.append(_export_shape(pkg, prim, frames, f"shape.{len(shapes)}", color))
     pkg.meta["shapes"] = shapes
-    ground_matrices = world_matrices(ground_prim, frames)
+    limit = Ground(stage, ground)
     character_prim = stage.GetPrimAtPath(character) if character else None
     targets = contact_targets(stage, frames, ball_prim, character_prim, contacts, info.up)
     contact_specs = []
     for k, contact in enumerate(targets):
-        point, surface, gap = limit_gaps(meshes, table, ground_matrices, contact, info.up)
+        point, surface, gap = limit_gaps(limit, frames, contact, info.up)
         contact_specs.append(
             {
                 "name": contact.name,
