@@ -114,6 +114,27 @@ def test_evaluator_on_new_points_equals_evaluate(grid):
         assert 0 < sum(len(c[0]) for c in ev._grid.classes) < mesh.n_ptex_faces
 
 
+def test_two_thread_evaluator_equals_one_thread_on_every_output():
+    kw = meshes.cases()["valence 3/5/6/8"]
+    mesh = Mesh(**kw)
+    g = (np.arange(8) + 0.5) / 8
+    uu, vv = np.meshgrid(g, g)
+    face = np.repeat(np.arange(mesh.n_ptex_faces), 64)
+    u, v = np.tile(uu.ravel(), mesh.n_ptex_faces), np.tile(vv.ravel(), mesh.n_ptex_faces)
+    points = kw["points"] + np.random.default_rng(3).normal(0, 0.1, kw["points"].shape)
+    one = mesh.evaluator(face, u, v)(points)
+    two = mesh.evaluator(face, u, v, threads=2)(points)
+    for a, b in zip(one, two, strict=True):
+        np.testing.assert_array_equal(a, b)
+
+
+def test_evaluator_rejects_points_of_another_mesh():
+    mesh = Mesh(**meshes.terrain())
+    ev = mesh.evaluator([0, 1], [0.5, 0.5], [0.5, 0.5])
+    with pytest.raises(PaloozaError, match="points must have shape"):
+        ev(np.zeros((len(mesh.points) + 1, 3)))
+
+
 def test_float32_evaluator_is_within_single_precision():
     kw = meshes.terrain()
     mesh = Mesh(**kw)

@@ -5,6 +5,8 @@ everything that depends only on topology and locations, so a new frame of points
 costs one sparse stencil product and, for grids of locations, three dense GEMMs.
 """
 
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -13,6 +15,9 @@ from palooza.subdiv.endcaps import gregory_weights
 from palooza.subdiv.patches import patch_weights
 
 _BITS = 15  # quadtree depth and cell index limits of the location keys
+# GEMM rows per call of the grid path: a few hundred keep each product's output
+# in the cache (one call over all rows: 15% slower in float64, same in float32)
+_CHUNK = 1024
 
 
 def _keys(face, depth, iu, iv):
@@ -100,21 +105,27 @@ class Evaluator:
     written straight into the output; each other face (next to an extraordinary
     vertex or a sharp feature) has a dense ``(3 L, R)`` matrix of limit stencils over
     its R supporting mesh points, shared by every face of the same configuration, so
-    each configuration is one more GEMM. Other location sets use per-location patch
-    weights. ``dtype`` float32 halves the bytes written
-    (about 1e-7 relative precision); float64 is the default.
+    each configuration is one more GEMM, scattered back in one go. Other location
+    sets use per-location patch weights.
+
+    dtype: float64 (the default) or float32, which halves the bytes written and the
+    time (about 1e-7 relative precision). threads: threads sharing the regular GEMMs
+    (numpy releases the GIL in them); 1 matches OpenSubdiv's single-threaded
+    LimitStencilTable. An evaluator keeps scratch buffers: call one from one thread
+    at a time.
     """
 
-    def __init__(self, table, face, u, v, dtype=np.float64):
+    def __init__(self, table, face, u, v, dtype=np.float64, threads=1):
         face = np.asarray(face, dtype=np.int64).ravel()
         u = np.asarray(u, dtype=float).ravel()
         v = np.asarray(v, dtype=float).ravel()
         patch, s, t = locate(table, face, u, v)
         self.n = len(patch)
+        self.n_points = table.stencils.shape[1]
         self.dtype = np.dtype(dtype)
         layout = _grid_blocks(table, patch, face, u, v)
         self._grid = None if layout is None else _GridPath(table, patch, s, t, *layout,
-                                                           dtype=self.dtype)
+                                                           self.dtype, threads)
         if self._grid is None:
             cvs, weights = location_weights(table, patch, s, t)
             used, cvs = np.unique(cvs, return_inverse=True)
@@ -132,7 +143,9 @@ class Evaluator:
         out: optional buffer from :meth:`empty` to write into (frame after frame,
         saving the page faults of a fresh allocation); the results are views of it.
         """
-        points = np.asarray(points, dtype=self.dtype)
+        points = np.ascontiguousarray(points, dtype=self.dtype)
+        if points.shape != (self.n_points, 3):
+            raise PaloozaError(f"points must have shape ({self.n_points}, 3), got {points.shape}")
         if out is None:
             out = self.empty()
         elif out.shape != (3, 3, self.n) or out.dtype != self.dtype:
@@ -149,8 +162,10 @@ class Evaluator:
 class _GridPath:
     """The fast path of :class:`Evaluator` for blocks of one (u, v) pattern per face."""
 
-    def __init__(self, table, patch, s, t, block_len, ref, whole, dtype):
+    def __init__(self, table, patch, s, t, block_len, ref, whole, dtype, threads):
         n_blocks = len(patch) // block_len
+        self.threads = threads
+        self._pool = ThreadPoolExecutor(threads) if threads > 1 else None
         self.block_len = block_len
         rows = np.arange(ref * block_len, (ref + 1) * block_len)
         _, weights = location_weights(table, patch[rows], s[rows], t[rows])
@@ -159,23 +174,52 @@ class _GridPath:
         block_patch = np.where(whole, patch[::block_len], patch[rows[0]])
         used, block_cvs = np.unique(table.cvs[block_patch], return_inverse=True)
         self.stencils = table.stencils[used].astype(dtype).tocsr()
-        self.block_cvs = block_cvs.reshape(n_blocks, 16)
+        # flat (x, block) rows of the 16 control-vertex coordinates, read from (n, 3)
+        self.gather = (3 * block_cvs.reshape(1, n_blocks, 16)
+                       + np.arange(3).reshape(3, 1, 1)).reshape(-1, 16)
         irregular = np.flatnonzero(~whole)
         rest = (irregular[:, None] * block_len + np.arange(block_len)).ravel()
         support, matrix = _face_stencils(table, patch[rest], s[rest], t[rest], block_len)
-        self.classes = [(irregular[members], support[members], m.astype(dtype))
-                        for members, m in _stencil_classes(support, matrix)]
+        # each configuration's faces are consecutive (x, face) rows of one gathered
+        # matrix, and go back to their (x, face) rows of the output in one scatter
+        self.classes, gather, rows_out, start = [], [], [], 0
+        for members, m in _stencil_classes(support, matrix):
+            faces = irregular[members]
+            stop = start + 3 * len(faces)
+            self.classes.append((faces, slice(start, stop), m.T.astype(dtype)))
+            gather.append((3 * support[members][None] + np.arange(3)[:, None, None])
+                          .reshape(-1, support.shape[1]))
+            rows_out.append((np.arange(3)[:, None] * n_blocks + faces).ravel())
+            start = stop
+        self.class_gather = np.concatenate(gather) if gather else np.zeros((0, 1), int)
+        self.class_rows = np.concatenate(rows_out) if rows_out else np.zeros(0, int)
+        # scratch reused call after call (a fresh one page-faults every frame)
+        self._gathered = np.empty(self.gather.shape, dtype=dtype)
+        self._local = np.empty(self.class_gather.shape, dtype=dtype)
+        self._res = np.empty((len(self.class_rows), 3 * block_len), dtype=dtype)
 
     def __call__(self, points, out):
-        cv_t = np.ascontiguousarray((self.stencils @ points).T)
-        gathered = np.take(cv_t, self.block_cvs, axis=1).reshape(-1, 16)
-        for o in range(3):
-            np.matmul(gathered, self.grid[o], out=out[o].reshape(-1, self.block_len))
-        blocks = out.reshape(3, 3, -1, self.block_len)
-        for faces, support, matrix in self.classes:
-            gathered = points[support].transpose(1, 0, 2).reshape(support.shape[1], -1)
-            res = (matrix @ gathered).reshape(3, self.block_len, len(faces), 3)
-            blocks[:, :, faces, :] = res.transpose(0, 3, 2, 1)
+        cv = (self.stencils @ points).ravel()
+        gathered = np.take(cv, self.gather, out=self._gathered, mode="clip")
+        rows = out.reshape(3, -1, self.block_len)
+        if self._pool is None:
+            self._products(gathered, rows, 0, len(gathered))
+        else:
+            bounds = np.linspace(0, len(gathered), self.threads + 1).astype(int)
+            list(self._pool.map(self._products, [gathered] * self.threads,
+                                [rows] * self.threads, bounds[:-1], bounds[1:]))
+        if self.classes:
+            local = np.take(points.ravel(), self.class_gather, out=self._local, mode="clip")
+            for _, span, matrix in self.classes:
+                np.matmul(local[span], matrix, out=self._res[span])
+            rows[:, self.class_rows, :] = self._res.reshape(len(local), 3, -1).transpose(1, 0, 2)
+
+    def _products(self, gathered, rows, lo, hi):
+        """Rows ``lo:hi`` of the three GEMMs, ``_CHUNK`` rows per call."""
+        for start in range(lo, hi, _CHUNK):
+            stop = min(start + _CHUNK, hi)
+            for o in range(3):
+                np.matmul(gathered[start:stop], self.grid[o], out=rows[o, start:stop])
 
 
 def _face_stencils(table, patch, s, t, block_len):

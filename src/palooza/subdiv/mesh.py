@@ -113,9 +113,9 @@ class Mesh:
         cv = table.control_vertices(self._points(points))
         return evaluate_patches(table, cv, patch, s, t)
 
-    def evaluator(self, face, u, v, level=EXACT_LEVEL, dtype=np.float64):
+    def evaluator(self, face, u, v, level=EXACT_LEVEL, dtype=np.float64, threads=1):
         """An :class:`Evaluator` for these locations: ``ev(points)`` -> (P, dPdu, dPdv)."""
-        return Evaluator(self.patch_table(level), face, u, v, dtype=dtype)
+        return Evaluator(self.patch_table(level), face, u, v, dtype=dtype, threads=threads)
 
     def tessellate(self, level):
         """Watertight triangle mesh of the limit surface: every ptex face cut into a
