@@ -229,29 +229,34 @@ def _face_stencils(table, patch, s, t, block_len):
     locations depend on (padded with point 0 at weight 0) and the weights of P, dP/du,
     dP/dv (rows ``o * L + l``) on them.
     """
-    n = len(patch)
-    n_blocks = n // block_len
+    n_blocks = len(patch) // block_len
     cvs, weights = location_weights(table, patch, s, t)
     # rows (block, output, location): 20 control-vertex weights each, built as CSR
-    order = (np.arange(n_blocks)[:, None, None] * block_len
-             + np.arange(block_len)[None, None, :]
-             + np.arange(3)[None, :, None] * n).ravel()
-    stacked = np.concatenate(weights)[order]
-    per_cv = sp.csr_matrix((stacked.ravel(), np.tile(cvs, (3, 1))[order].ravel(),
-                            np.arange(0, 20 * 3 * n + 1, 20)),
-                           shape=(3 * n, table.stencils.shape[0]))
-    limit = (per_cv @ table.stencils).tocoo()
-    n_points = table.stencils.shape[1]
-    r_block = limit.row // (3 * block_len)
-    keys, slot = np.unique(r_block * n_points + limit.col, return_inverse=True)
-    key_block = keys // n_points
-    first = np.searchsorted(key_block, np.arange(n_blocks))
-    rank = np.arange(len(keys)) - first[key_block]
-    width = int(rank.max()) + 1 if len(keys) else 1
+    stacked = np.stack(weights).reshape(3, n_blocks, block_len, 20).transpose(1, 0, 2, 3)
+    columns = np.broadcast_to(cvs.reshape(n_blocks, 1, block_len, 20), stacked.shape)
+    n_rows = 3 * len(patch)
+    per_cv = sp.csr_matrix((stacked.ravel(), columns.ravel(), np.arange(0, 20 * n_rows + 1, 20)),
+                           shape=(n_rows, table.stencils.shape[0]))
+    limit = per_cv @ table.stencils
+    # each block's support: the columns of its 3 L rows, sorted (a sparse row sum)
+    rows_of_block = sp.csr_matrix((np.ones(n_rows), np.arange(n_rows),
+                                   np.arange(0, n_rows + 1, 3 * block_len)),
+                                  shape=(n_blocks, n_rows))
+    pattern = sp.csr_matrix((np.ones(limit.nnz), limit.indices, limit.indptr), shape=limit.shape)
+    support_of = (rows_of_block @ pattern).tocsr()
+    support_of.sort_indices()
+    per_block = np.diff(support_of.indptr)
+    width = int(per_block.max()) if support_of.nnz else 1
+    # 1 + rank of each support point in its block, read back at each stencil entry
+    support_of.data = (np.arange(support_of.nnz) - np.repeat(support_of.indptr[:-1], per_block)
+                       + 1.0)
     support = np.zeros((n_blocks, width), dtype=np.int64)
-    support[key_block, rank] = keys % n_points
+    support.reshape(-1)[np.repeat(np.arange(n_blocks) * width, per_block)
+                        + support_of.data.astype(np.int64) - 1] = support_of.indices
+    row = np.repeat(np.arange(n_rows), np.diff(limit.indptr))
+    rank = sp.csr_array(support_of)[row // (3 * block_len), limit.indices].astype(np.int64) - 1
     matrix = np.zeros((n_blocks, 3 * block_len, width))
-    matrix[r_block, limit.row % (3 * block_len), rank[slot.ravel()]] = limit.data
+    matrix.reshape(-1)[row * width + rank] = limit.data
     return support, matrix
 
 
