@@ -230,6 +230,8 @@ def _face_stencils(table, patch, s, t, block_len):
     dP/dv (rows ``o * L + l``) on them.
     """
     n_blocks = len(patch) // block_len
+    if n_blocks == 0:
+        return np.zeros((0, 1), dtype=np.int64), np.zeros((0, 3 * block_len, 1))
     cvs, weights = location_weights(table, patch, s, t)
     # rows (block, output, location): 20 control-vertex weights each, built as CSR
     stacked = np.stack(weights).reshape(3, n_blocks, block_len, 20).transpose(1, 0, 2, 3)
@@ -246,7 +248,7 @@ def _face_stencils(table, patch, s, t, block_len):
     support_of = (rows_of_block @ pattern).tocsr()
     support_of.sort_indices()
     per_block = np.diff(support_of.indptr)
-    width = int(per_block.max()) if support_of.nnz else 1
+    width = int(per_block.max())
     # 1 + rank of each support point in its block, read back at each stencil entry
     support_of.data = (np.arange(support_of.nnz) - np.repeat(support_of.indptr[:-1], per_block)
                        + 1.0)
