@@ -8,7 +8,9 @@ Mesh(...) + mesh.evaluator(...) (build) and ev(points, out=buffer) (per frame, i
 a buffer reused frame after frame, as OpenSubdiv writes into its own). The floor is
 numpy filling an array of the bytes ev writes (P, dPdu, dPdv). Best of three
 interleaved rounds (OpenSubdiv, then palooza): the machine is shared and its load
-drifts. One BLAS thread (OPENBLAS_NUM_THREADS=1) unless set otherwise.
+drifts. One BLAS thread (OPENBLAS_NUM_THREADS=1) unless set otherwise; ev runs with
+one thread (as OpenSubdiv's reference) and with two (``threads=2``: two Python
+threads share the GEMMs), reported separately.
 """
 
 import os
@@ -83,16 +85,18 @@ def main():
         build = min(build, best(lambda: Mesh(**kw).evaluator(face, u, v), 1))
         for dtype in (np.float64, np.float32):
             name = np.dtype(dtype).name
-            ev = mesh.evaluator(face, u, v, dtype=dtype)
             points = kw["points"].astype(dtype)
-            buffer = ev.empty()
-            ev(points, out=buffer)
-            t = best(lambda ev=ev, points=points, buffer=buffer: ev(points, out=buffer), 10)
-            ev_time[name] = min(ev_time.get(name, np.inf), t)
+            for threads in (1, 2):
+                ev = mesh.evaluator(face, u, v, dtype=dtype, threads=threads)
+                buffer = ev.empty()
+                ev(points, out=buffer)
+                t = best(lambda ev=ev, points=points, buffer=buffer: ev(points, out=buffer), 10)
+                ev_time[name, threads] = min(ev_time.get((name, threads), np.inf), t)
             out = np.empty((9, n), dtype=dtype)
             floor[name] = min(floor.get(name, np.inf), best(lambda out=out: out.fill(1.0), 10))
             nbytes[name] = out.nbytes
-    rows = [(name, ev_time[name], floor[name], nbytes[name]) for name in ev_time]
+    rows = [(name, threads, t, floor[name], nbytes[name])
+            for (name, threads), t in ev_time.items()]
 
     print(f"{'':38s} {'palooza':>12s} {'OpenSubdiv':>12s} {'ratio':>8s}")
     if ref:
@@ -100,8 +104,8 @@ def main():
               f"{ref['build'] / build:7.1f}x")
     else:
         print(f"{'build (s)':38s} {build:12.3f} {'n/a':>12s}   ({why})")
-    for name, t_ev, t_floor, nbytes in rows:
-        label = f"ev(points) P+dPdu+dPdv {name} (ms)"
+    for name, threads, t_ev, t_floor, nbytes in rows:
+        label = f"ev(points) {name}, {threads} thread{'s' * (threads > 1)} (ms)"
         osd_ms = f"{1e3 * ref['update']:12.2f}" if ref else f"{'n/a':>12s}"
         ratio = f"{ref['update'] / t_ev:7.1f}x" if ref else ""
         print(f"{label:38s} {1e3 * t_ev:12.2f} {osd_ms} {ratio}")
