@@ -15,7 +15,7 @@ from palooza.subdiv.endcaps import gregory_weights
 from palooza.subdiv.patches import patch_weights
 
 _BITS = 15  # quadtree depth and cell index limits of the location keys
-# GEMM rows per call of the grid path: a few hundred keep each product's output
+# GEMM rows per call of the grid path: about a thousand keep each product's output
 # in the cache (one call over all rows: 15% slower in float64, same in float32)
 _CHUNK = 1024
 
@@ -193,7 +193,8 @@ class _GridPath:
             start = stop
         self.class_gather = np.concatenate(gather) if gather else np.zeros((0, 1), int)
         self.class_rows = np.concatenate(rows_out) if rows_out else np.zeros(0, int)
-        # scratch reused call after call (a fresh one page-faults every frame)
+        # scratch reused call after call (a fresh one page-faults every frame); the
+        # gathers use mode="clip" because numpy buffers take(out=) under mode="raise"
         self._gathered = np.empty(self.gather.shape, dtype=dtype)
         self._local = np.empty(self.class_gather.shape, dtype=dtype)
         self._res = np.empty((len(self.class_rows), 3 * block_len), dtype=dtype)
