@@ -15,9 +15,11 @@ from palooza.subdiv.endcaps import gregory_weights
 from palooza.subdiv.patches import patch_weights
 
 _BITS = 15  # quadtree depth and cell index limits of the location keys
-# GEMM rows per call of the grid path: about a thousand keep each product's output
-# in the cache (one call over all rows: 15% slower in float64, same in float32)
+# GEMM rows per call of the grid path when its output outgrows the last-level cache
+# (measured on the benchmark: 1024-row calls are 15-20% faster than one call over
+# 45 MiB of float64, and 10-15% slower over 22 MiB of float32, which stays cached)
 _CHUNK = 1024
+_CACHED_BYTES = 32 * 2**20
 
 
 def _keys(face, depth, iu, iv):
@@ -198,6 +200,8 @@ class _GridPath:
         self._gathered = np.empty(self.gather.shape, dtype=dtype)
         self._local = np.empty(self.class_gather.shape, dtype=dtype)
         self._res = np.empty((len(self.class_rows), 3 * block_len), dtype=dtype)
+        out_bytes = 9 * len(patch) * np.dtype(dtype).itemsize
+        self.chunk = _CHUNK if out_bytes > _CACHED_BYTES else len(self.gather)
 
     def __call__(self, points, out):
         cv = (self.stencils @ points).ravel()
@@ -216,9 +220,9 @@ class _GridPath:
             rows[:, self.class_rows, :] = self._res.reshape(len(local), 3, -1).transpose(1, 0, 2)
 
     def _products(self, gathered, rows, lo, hi):
-        """Rows ``lo:hi`` of the three GEMMs, ``_CHUNK`` rows per call."""
-        for start in range(lo, hi, _CHUNK):
-            stop = min(start + _CHUNK, hi)
+        """Rows ``lo:hi`` of the three GEMMs, ``self.chunk`` rows per call."""
+        for start in range(lo, hi, self.chunk):
+            stop = min(start + self.chunk, hi)
             for o in range(3):
                 np.matmul(gathered[start:stop], self.grid[o], out=rows[o, start:stop])
 
