@@ -5,6 +5,8 @@ everything that depends only on topology and locations, so a new frame of points
 costs one sparse stencil product and, for grids of locations, three dense GEMMs.
 """
 
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 import scipy.sparse as sp
 
@@ -13,6 +15,11 @@ from palooza.subdiv.endcaps import gregory_weights
 from palooza.subdiv.patches import patch_weights
 
 _BITS = 15  # quadtree depth and cell index limits of the location keys
+# GEMM rows per call of the grid path when its output outgrows the last-level cache
+# (measured on the benchmark: 1024-row calls are 15-20% faster than one call over
+# 45 MiB of float64, and 10-15% slower over 22 MiB of float32, which stays cached)
+_CHUNK = 1024
+_CACHED_BYTES = 32 * 2**20
 
 
 def _keys(face, depth, iu, iv):
@@ -100,21 +107,27 @@ class Evaluator:
     written straight into the output; each other face (next to an extraordinary
     vertex or a sharp feature) has a dense ``(3 L, R)`` matrix of limit stencils over
     its R supporting mesh points, shared by every face of the same configuration, so
-    each configuration is one more GEMM. Other location sets use per-location patch
-    weights. ``dtype`` float32 halves the bytes written
-    (about 1e-7 relative precision); float64 is the default.
+    each configuration is one more GEMM, scattered back in one go. Other location
+    sets use per-location patch weights.
+
+    dtype: float64 (the default) or float32, which halves the bytes written and the
+    time (about 1e-7 relative precision). threads: threads sharing the regular GEMMs
+    (numpy releases the GIL in them); 1 matches OpenSubdiv's single-threaded
+    LimitStencilTable. An evaluator keeps scratch buffers: call one from one thread
+    at a time.
     """
 
-    def __init__(self, table, face, u, v, dtype=np.float64):
+    def __init__(self, table, face, u, v, dtype=np.float64, threads=1):
         face = np.asarray(face, dtype=np.int64).ravel()
         u = np.asarray(u, dtype=float).ravel()
         v = np.asarray(v, dtype=float).ravel()
         patch, s, t = locate(table, face, u, v)
         self.n = len(patch)
+        self.n_points = table.stencils.shape[1]
         self.dtype = np.dtype(dtype)
         layout = _grid_blocks(table, patch, face, u, v)
         self._grid = None if layout is None else _GridPath(table, patch, s, t, *layout,
-                                                           dtype=self.dtype)
+                                                           self.dtype, threads)
         if self._grid is None:
             cvs, weights = location_weights(table, patch, s, t)
             used, cvs = np.unique(cvs, return_inverse=True)
@@ -132,7 +145,9 @@ class Evaluator:
         out: optional buffer from :meth:`empty` to write into (frame after frame,
         saving the page faults of a fresh allocation); the results are views of it.
         """
-        points = np.asarray(points, dtype=self.dtype)
+        points = np.ascontiguousarray(points, dtype=self.dtype)
+        if points.shape != (self.n_points, 3):
+            raise PaloozaError(f"points must have shape ({self.n_points}, 3), got {points.shape}")
         if out is None:
             out = self.empty()
         elif out.shape != (3, 3, self.n) or out.dtype != self.dtype:
@@ -149,8 +164,10 @@ class Evaluator:
 class _GridPath:
     """The fast path of :class:`Evaluator` for blocks of one (u, v) pattern per face."""
 
-    def __init__(self, table, patch, s, t, block_len, ref, whole, dtype):
+    def __init__(self, table, patch, s, t, block_len, ref, whole, dtype, threads):
         n_blocks = len(patch) // block_len
+        self.threads = threads
+        self._pool = ThreadPoolExecutor(threads) if threads > 1 else None
         self.block_len = block_len
         rows = np.arange(ref * block_len, (ref + 1) * block_len)
         _, weights = location_weights(table, patch[rows], s[rows], t[rows])
@@ -159,23 +176,55 @@ class _GridPath:
         block_patch = np.where(whole, patch[::block_len], patch[rows[0]])
         used, block_cvs = np.unique(table.cvs[block_patch], return_inverse=True)
         self.stencils = table.stencils[used].astype(dtype).tocsr()
-        self.block_cvs = block_cvs.reshape(n_blocks, 16)
+        # flat (x, block) rows of the 16 control-vertex coordinates, read from (n, 3)
+        self.gather = (3 * block_cvs.reshape(1, n_blocks, 16)
+                       + np.arange(3).reshape(3, 1, 1)).reshape(-1, 16)
         irregular = np.flatnonzero(~whole)
         rest = (irregular[:, None] * block_len + np.arange(block_len)).ravel()
         support, matrix = _face_stencils(table, patch[rest], s[rest], t[rest], block_len)
-        self.classes = [(irregular[members], support[members], m.astype(dtype))
-                        for members, m in _stencil_classes(support, matrix)]
+        # each configuration's faces are consecutive (x, face) rows of one gathered
+        # matrix, and go back to their (x, face) rows of the output in one scatter
+        self.classes, gather, rows_out, start = [], [], [], 0
+        for members, m in _stencil_classes(support, matrix):
+            faces = irregular[members]
+            stop = start + 3 * len(faces)
+            self.classes.append((faces, slice(start, stop), m.T.astype(dtype)))
+            gather.append((3 * support[members][None] + np.arange(3)[:, None, None])
+                          .reshape(-1, support.shape[1]))
+            rows_out.append((np.arange(3)[:, None] * n_blocks + faces).ravel())
+            start = stop
+        self.class_gather = np.concatenate(gather) if gather else np.zeros((0, 1), int)
+        self.class_rows = np.concatenate(rows_out) if rows_out else np.zeros(0, int)
+        # scratch reused call after call (a fresh one page-faults every frame); the
+        # gathers use mode="clip" because numpy buffers take(out=) under mode="raise"
+        self._gathered = np.empty(self.gather.shape, dtype=dtype)
+        self._local = np.empty(self.class_gather.shape, dtype=dtype)
+        self._res = np.empty((len(self.class_rows), 3 * block_len), dtype=dtype)
+        out_bytes = 9 * len(patch) * np.dtype(dtype).itemsize
+        self.chunk = _CHUNK if out_bytes > _CACHED_BYTES else len(self.gather)
 
     def __call__(self, points, out):
-        cv_t = np.ascontiguousarray((self.stencils @ points).T)
-        gathered = np.take(cv_t, self.block_cvs, axis=1).reshape(-1, 16)
-        for o in range(3):
-            np.matmul(gathered, self.grid[o], out=out[o].reshape(-1, self.block_len))
-        blocks = out.reshape(3, 3, -1, self.block_len)
-        for faces, support, matrix in self.classes:
-            gathered = points[support].transpose(1, 0, 2).reshape(support.shape[1], -1)
-            res = (matrix @ gathered).reshape(3, self.block_len, len(faces), 3)
-            blocks[:, :, faces, :] = res.transpose(0, 3, 2, 1)
+        cv = (self.stencils @ points).ravel()
+        gathered = np.take(cv, self.gather, out=self._gathered, mode="clip")
+        rows = out.reshape(3, -1, self.block_len)
+        if self._pool is None:
+            self._products(gathered, rows, 0, len(gathered))
+        else:
+            bounds = np.linspace(0, len(gathered), self.threads + 1).astype(int)
+            list(self._pool.map(self._products, [gathered] * self.threads,
+                                [rows] * self.threads, bounds[:-1], bounds[1:]))
+        if self.classes:
+            local = np.take(points.ravel(), self.class_gather, out=self._local, mode="clip")
+            for _, span, matrix in self.classes:
+                np.matmul(local[span], matrix, out=self._res[span])
+            rows[:, self.class_rows, :] = self._res.reshape(len(local), 3, -1).transpose(1, 0, 2)
+
+    def _products(self, gathered, rows, lo, hi):
+        """Rows ``lo:hi`` of the three GEMMs, ``self.chunk`` rows per call."""
+        for start in range(lo, hi, self.chunk):
+            stop = min(start + self.chunk, hi)
+            for o in range(3):
+                np.matmul(gathered[start:stop], self.grid[o], out=rows[o, start:stop])
 
 
 def _face_stencils(table, patch, s, t, block_len):
@@ -185,29 +234,36 @@ def _face_stencils(table, patch, s, t, block_len):
     locations depend on (padded with point 0 at weight 0) and the weights of P, dP/du,
     dP/dv (rows ``o * L + l``) on them.
     """
-    n = len(patch)
-    n_blocks = n // block_len
+    n_blocks = len(patch) // block_len
+    if n_blocks == 0:
+        return np.zeros((0, 1), dtype=np.int64), np.zeros((0, 3 * block_len, 1))
     cvs, weights = location_weights(table, patch, s, t)
     # rows (block, output, location): 20 control-vertex weights each, built as CSR
-    order = (np.arange(n_blocks)[:, None, None] * block_len
-             + np.arange(block_len)[None, None, :]
-             + np.arange(3)[None, :, None] * n).ravel()
-    stacked = np.concatenate(weights)[order]
-    per_cv = sp.csr_matrix((stacked.ravel(), np.tile(cvs, (3, 1))[order].ravel(),
-                            np.arange(0, 20 * 3 * n + 1, 20)),
-                           shape=(3 * n, table.stencils.shape[0]))
-    limit = (per_cv @ table.stencils).tocoo()
-    n_points = table.stencils.shape[1]
-    r_block = limit.row // (3 * block_len)
-    keys, slot = np.unique(r_block * n_points + limit.col, return_inverse=True)
-    key_block = keys // n_points
-    first = np.searchsorted(key_block, np.arange(n_blocks))
-    rank = np.arange(len(keys)) - first[key_block]
-    width = int(rank.max()) + 1 if len(keys) else 1
+    stacked = np.stack(weights).reshape(3, n_blocks, block_len, 20).transpose(1, 0, 2, 3)
+    columns = np.broadcast_to(cvs.reshape(n_blocks, 1, block_len, 20), stacked.shape)
+    n_rows = 3 * len(patch)
+    per_cv = sp.csr_matrix((stacked.ravel(), columns.ravel(), np.arange(0, 20 * n_rows + 1, 20)),
+                           shape=(n_rows, table.stencils.shape[0]))
+    limit = per_cv @ table.stencils
+    # each block's support: the columns of its 3 L rows, sorted (a sparse row sum)
+    rows_of_block = sp.csr_matrix((np.ones(n_rows), np.arange(n_rows),
+                                   np.arange(0, n_rows + 1, 3 * block_len)),
+                                  shape=(n_blocks, n_rows))
+    pattern = sp.csr_matrix((np.ones(limit.nnz), limit.indices, limit.indptr), shape=limit.shape)
+    support_of = (rows_of_block @ pattern).tocsr()
+    support_of.sort_indices()
+    per_block = np.diff(support_of.indptr)
+    width = int(per_block.max())
+    # 1 + rank of each support point in its block, read back at each stencil entry
+    support_of.data = (np.arange(support_of.nnz) - np.repeat(support_of.indptr[:-1], per_block)
+                       + 1.0)
     support = np.zeros((n_blocks, width), dtype=np.int64)
-    support[key_block, rank] = keys % n_points
+    support.reshape(-1)[np.repeat(np.arange(n_blocks) * width, per_block)
+                        + support_of.data.astype(np.int64) - 1] = support_of.indices
+    row = np.repeat(np.arange(n_rows), np.diff(limit.indptr))
+    rank = sp.csr_array(support_of)[row // (3 * block_len), limit.indices].astype(np.int64) - 1
     matrix = np.zeros((n_blocks, 3 * block_len, width))
-    matrix[r_block, limit.row % (3 * block_len), rank[slot.ravel()]] = limit.data
+    matrix.reshape(-1)[row * width + rank] = limit.data
     return support, matrix
 
 
