@@ -4,10 +4,10 @@ Run: ``.venv/bin/python benchmarks/bench_path.py``. Timings are the best of 5 ru
 machine is shared, so the best is the least disturbed).
 """
 
-import time
 
 import numpy as np
 from scipy.integrate import quad
+from timing import best
 
 from palooza.cycle import cycle_frames, retime
 from palooza.geometry import quaternion as quat
@@ -73,15 +73,6 @@ def retime_table():
         cruise = steps[int(ease) + 1:-int(ease) - 1] if ease else steps[:-1]
         error = np.abs(cruise / (STRIDE / LENGTH) - 1.0).max()
         print(f"{n:>6} {ease:>5g} {len(src):>10} {error:>15.2e}")
-
-
-def best(fn, repeat=5):
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def timing_table():

@@ -4,21 +4,12 @@ Prints the best of several runs for the batch solve, the scrubbing solver's buil
 O(1) queries and tail edits, and a plain per-frame loop for comparison.
 """
 
-import time
 
 import numpy as np
+from timing import best
 
 from palooza.geometry import quaternion as quat
 from palooza.rolling import Roller, roll, step_rotations
-
-
-def best(fn, repeat=5):
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def sequential(positions, radius):

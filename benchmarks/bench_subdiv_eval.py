@@ -15,7 +15,6 @@ threads share the GEMMs), reported separately.
 
 import os
 import sys
-import time
 from pathlib import Path
 
 # one BLAS thread, like the single-threaded OpenSubdiv reference (and the shared
@@ -25,6 +24,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from timing import best  # noqa: E402
 
 from palooza.subdiv.mesh import Mesh  # noqa: E402
 from palooza.subdiv.refine import base_level, subdivide  # noqa: E402
@@ -50,15 +51,6 @@ def ground(n=50, split_every=25, seed=0):
     fine = subdivide(base, every, every)
     return dict(points=fine.stencil @ points, face_vertex_counts=fine.topo.counts,
                 face_vertex_indices=fine.topo.vert)
-
-
-def best(fn, repeats):
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
 
 
 def main():
