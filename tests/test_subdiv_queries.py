@@ -131,6 +131,25 @@ def test_normals_of_a_closed_right_handed_mesh_point_outward():
     assert np.all(outward > 0)
 
 
+def test_left_handed_meshes_from_usd_face_the_other_way(tmp_path):
+    from pxr import Usd, UsdGeom
+
+    stage = Usd.Stage.CreateNew(str(tmp_path / "cube.usda"))
+    usd_mesh = UsdGeom.Mesh.Define(stage, "/Cube")
+    kw = cube()
+    usd_mesh.CreatePointsAttr(kw["points"].tolist())
+    usd_mesh.CreateFaceVertexCountsAttr([4] * 6)
+    usd_mesh.CreateFaceVertexIndicesAttr(np.ravel(kw["face_vertex_indices"]).tolist())
+    outside = np.array([[0.5, 0.5, 3.0], [-2.0, 0.5, 0.5]])
+    right = Mesh.from_usd(usd_mesh.GetPrim()).closest_point(outside)
+    usd_mesh.CreateOrientationAttr(UsdGeom.Tokens.leftHanded)
+    left = Mesh.from_usd(usd_mesh.GetPrim()).closest_point(outside)
+    np.testing.assert_allclose(left.point, right.point)
+    np.testing.assert_allclose(left.normal, -right.normal)
+    with pytest.raises(PaloozaError, match="orientation"):
+        Mesh(**kw, orientation="sideways")
+
+
 def test_points_on_the_surface_are_their_own_closest_points():
     mesh = Mesh(**torus())
     verts, _, face, u, v = mesh.tessellate(3)

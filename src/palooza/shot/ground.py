@@ -32,7 +32,6 @@ class Ground:
             geom.GetPointsAttr(), geom.GetFaceVertexCountsAttr(),
             geom.GetFaceVertexIndicesAttr()))
         self.moving = len(stage.transform_times(self.prim)) > 1
-        self.left_handed = geom.GetOrientationAttr().Get() == UsdGeom.Tokens.leftHanded
         self._mesh = self._surface = self._key = None
 
     def _key_of(self, frame):
@@ -52,7 +51,7 @@ class Ground:
             m = stage.world_matrices(self.prim, [float(frame)])[0]
             world = mesh.points @ m[:3, :3] + m[3, :3]
             table = mesh.patch_table()
-            flip = self.left_handed != bool(np.linalg.det(m[:3, :3]) < 0.0)
+            flip = mesh.left_handed != bool(np.linalg.det(m[:3, :3]) < 0.0)
             self._surface = (LimitSurface(table, table.control_vertices(world), flip=flip),
                              mesh, world)
             self._key = key

@@ -22,6 +22,7 @@ EXACT_LEVEL = 10  # isolation level of exact evaluation, as OpenSubdiv's referen
 BOUNDARY_RULES = ("none", "edgeOnly", "edgeAndCorner")
 TRIANGLE_RULES = ("catmullClark", "smooth")
 SCHEMES = ("catmullClark", "bilinear", "none")
+ORIENTATIONS = ("rightHanded", "leftHanded")
 
 
 class Mesh:
@@ -37,7 +38,8 @@ class Mesh:
     "none" (faces touching the boundary have no surface). triangle_subdivision_rule:
     "catmullClark" or "smooth" (OpenSubdiv's smooth-triangle edge weights).
     subdivision_scheme: "catmullClark", or "bilinear"/"none" for the polygons
-    themselves; "loop" is not supported.
+    themselves; "loop" is not supported. orientation: "rightHanded" (USD's default:
+    the front, where query normals point, is ``dP/du x dP/dv``) or "leftHanded".
     Locations are ptex faces (``Far::PtexIndices``: one per quad, one per corner of
     any other polygon) with OpenSubdiv's (u, v).
     """
@@ -47,13 +49,15 @@ class Mesh:
                  corner_indices=(), corner_sharpnesses=(), hole_indices=(),
                  interpolate_boundary="edgeAndCorner",
                  triangle_subdivision_rule="catmullClark",
-                 subdivision_scheme="catmullClark"):
+                 subdivision_scheme="catmullClark", orientation="rightHanded"):
         if subdivision_scheme == "loop":
             raise PaloozaError("subdivisionScheme loop is unsupported (catmullClark, "
                                "bilinear and none are)")
         _check_choice("subdivisionScheme", subdivision_scheme, SCHEMES)
         _check_choice("interpolateBoundary", interpolate_boundary, BOUNDARY_RULES)
         _check_choice("triangleSubdivisionRule", triangle_subdivision_rule, TRIANGLE_RULES)
+        _check_choice("orientation", orientation, ORIENTATIONS)
+        self.left_handed = orientation == "leftHanded"
         self.points, counts, indices = validate_mesh(points, face_vertex_counts,
                                                      face_vertex_indices)
         self.topology = build_topology(counts, indices, len(self.points))
@@ -144,9 +148,10 @@ class Mesh:
 
     @functools.cached_property
     def limit_surface(self):
-        """The query structure over the exact patch table and the mesh's points."""
+        """The query structure over the exact patch table and the mesh's points, its
+        normals facing the mesh's front."""
         table = self.patch_table()
-        return LimitSurface(table, table.control_vertices(self.points))
+        return LimitSurface(table, table.control_vertices(self.points), flip=self.left_handed)
 
     def _points(self, points):
         if points is None:

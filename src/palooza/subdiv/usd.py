@@ -37,4 +37,5 @@ def mesh_arguments(prim, time=None):
         interpolate_boundary=str(mesh.GetInterpolateBoundaryAttr().Get(code)),
         triangle_subdivision_rule=str(mesh.GetTriangleSubdivisionRuleAttr().Get(code)),
         subdivision_scheme=str(mesh.GetSubdivisionSchemeAttr().Get(code)),
+        orientation=str(mesh.GetOrientationAttr().Get(code)),
     )
