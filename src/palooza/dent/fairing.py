@@ -1,11 +1,12 @@
 """Polyharmonic fairing of a dent region over fixed surroundings: palooza's default pull.
 
-Order 2 is the classical biharmonic (thin plate) fill, order 3 meets the surroundings
-with continuous curvature; the default picks between them by validating on the rim.
+The region is filled with a bi- or triharmonic surface, either directly or as an offset
+from a cubic height field fitted to the rim; rim validation picks it per connected region.
 """
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import splu
 
 from palooza.dent.operators import cotangent_laplacian, mass_matrix
@@ -23,32 +24,113 @@ def polyharmonic_fill(V, F, free, order=None, iterations=1):
     bent slopes stay bent; where the surface's curvature itself varies across the
     region, k = 2 can predict it better.
 
-    order: k, 1 (membrane) to 4; None (the default) picks 2 or 3 for this region with
-    :func:`validated_order`. iterations: how many times L (cotangent) and M (lumped
-    mass) are built and the fill solved, each time from the previous result; 1 uses the
-    dented input's operators.
+    order: k, 1 (membrane) to 4; None (the default) runs :class:`ValidatedFill`, which
+    picks the order and the base per connected region by rim validation.
+    iterations: how many times L (cotangent) and M (lumped mass) are built and the fill
+    solved, each time from the previous result; 1 uses the dented input's operators.
     """
-    if order is None:
-        order = validated_order(V, F, free)
     X = V.copy()
     for _ in range(iterations):
-        X = PolyharmonicFill(X, F, free, order)(X)
+        fill = ValidatedFill(X, F, free) if order is None else PolyharmonicFill(X, F, free, order)
+        X = fill(X)
     return X
 
 
-def validated_order(V, F, free, orders=(2, 3), band=3):
-    """The fill order that best predicts the undented surroundings of the region.
+def validated_fill(V, F, free, orders=(2, 3), band=3):
+    """The fill, (cubic base or not, order), that best predicts the region's undented rim.
 
-    Leave-out validation: the region and the ``band`` rings around it (which are not
-    dented) are filled from what lies beyond, and the order whose fill lands closest to
-    the band's actual positions (RMS) wins. On the benchmark this ranks the orders as
-    their errors on the dent itself do, in every case.
+    Candidates, for each k in ``orders``: the k-harmonic fill of the positions (Botsch &
+    Kobbelt 2004), and the k-harmonic fill of their offset from the least-squares cubic
+    height field of the surroundings (:class:`CubicBase`, an osculating jet fit as in
+    Cazals & Pouget 2003, "Estimating differential quantities using polynomial fitting
+    of osculating jets"), which takes the
+    surface's varying curvature across the region (an ellipsoid's) from the whole rim
+    rather than from the k rings a fill sees. Leave-out validation: the region and the
+    ``band`` rings around it (which are not dented) are filled from what lies beyond
+    (the base fitted on the next ``band`` rings), and the candidate whose fill lands
+    closest to the band's actual positions (RMS) wins. Returns (uses_base, order).
     """
     ring = np.any(rings(adjacency(F, len(V)), free, band), axis=0)
     test = free | ring
-    errors = [np.sqrt(np.mean(np.sum((PolyharmonicFill(V, F, test, k)(V) - V)[ring] ** 2,
-                                     axis=1))) for k in orders]
-    return orders[int(np.argmin(errors))]
+    offsets = {False: np.zeros_like(V), True: V - CubicBase(V, F, test, band)(V)}
+    errors = {}
+    for k in orders:
+        fill = PolyharmonicFill(V, F, test, k)
+        for based, offset in offsets.items():
+            X = (V - offset) + fill(offset) if based else fill(V)
+            errors[based, k] = np.sqrt(np.mean(np.sum((X - V)[ring] ** 2, axis=1)))
+    return min(errors, key=errors.get)
+
+
+def region_parts(F, free):
+    """Boolean masks of the connected parts of the region ``free`` (largest first)."""
+    idx = np.flatnonzero(free)
+    A = adjacency(F, len(free))[idx][:, idx]
+    count, label = connected_components(A, directed=False)
+    parts = []
+    for k in np.argsort(-np.bincount(label, minlength=count), kind="stable"):
+        mask = np.zeros(len(free), dtype=bool)
+        mask[idx[label == k]] = True
+        parts.append(mask)
+    return parts
+
+
+class ValidatedFill:
+    """The default fill: per connected region, the candidate :func:`validated_fill` picks.
+
+    Built once from the surface V, F and the mask ``free`` (validation, base frames and
+    factorizations); calling it with positions of the same mesh (an animated frame)
+    refits the bases and back-substitutes. Parts are filled one after another,
+    each over the others as they are after their own fill.
+    """
+
+    def __init__(self, V, F, free, band=3):
+        self.parts = []
+        for part in region_parts(F, free):
+            based, order = validated_fill(V, F, part, band=band)
+            base = CubicBase(V, F, part, band) if based else None
+            self.parts.append((part, base, PolyharmonicFill(V, F, part, order)))
+
+    def __call__(self, V):
+        """(n, 3) positions with every region part filled from the others in ``V``."""
+        X = np.array(V, dtype=np.float64)
+        for part, base, fill in self.parts:
+            if base is None:
+                X = fill(X)
+            else:
+                B = base(X)
+                X[part] = (B + fill(X - B))[part]
+        return X
+
+
+class CubicBase:
+    """Projection onto the cubic height field fitted to the rings around a region.
+
+    The frame is the principal axes (PCA) of the ``band`` rings around ``free`` in V,
+    fixed at construction; calling it with positions fits z = p(x, y), a polynomial of
+    degree 3, to those rings by least squares in that frame and moves every vertex along
+    the frame's z onto it, so V - base(V) is the height off the fit (0 on the rings
+    wherever the surroundings are such a height field, e.g. a plane).
+    """
+
+    def __init__(self, V, F, free, band):
+        self.ring = np.any(rings(adjacency(F, len(V)), free, band), axis=0)
+        P = V[self.ring]
+        self.origin = P.mean(axis=0)
+        self.frame = np.linalg.svd(P - self.origin, full_matrices=False)[2]
+
+    def __call__(self, V):
+        """(n, 3): ``V`` moved along the frame's z onto the cubic fitted to its rings."""
+        Q = (np.asarray(V, dtype=np.float64) - self.origin) @ self.frame.T
+        coefficients = np.linalg.lstsq(_cubic_terms(Q[self.ring]), Q[self.ring, 2],
+                                       rcond=None)[0]
+        Q[:, 2] = _cubic_terms(Q) @ coefficients
+        return Q @ self.frame + self.origin
+
+
+def _cubic_terms(Q):
+    x, y = Q[:, 0], Q[:, 1]
+    return np.stack([x ** i * y ** (d - i) for d in range(4) for i in range(d + 1)], axis=1)
 
 
 class PolyharmonicFill:

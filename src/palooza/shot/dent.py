@@ -10,7 +10,7 @@ import numpy as np
 from pxr import Usd, UsdGeom, Vt
 
 from palooza.dent import DEFAULT, METHODS, meshio
-from palooza.dent.fairing import PolyharmonicFill, validated_order
+from palooza.dent.fairing import ValidatedFill
 from palooza.dent.pull import DentPatch, pull, region_weights
 from palooza.dent.topology import validate
 from palooza.errors import PaloozaError
@@ -67,8 +67,7 @@ def dent_shot(input_path, output_path, region, prim_path=None, method=DEFAULT, i
     fill = None
     if method == DEFAULT and iterations in (None, 1):
         rest = frames[0][patch.vertices]
-        fill = PolyharmonicFill(rest, patch.faces, patch.free,
-                                validated_order(rest, patch.faces, patch.free))
+        fill = ValidatedFill(rest, patch.faces, patch.free)
     results = []
     for P in track(frames, "pulling dents"):
         if fill is None:
