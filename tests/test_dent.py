@@ -6,8 +6,9 @@ import pytest
 from palooza import PaloozaError
 from palooza.dent import DEFAULT, METHODS, pull
 from palooza.dent.cases import belly, grid_faces, neck, plane_trough
-from palooza.dent.fairing import polyharmonic_fill, validated_order
+from palooza.dent.fairing import CubicBase, PolyharmonicFill, region_parts, validated_fill
 from palooza.dent.geodesic import dent_directions, total_curvature, trace_length
+from palooza.dent.pull import DentPatch
 from palooza.dent.topology import edge_keys, triangulate
 
 FAST = {"geodesic": 5, "laplacian": 20, "taubin": 20, "flow": 3}
@@ -128,23 +129,62 @@ def test_default_beats_every_baseline_on_a_bent_neck(orientation):
     assert default < 0.5 * baselines["biharmonic"]
 
 
-def test_default_is_at_least_as_good_as_every_baseline_on_a_dented_belly():
+def test_default_halves_the_best_baseline_error_on_a_dented_belly():
     case = belly(scale=0.5)
     default = best_rms(case, "fair", [1, 2])
     ladders = {"biharmonic": [1, 2], "taubin": [1, 5, 20, 100], "flow": [1, 3]}
     baselines = {m: best_rms(case, m, ladder) for m, ladder in ladders.items()}
-    assert all(default <= value * (1 + 1e-9) for value in baselines.values()), (default,
-                                                                              baselines)
+    assert all(default < 0.5 * value for value in baselines.values()), (default, baselines)
 
 
-@pytest.mark.parametrize("make", [lambda: neck("across", 0.5), lambda: belly(0.5)],
-                         ids=["neck", "belly"])
-def test_validated_order_is_the_one_with_the_smaller_error_on_the_dent(make):
+def candidate_fill(V, F, part, based, order):
+    """One candidate of the validated default: the k-harmonic fill, plain or over the base."""
+    fill = PolyharmonicFill(V, F, part, order)
+    if not based:
+        return fill(V)
+    B = CubicBase(V, F, part, 3)(V)
+    X = V.copy()
+    X[part] = (B + fill(V - B))[part]
+    return X
+
+
+@pytest.mark.parametrize("make", [lambda: neck("along", 0.5), lambda: belly(0.5)],
+                         ids=["neck along", "belly"])
+def test_rim_validation_picks_the_candidate_with_the_smallest_error_on_each_dent(make):
     case = make()
-    errors = {k: rms(case, polyharmonic_fill(case.dented, case.F, case.region, order=k))
-              for k in (2, 3)}
-    assert validated_order(case.dented, case.F, case.region) == min(errors, key=errors.get)
-    assert max(errors.values()) > 1.5 * min(errors.values())
+    patch = DentPatch(case.dented, case.F, case.region)
+    V = patch.V[patch.vertices]
+    parts = region_parts(patch.faces, patch.free)
+    assert len(parts) == (3 if case.name == "belly" else 1)
+    for part in parts:
+        errors = {}
+        for based in (False, True):
+            for order in (2, 3):
+                X = patch.V.copy()
+                X[patch.vertices] = candidate_fill(V, patch.faces, part, based, order)
+                errors[based, order] = np.sqrt(np.mean(case.distance(X[patch.vertices[part]]) ** 2))
+        assert validated_fill(V, patch.faces, part) == min(errors, key=errors.get)
+        assert max(errors.values()) > 1.5 * min(errors.values())
+
+
+def dented_paraboloid(n=31):
+    x, y = (c.ravel() for c in np.meshgrid(np.linspace(-1, 1, n), np.linspace(-1, 1, n)))
+    truth = np.c_[x, y, 0.4 * x ** 2 + 0.2 * y ** 2]
+    r2 = x ** 2 + (y / 0.5) ** 2
+    dented = truth - np.c_[0 * x, 0 * x, 0.1 * np.clip(1 - r2 / 0.25, 0, None) ** 3]
+    idx = np.arange(n * n).reshape(n, n)
+    F = np.concatenate([np.stack((idx[:-1, :-1], idx[:-1, 1:], idx[1:, 1:]), -1).reshape(-1, 3),
+                        np.stack((idx[:-1, :-1], idx[1:, 1:], idx[1:, :-1]), -1).reshape(-1, 3)])
+    return truth, dented, F, r2 < 0.5
+
+
+def test_default_restores_a_dented_paraboloid_exactly_where_polyharmonic_fills_cannot():
+    truth, dented, F, region = dented_paraboloid()
+    X = pull(dented, F, region)
+    assert validated_fill(dented, F, region)[0]
+    assert np.abs(X - truth).max() < 1e-12
+    for order in (2, 3):
+        assert np.abs(PolyharmonicFill(dented, F, region, order)(dented) - truth).max() > 0.01
 
 
 def quad_grid(n=21):

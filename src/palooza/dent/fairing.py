@@ -9,7 +9,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import splu
 
-from palooza.dent.operators import cotangent_laplacian, mass_matrix
+from palooza.dent.operators import cotangent_laplacian, mass_matrix, vertex_normals
 from palooza.dent.topology import adjacency, rings
 
 
@@ -48,11 +48,17 @@ def validated_fill(V, F, free, orders=(2, 3), band=3):
     rather than from the k rings a fill sees. Leave-out validation: the region and the
     ``band`` rings around it (which are not dented) are filled from what lies beyond
     (the base fitted on the next ``band`` rings), and the candidate whose fill lands
-    closest to the band's actual positions (RMS) wins. Returns (uses_base, order).
+    closest to the band's actual positions (RMS) wins. The base is a candidate only
+    where both its fits are on rings that are a height field over the fit's frame (see
+    :class:`CubicBase`): not on a band around a limb, nor across most of a tube's
+    girth. Returns (uses_base, order).
     """
     ring = np.any(rings(adjacency(F, len(V)), free, band), axis=0)
     test = free | ring
-    offsets = {False: np.zeros_like(V), True: V - CubicBase(V, F, test, band)(V)}
+    offsets = {False: np.zeros_like(V)}
+    base = CubicBase(V, F, test, band)
+    if base.is_graph and CubicBase(V, F, free, band).is_graph:
+        offsets[True] = V - base(V)
     errors = {}
     for k in orders:
         fill = PolyharmonicFill(V, F, test, k)
@@ -110,7 +116,9 @@ class CubicBase:
     fixed at construction; calling it with positions fits z = p(x, y), a polynomial of
     degree 3, to those rings by least squares in that frame and moves every vertex along
     the frame's z onto it, so V - base(V) is the height off the fit (0 on the rings
-    wherever the surroundings are such a height field, e.g. a plane).
+    wherever the surroundings are such a height field, e.g. a plane). ``is_graph``
+    says whether the rings are a height field over the frame at all: every ring
+    vertex normal on the same side of the frame's plane.
     """
 
     def __init__(self, V, F, free, band):
@@ -118,6 +126,8 @@ class CubicBase:
         P = V[self.ring]
         self.origin = P.mean(axis=0)
         self.frame = np.linalg.svd(P - self.origin, full_matrices=False)[2]
+        up = vertex_normals(V, F)[self.ring] @ self.frame[2]
+        self.is_graph = bool(np.all(up > 0.0) or np.all(up < 0.0))
 
     def __call__(self, V):
         """(n, 3): ``V`` moved along the frame's z onto the cubic fitted to its rings."""
