@@ -43,15 +43,14 @@ def validated_fill(V, F, free, orders=(2, 3), band=3):
     Kobbelt 2004), and the k-harmonic fill of their offset from the least-squares cubic
     height field of the surroundings (:class:`CubicBase`, an osculating jet fit as in
     Cazals & Pouget 2003, "Estimating differential quantities using polynomial fitting
-    of osculating jets"), which takes the
-    surface's varying curvature across the region (an ellipsoid's) from the whole rim
-    rather than from the k rings a fill sees. Leave-out validation: the region and the
-    ``band`` rings around it (which are not dented) are filled from what lies beyond
-    (the base fitted on the next ``band`` rings), and the candidate whose fill lands
-    closest to the band's actual positions (RMS) wins. The base is a candidate only
-    where both its fits are on rings that are a height field over the fit's frame (see
-    :class:`CubicBase`): not on a band around a limb, nor across most of a tube's
-    girth. Returns (uses_base, order).
+    of osculating jets"), which takes the surface's varying curvature across the region
+    (an ellipsoid's) from the whole rim rather than from the k rings a fill sees.
+    Leave-out validation: the region and the ``band`` rings around it (which are not
+    dented) are filled from what lies beyond (the base fitted on the next ``band``
+    rings), and the candidate whose fill lands closest to the band's actual positions
+    (RMS) wins. The base is a candidate only where the rings of both its fits are a
+    height field over the fit's frame (see :class:`CubicBase`): not on a band around a
+    limb, nor across most of a tube's girth. Returns (uses_base, order).
     """
     ring = np.any(rings(adjacency(F, len(V)), free, band), axis=0)
     test = free | ring
@@ -86,8 +85,8 @@ class ValidatedFill:
 
     Built once from the surface V, F and the mask ``free`` (validation, base frames and
     factorizations); calling it with positions of the same mesh (an animated frame)
-    refits the bases and back-substitutes. Parts are filled one after another,
-    each over the others as they are after their own fill.
+    refits the bases and back-substitutes. Parts are filled one after another, each
+    over the others as they are after their own fill.
     """
 
     def __init__(self, V, F, free, band=3):

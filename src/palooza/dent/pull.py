@@ -22,8 +22,8 @@ METHODS = {
 }
 DEFAULT = "fair"
 # Surrounding rings each method reads: a k-harmonic fill sees k rings out, the
-# operators of the outermost ring read one more, and the default's order validation
-# fills 3 more rings (up to order 4: 3 + 4 + 1).
+# operators of the outermost ring read one more, and the default's validation fills 3
+# more rings and fits its base on the 3 beyond them (up to order 4: 3 + 4 + 1).
 _MARGIN = 8
 
 

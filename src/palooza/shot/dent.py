@@ -44,9 +44,9 @@ def dent_file(input_path, output_path, region, prim_path=None, method=DEFAULT, i
 def dent_shot(input_path, output_path, region, prim_path=None, method=DEFAULT, iterations=None):
     """Pull every time sample of a USD mesh's points and write them as a layer over the input.
 
-    With the default method the fill is factored on the first frame and applied to all
-    (linear in the points, so the result changes only as much as the surroundings do);
-    other methods run frame by frame.
+    With the default method the fill is validated and factored on the first frame and
+    applied to all (linear in the points, over bases refitted smoothly per frame, so the
+    result changes only as much as the surroundings do); other methods run frame by frame.
     """
     shot = stage.open_stage(input_path)
     prim = _find_mesh(shot, prim_path, None if Path(region).is_file() else region)
