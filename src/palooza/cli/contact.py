@@ -3,6 +3,7 @@
 import click
 from rich.console import Console
 
+from palooza.cli.options import AIR_TOLERANCE, BALL_RADIUS, OUTPUT_LAYER
 from palooza.shot.contact import contact_shot
 
 
@@ -10,14 +11,10 @@ from palooza.shot.contact import contact_shot
 @click.argument("shot", type=click.Path(dir_okay=False))
 @click.option("--ground", required=True, help="Prim path of the ground (a UsdGeom.Mesh).")
 @click.option("--ball", default=None, help="Prim path of the ball to rest on the ground.")
-@click.option("--radius", type=float, default=None,
-              help="Ball radius in stage units; default: the UsdGeom.Sphere's radius.")
+@BALL_RADIUS
 @click.option("--feet", default="", help="Contact points to put on the ground: /a,/b.")
-@click.option("--tolerance", type=float, default=None,
-              help="Gaps above this are air time and left alone (stage units); default: "
-                   "1.5 x the stand-in's largest float over the limit surface.")
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
-              help="Output layer (.usda/.usdc); it sublayers SHOT.")
+@AIR_TOLERANCE
+@OUTPUT_LAYER
 def command(shot, ground, ball, radius, feet, tolerance, output):
     """Move the ball and feet in SHOT onto GROUND's limit surface; write OUTPUT over SHOT."""
     feet = [p.strip() for p in feet.split(",") if p.strip()]

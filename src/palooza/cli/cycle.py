@@ -3,7 +3,7 @@
 import click
 from rich.console import Console
 
-from palooza.cli.options import parse_axis
+from palooza.cli.options import OUTPUT_LAYER, parse_axis
 from palooza.shot.cycle import cycle_shot
 
 SHOT = click.argument("shot", type=click.Path(dir_okay=False))
@@ -12,8 +12,6 @@ STRIDE = click.option("--stride", type=float, required=True,
                        help="Distance travelled in one full cycle (two steps), stage units.")
 CYCLE_LENGTH = click.option("--cycle-length", type=float, required=True,
                        help="Frames in one full cycle.")
-OUTPUT = click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
-                       help="Output layer (.usda/.usdc); it sublayers SHOT.")
 
 
 @click.command("cycle")
@@ -28,7 +26,7 @@ OUTPUT = click.option("-o", "--output", required=True, type=click.Path(dir_okay=
 @click.option("--asset", default=None, type=click.Path(dir_okay=False),
               help="Cycle asset (USD) to attach as PRIM/Cycle; default: the animated asset "
                    "already referenced on the character or a child.")
-@OUTPUT
+@OUTPUT_LAYER
 def command(shot, prim, stride, cycle_length, forward, start, asset, output):
     """Link a walk cycle to the character's speed and write OUTPUT over SHOT.
 

@@ -1,5 +1,6 @@
 """Parsing helpers shared by the commands: frame ranges and vectors."""
 
+import click
 import numpy as np
 
 from palooza.errors import PaloozaError
@@ -47,3 +48,14 @@ def parse_axis(text, name):
     if not np.linalg.norm(v) > 0.0:
         raise PaloozaError(f"{name} must not be zero (got {text!r})")
     return v / np.linalg.norm(v)
+
+
+OUTPUT_LAYER = click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+                            help="Output layer (.usda/.usdc); it sublayers SHOT.")
+BALL_RADIUS = click.option("--radius", type=float, default=None,
+                           help="Ball radius in stage units; default: the UsdGeom.Sphere's "
+                                "radius.")
+AIR_TOLERANCE = click.option("--tolerance", type=float, default=None,
+                             help="With a ground: gaps above this are air time (stage units); "
+                                  "default: 1.5 x the stand-in's largest float over the limit "
+                                  "surface.")

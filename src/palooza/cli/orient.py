@@ -3,7 +3,7 @@
 import click
 from rich.console import Console
 
-from palooza.cli.options import parse_axis
+from palooza.cli.options import OUTPUT_LAYER, parse_axis
 from palooza.shot.orient import orient_shot
 
 
@@ -17,8 +17,7 @@ from palooza.shot.orient import orient_shot
               help="Hold the heading below this speed (units per frame).")
 @click.option("--smoothing", type=float, default=0.0, show_default=True,
               help="Centred Gaussian smoothing of the velocity, in frames.")
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
-              help="Output layer (.usda/.usdc); it sublayers SHOT.")
+@OUTPUT_LAYER
 def command(shot, prim, forward, ball, min_speed, smoothing, output):
     """Orient the character in SHOT along its motion and write OUTPUT over SHOT."""
     track, _ = orient_shot(shot, prim, output, forward=parse_axis(forward, "--forward"),

@@ -3,7 +3,8 @@
 import click
 from rich.console import Console
 
-from palooza.cli.cycle import CYCLE_LENGTH, OUTPUT, PRIM, SHOT, STRIDE
+from palooza.cli.cycle import CYCLE_LENGTH, PRIM, SHOT, STRIDE
+from palooza.cli.options import OUTPUT_LAYER
 from palooza.shot.cycle import retime_shot
 
 
@@ -16,7 +17,7 @@ from palooza.shot.cycle import retime_shot
               help="Frames of ease in and out at each start and stop.")
 @click.option("--min-speed", type=float, default=None,
               help="Source frames moving less than this are holds (units per frame).")
-@OUTPUT
+@OUTPUT_LAYER
 def command(shot, prim, stride, cycle_length, ease, min_speed, output):
     """Retime the character's blocking to the cycle's natural speed; write OUTPUT over SHOT."""
     frames, source = retime_shot(shot, prim, output, stride, cycle_length, ease=ease,

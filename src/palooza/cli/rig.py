@@ -5,7 +5,7 @@ import math
 import click
 from rich.console import Console
 
-from palooza.cli.options import parse_ranges, parse_vector
+from palooza.cli.options import BALL_RADIUS, OUTPUT_LAYER, parse_ranges, parse_vector
 from palooza.errors import PaloozaError
 from palooza.shot.rig import GuideSpec, rig_shot
 
@@ -46,8 +46,8 @@ def parse_rolls(items):
 @click.option("--offset", default=None, help="Character root minus ball centre, x,y,z.")
 @click.option("--thickness", type=float, default=None,
               help="Shell thickness in stage units (default 2 cm).")
-@click.option("--radius", type=float, default=None, help="Ball radius (default: the Sphere's).")
-@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False))
+@BALL_RADIUS
+@OUTPUT_LAYER
 def command(shot, ball, character, guides, rolls, offset, thickness, radius, output):
     """Make CHARACTER follow BALL and keep its guides on the shell; write OUTPUT over SHOT."""
     roll_ranges = parse_rolls(rolls)
