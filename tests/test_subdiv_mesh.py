@@ -114,6 +114,33 @@ def test_evaluator_on_new_points_equals_evaluate(grid):
         assert 0 < sum(len(c[0]) for c in ev._grid.classes) < mesh.n_ptex_faces
 
 
+@pytest.mark.parametrize("name, repeated", [("quads meeting triangles", True),
+                                            ("crease 0.5", True), ("crease 2.7", True),
+                                            ("boundary edgeOnly", False), ("corners", False)])
+def test_grid_evaluator_shares_stencils_only_between_equal_faces(name, repeated):
+    """Faces near extraordinary vertices and sharp features share one stencil matrix
+    per configuration (meshes with repeated configurations need fewer matrices than
+    faces), and each face still gets its own exact limit, for points that move every
+    vertex independently."""
+    kw = meshes.cases()[name]
+    mesh = Mesh(**kw)
+    g = np.array([0.0, 0.03, 0.5, 0.97, 1.0])
+    uu, vv = np.meshgrid(g, g)
+    n = mesh.n_ptex_faces
+    face = np.repeat(np.arange(n), uu.size)
+    u, v = np.tile(uu.ravel(), n), np.tile(vv.ravel(), n)
+    keep = ~np.repeat(mesh.ptex_hole, uu.size)
+    face, u, v = face[keep], u[keep], v[keep]
+    ev = mesh.evaluator(face, u, v)
+    assert ev._grid is not None
+    points = kw["points"] + np.random.default_rng(5).normal(0, 0.2, kw["points"].shape)
+    for a, b in zip(ev(points), mesh.evaluate(face, u, v, points=points), strict=True):
+        np.testing.assert_allclose(a, b, atol=1e-12)
+    irregular = sum(len(c[0]) for c in ev._grid.classes)
+    assert 0 < len(ev._grid.classes) <= irregular
+    assert repeated == (len(ev._grid.classes) < irregular)
+
+
 def test_two_thread_evaluator_equals_one_thread_on_every_output():
     kw = meshes.cases()["valence 3/5/6/8"]
     mesh = Mesh(**kw)

@@ -181,15 +181,15 @@ class _GridPath:
                        + np.arange(3).reshape(3, 1, 1)).reshape(-1, 16)
         irregular = np.flatnonzero(~whole)
         rest = (irregular[:, None] * block_len + np.arange(block_len)).ravel()
-        support, matrix = _face_stencils(table, patch[rest], s[rest], t[rest], block_len)
         # each configuration's faces are consecutive (x, face) rows of one gathered
         # matrix, and go back to their (x, face) rows of the output in one scatter
         self.classes, gather, rows_out, start = [], [], [], 0
-        for members, m in _stencil_classes(support, matrix):
+        for members, support, m in _stencil_classes(table, patch[rest], s[rest], t[rest],
+                                                    block_len):
             faces = irregular[members]
             stop = start + 3 * len(faces)
             self.classes.append((faces, slice(start, stop), m.T.astype(dtype)))
-            gather.append((3 * support[members][None] + np.arange(3)[:, None, None])
+            gather.append((3 * support[None] + np.arange(3)[:, None, None])
                           .reshape(-1, support.shape[1]))
             rows_out.append((np.arange(3)[:, None] * n_blocks + faces).ravel())
             start = stop
@@ -227,73 +227,136 @@ class _GridPath:
                 np.matmul(gathered[start:stop], self.grid[o], out=rows[o, start:stop])
 
 
-def _face_stencils(table, patch, s, t, block_len):
-    """Limit stencils of blocks of ``block_len`` locations as dense per-block matrices.
+def _patch_slots(table, patch):
+    """(n, 20) control vertices of each patch as :func:`location_weights` orders them
+    (B-spline patches: 16, then -1 for the four unused slots; Gregory end caps: 20)."""
+    slots = np.full((len(patch), 20), -1, dtype=np.int64)
+    slots[:, :16] = table.cvs[patch]
+    if table.gregory is not None:
+        g = table.gregory[patch, 0] >= 0
+        slots[g] = table.gregory[patch[g]]
+    return slots
 
-    Returns ``(support (F, R), matrix (F, 3 L, R))``: the R mesh points each block's
-    locations depend on (padded with point 0 at weight 0) and the weights of P, dP/du,
-    dP/dv (rows ``o * L + l``) on them.
+
+def _first_use(values):
+    """The distinct values of each row of ``values`` (B, K) in order of first use,
+    and each entry's rank among them; negative entries are unused (rank -1).
+
+    Faces of one configuration meet their sub-patches and control vertices in the
+    same order, so a rank names a role in the face. Returns ``(distinct (B, D)
+    padded with -1, rank (B, K))``.
+    """
+    n_rows, n_cols = values.shape
+    row = np.repeat(np.arange(n_rows), n_cols)
+    used = values.ravel() >= 0
+    key = row[used] * (int(values.max()) + 1) + values.ravel()[used]
+    _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+    order = np.argsort(first)
+    row_of = row[used][first[order]]
+    rank_sorted = np.arange(len(order)) - np.searchsorted(row_of, np.arange(n_rows))[row_of]
+    rank_of = np.empty(len(order), dtype=np.int64)
+    rank_of[order] = rank_sorted
+    distinct = np.full((n_rows, int(rank_sorted.max()) + 1), -1, dtype=np.int64)
+    distinct[row_of, rank_sorted] = values.ravel()[used][first[order]]
+    rank = np.full(n_rows * n_cols, -1, dtype=np.int64)
+    rank[used] = rank_of[inverse.ravel()]
+    return distinct, rank.reshape(n_rows, n_cols)
+
+
+def _block_stencils(table, cvs):
+    """Dense stencils of each block's control vertices over its own mesh points.
+
+    cvs: (B, S) control vertices (-1: unused). Returns ``(support (B, R), dense
+    (B, S, R))``: the R mesh points each block depends on (padded with point 0 at
+    weight 0), in a canonical order (sorted by a random projection of each point's
+    column of weights, so equal configurations list their points in the same order),
+    and each control vertex's weights on them.
+    """
+    n_blocks, n_slots = cvs.shape
+    valid = (cvs >= 0).ravel()
+    rows = table.stencils[np.maximum(cvs.ravel(), 0)]
+    rows = (sp.diags(valid.astype(float)) @ rows).tocsr()
+    rows.eliminate_zeros()
+    # one row per block: a random projection of each of its points' slot weights,
+    # rounded so that equal configurations sort alike despite rounding noise
+    weight = np.tile(np.random.default_rng(0).normal(size=n_slots), n_blocks)
+    to_block = sp.csr_matrix((weight, np.arange(n_blocks * n_slots),
+                              np.arange(0, n_blocks * n_slots + 1, n_slots)),
+                             shape=(n_blocks, n_blocks * n_slots))
+    projected = (to_block @ rows).tocsr()
+    projected.sort_indices()
+    per_block = np.diff(projected.indptr)
+    block_of = np.repeat(np.arange(n_blocks), per_block)
+    order = np.lexsort((np.round(projected.data, 9), block_of))
+    rank = np.empty(projected.nnz, dtype=np.int64)
+    rank[order] = np.arange(projected.nnz) - np.repeat(projected.indptr[:-1], per_block)
+    width = max(int(per_block.max()), 1)
+    support = np.zeros((n_blocks, width), dtype=np.int64)
+    support[block_of, rank] = projected.indices
+    # each stencil entry's rank in its block's support, read from a (block, point) table
+    lookup = sp.csr_array((rank + 1.0, projected.indices, projected.indptr),
+                          shape=projected.shape)
+    row = np.repeat(np.arange(rows.shape[0]), np.diff(rows.indptr))
+    at = lookup[row // n_slots, rows.indices].astype(np.int64) - 1
+    dense = np.zeros((n_blocks, n_slots, width))
+    dense.reshape(-1)[row * width + at] = rows.data
+    return support, dense
+
+
+def _equal_groups(arrays, tol):
+    """Group the rows of ``arrays`` (B, ...) that agree within ``tol``: hashed by a
+    random projection of their rounded values, checked against each group's first
+    member (a row that differs, a hash collision, stands alone). Yields member index arrays."""
+    flat = arrays.reshape(len(arrays), -1)
+    keys = np.round(flat, 9) @ np.random.default_rng(1).normal(size=flat.shape[1])
+    _, first, group = np.unique(keys, return_index=True, return_inverse=True)
+    group = group.ravel()
+    alone = np.abs(flat - flat[first[group]]).max(axis=1) > tol
+    group = np.where(alone, len(first) + np.arange(len(group)), group)
+    _, group = np.unique(group, return_inverse=True)
+    group = group.ravel()
+    for g in range(int(group.max()) + 1):
+        yield np.flatnonzero(group == g)
+
+
+def _stencil_classes(table, patch, s, t, block_len):
+    """Blocks of ``block_len`` locations (one irregular ptex face each) grouped by
+    their limit stencils, each group's stencils computed once.
+
+    A block's limit stencils are ``W @ S``: W, the patch weights of its locations on
+    the control vertices of its patches (set by where the locations fall in which
+    kind of patch), and S, those control vertices' stencils over the mesh points.
+    Faces with the same local configuration (valences, sharpness, orientation in
+    ptex) have equal W and equal S once the points are in a canonical order, so they
+    are grouped on both before any product. Returns a list of ``(members, support
+    (len(members), R), matrix (3 L, R))``, R common to all groups (padded with point 0
+    at weight 0).
     """
     n_blocks = len(patch) // block_len
     if n_blocks == 0:
-        return np.zeros((0, 1), dtype=np.int64), np.zeros((0, 3 * block_len, 1))
-    cvs, weights = location_weights(table, patch, s, t)
-    # rows (block, output, location): 20 control-vertex weights each, built as CSR
-    stacked = np.stack(weights).reshape(3, n_blocks, block_len, 20).transpose(1, 0, 2, 3)
-    columns = np.broadcast_to(cvs.reshape(n_blocks, 1, block_len, 20), stacked.shape)
-    n_rows = 3 * len(patch)
-    per_cv = sp.csr_matrix((stacked.ravel(), columns.ravel(), np.arange(0, 20 * n_rows + 1, 20)),
-                           shape=(n_rows, table.stencils.shape[0]))
-    limit = per_cv @ table.stencils
-    # each block's support: the columns of its 3 L rows, sorted (a sparse row sum)
-    rows_of_block = sp.csr_matrix((np.ones(n_rows), np.arange(n_rows),
-                                   np.arange(0, n_rows + 1, 3 * block_len)),
-                                  shape=(n_blocks, n_rows))
-    pattern = sp.csr_matrix((np.ones(limit.nnz), limit.indices, limit.indptr), shape=limit.shape)
-    support_of = (rows_of_block @ pattern).tocsr()
-    support_of.sort_indices()
-    per_block = np.diff(support_of.indptr)
-    width = int(per_block.max())
-    # 1 + rank of each support point in its block, read back at each stencil entry
-    support_of.data = (np.arange(support_of.nnz) - np.repeat(support_of.indptr[:-1], per_block)
-                       + 1.0)
-    support = np.zeros((n_blocks, width), dtype=np.int64)
-    support.reshape(-1)[np.repeat(np.arange(n_blocks) * width, per_block)
-                        + support_of.data.astype(np.int64) - 1] = support_of.indices
-    row = np.repeat(np.arange(n_rows), np.diff(limit.indptr))
-    rank = sp.csr_array(support_of)[row // (3 * block_len), limit.indices].astype(np.int64) - 1
-    matrix = np.zeros((n_blocks, 3 * block_len, width))
-    matrix.reshape(-1)[row * width + rank] = limit.data
-    return support, matrix
-
-
-def _stencil_classes(support, matrix):
-    """Group per-face stencil matrices that are equal up to the order of their support.
-
-    Faces with the same local configuration (valences, sharpness, orientation in
-    ptex) have the same limit stencils once the support columns are put in a
-    canonical order (sorted by a random projection of each column), so each group is
-    one GEMM ``(3 L, R) @ (R, 3 F_group)``. Yields ``(members, matrix)`` with
-    ``support`` reordered in place to match.
-    """
-    if len(matrix) == 0:
-        return
-    projection = np.random.default_rng(0).normal(size=matrix.shape[1])
-    order = np.argsort(np.round(matrix, 10).transpose(0, 2, 1) @ projection, axis=1,
-                       kind="stable")
-    support[:] = np.take_along_axis(support, order, 1)
-    matrix = np.take_along_axis(matrix, order[:, None, :], 2)
-    rng = np.random.default_rng(1)
-    keys = np.round(matrix, 9).reshape(len(matrix), -1) @ rng.normal(size=matrix[0].size)
-    _, first, group = np.unique(keys, return_index=True, return_inverse=True)
-    group = group.ravel()
-    # a face whose matrix differs from its group's (a hash collision) stands alone
-    alone = np.abs(matrix - matrix[first[group]]).max(axis=(1, 2)) > 1e-8
-    group = np.where(alone, len(first) + np.arange(len(group)), group)
-    _, first, group = np.unique(group, return_index=True, return_inverse=True)
-    group = group.ravel()
-    for g, rep in enumerate(first):
-        yield np.flatnonzero(group == g), matrix[rep]
+        return []
+    patches, patch_rank = _first_use(patch.reshape(n_blocks, block_len))
+    slots = _patch_slots(table, np.maximum(patches, 0).ravel()).reshape(n_blocks, -1, 20)
+    slots = np.where(patches[:, :, None] >= 0, slots, -1).reshape(n_blocks, -1)
+    cvs, cv_rank = _first_use(slots)
+    gregory = np.zeros(len(patch)) if table.gregory is None else table.gregory[patch, 0] >= 0
+    layout = np.concatenate([
+        np.stack([patch_rank.ravel(), s, t, table.size[patch], gregory], axis=1)
+        .reshape(n_blocks, -1), cv_rank], axis=1)
+    support, dense = _block_stencils(table, cvs)
+    classes = []
+    for same_layout in _equal_groups(layout, 0.0):
+        rows = np.arange(block_len) + same_layout[0] * block_len
+        _, weights = location_weights(table, patch[rows], s[rows], t[rows])
+        slot = patch_rank[same_layout[0]][:, None] * 20 + np.arange(20)
+        columns = cv_rank[same_layout[0]][slot]
+        W = np.zeros((3 * block_len, cvs.shape[1] + 1))  # column -1: unused slots
+        for o, w in enumerate(weights):
+            W[o * block_len + np.arange(block_len)[:, None], columns] = w
+        for members in _equal_groups(dense[same_layout], 1e-10):
+            members = same_layout[members]
+            classes.append((members, support[members], W[:, :-1] @ dense[members[0]]))
+    return classes
 
 
 def _grid_blocks(table, patch, face, u, v):
