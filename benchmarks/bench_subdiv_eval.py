@@ -3,7 +3,10 @@
 A ~10k-quad ground with extraordinary vertices (a 50 x 50 grid with some quads cut into
 triangles, subdivided once), 8 x 8 locations per ptex face. OpenSubdiv:
 Far::LimitStencilTableFactory::Create (build) and LimitStencilTable::UpdateValues +
-UpdateDerivs (per frame), timed inside tests/reference/osd_eval.cpp (-O2). palooza:
+UpdateDerivs (per frame), timed inside tests/reference/osd_eval.cpp (-O2), in float
+(OpenSubdiv's default ``Far::LimitStencilTable``) and in double
+(``LimitStencilTableReal<double>``): each of palooza's precisions is compared with the
+same precision. palooza:
 Mesh(...) + mesh.evaluator(...) (build) and ev(points, out=buffer) (per frame, into
 a buffer reused frame after frame, as OpenSubdiv writes into its own). The floor is
 numpy filling an array of the bytes ev writes (P, dPdu, dPdv). Best of three
@@ -67,16 +70,16 @@ def main():
           f"extraordinary vertices; {n} locations (8x8 per face)\n")
 
     why = osd.available()
-    build, ev_time, floor, nbytes = np.inf, {}, {}, {}
-    ref = {"build": np.inf, "update": np.inf} if why is None else None
+    build, ev_time, floor, nbytes, ref = {}, {}, {}, {}, {}
     for _ in range(3):  # rounds interleave both sides: the machine's load drifts
-        if ref is not None:
+        if why is None:
             this = osd.bench(kw, face, u, v, repeats=3)
-            ref = {k: min(ref[k], this[k]) for k in ("build", "update")} | {
-                k: this[k] for k in ("stencils", "weights")}
-        build = min(build, best(lambda: Mesh(**kw).evaluator(face, u, v), 1))
+            ref = {k: min(ref.get(k, np.inf), t) for k, t in this.items()}
         for dtype in (np.float64, np.float32):
             name = np.dtype(dtype).name
+            build[name] = min(build.get(name, np.inf),
+                              best(lambda dtype=dtype: Mesh(**kw).evaluator(face, u, v,
+                                                                           dtype=dtype), 1))
             points = kw["points"].astype(dtype)
             for threads in (1, 2):
                 ev = mesh.evaluator(face, u, v, dtype=dtype, threads=threads)
@@ -87,27 +90,32 @@ def main():
             out = np.empty((9, n), dtype=dtype)
             floor[name] = min(floor.get(name, np.inf), best(lambda out=out: out.fill(1.0), 10))
             nbytes[name] = out.nbytes
-    rows = [(name, threads, t, floor[name], nbytes[name])
-            for (name, threads), t in ev_time.items()]
+    # each precision against OpenSubdiv's table of the same precision
+    osd_name = {"float64": "double", "float32": "float"}
 
-    print(f"{'':38s} {'palooza':>12s} {'OpenSubdiv':>12s} {'ratio':>8s}")
+    def compare(label, ours, theirs, scale=1.0):
+        other = f"{scale * theirs:12.3f}" if ref else f"{'n/a':>12s}"
+        ratio = f"{theirs / ours:7.1f}x" if ref else ""
+        print(f"  {label:36s} {scale * ours:12.3f} {other} {ratio}")
+
+    for name in ("float64", "float32"):
+        theirs = osd_name[name]
+        print(f"{name}, against LimitStencilTableReal<{theirs}>:")
+        print(f"  {'':36s} {'palooza':>12s} {'OpenSubdiv':>12s} {'ratio':>8s}")
+        compare("build (s)", build[name], ref.get(f"{theirs}_build", np.nan))
+        for threads in (1, 2):
+            t_ev = ev_time[name, threads]
+            compare(f"ev(points), {threads} thread{'s' * (threads > 1)} (ms)", t_ev,
+                    ref.get(f"{theirs}_update", np.nan), 1e3)
+            print(f"  {'  locations / s (millions)':36s} {n / t_ev / 1e6:12.1f} "
+                  + (f"{n / ref[f'{theirs}_update'] / 1e6:12.1f}" if ref else ""))
+            print(f"  {'  floor: fill ' + f'{nbytes[name] / 2**20:.0f} MiB (ms)':36s} "
+                  f"{1e3 * floor[name]:12.3f}   ev / floor = {t_ev / floor[name]:.2f}")
     if ref:
-        print(f"{'build (s)':38s} {build:12.3f} {ref['build']:12.3f} "
-              f"{ref['build'] / build:7.1f}x")
+        print(f"\nOpenSubdiv limit stencils: {int(ref['float_stencils'])} stencils, "
+              f"{int(ref['float_weights'])} weights")
     else:
-        print(f"{'build (s)':38s} {build:12.3f} {'n/a':>12s}   ({why})")
-    for name, threads, t_ev, t_floor, nbytes in rows:
-        label = f"ev(points) {name}, {threads} thread{'s' * (threads > 1)} (ms)"
-        osd_ms = f"{1e3 * ref['update']:12.2f}" if ref else f"{'n/a':>12s}"
-        ratio = f"{ref['update'] / t_ev:7.1f}x" if ref else ""
-        print(f"{label:38s} {1e3 * t_ev:12.2f} {osd_ms} {ratio}")
-        print(f"{'  locations / s (millions)':38s} {n / t_ev / 1e6:12.1f} "
-              + (f"{n / ref['update'] / 1e6:12.1f}" if ref else ""))
-        print(f"{'  bandwidth floor: fill ' + f'{nbytes / 2**20:.0f} MiB (ms)':38s} "
-              f"{1e3 * t_floor:12.2f}   ev / floor = {t_ev / t_floor:.2f}")
-    if ref:
-        print(f"\nOpenSubdiv limit stencils: {int(ref['stencils'])} stencils, "
-              f"{int(ref['weights'])} weights, float32 output")
+        print(f"\nOpenSubdiv: n/a ({why})")
 
 
 if __name__ == "__main__":

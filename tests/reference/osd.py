@@ -83,9 +83,11 @@ def evaluate(mesh, face, u, v, level=10):
 
 
 def bench(mesh, face, u, v, repeats=5, level=10):
-    """OpenSubdiv LimitStencilTable timings: dict of build and update seconds (best)."""
+    """OpenSubdiv LimitStencilTable timings, best of ``repeats``: a dict with build and
+    update seconds in float (``Far::LimitStencilTable``) and double precision
+    (``LimitStencilTableReal<double>``) and the table's size."""
     out = subprocess.run([str(binary()), str(repeats)],
                          input=_input("bench", mesh, face, u, v, level),
                          capture_output=True, text=True, check=True).stdout.split()
     fields = dict(zip(out[0::2], out[1::2], strict=True))
-    return {k: float(fields[k]) for k in ("build", "update", "stencils", "weights")}
+    return {k: float(v) for k, v in fields.items() if not k.endswith("_check")}

@@ -22,21 +22,15 @@
 
 using namespace OpenSubdiv;
 
-struct Vertex {
-    double p[3];
-    void Clear(void * = 0) { p[0] = p[1] = p[2] = 0.0; }
-    void AddWithWeight(Vertex const &src, double w) {
+template <typename REAL>
+struct Point {
+    REAL p[3];
+    void Clear(void * = 0) { p[0] = p[1] = p[2] = 0; }
+    void AddWithWeight(Point const &src, REAL w) {
         p[0] += w * src.p[0]; p[1] += w * src.p[1]; p[2] += w * src.p[2];
     }
 };
-
-struct Point3f {
-    float p[3];
-    void Clear(void * = 0) { p[0] = p[1] = p[2] = 0.0f; }
-    void AddWithWeight(Point3f const &src, float w) {
-        p[0] += w * src.p[0]; p[1] += w * src.p[1]; p[2] += w * src.p[2];
-    }
-};
+using Vertex = Point<double>;
 
 struct Input {
     std::string mode;
@@ -154,14 +148,18 @@ static double seconds_since(std::chrono::steady_clock::time_point t0) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-static int bench(Input const &in, int repeats) {
+// One precision of Far::LimitStencilTableFactoryReal / LimitStencilTableReal: prints
+// "<name>_build <s> <name>_update <s>" (best of repeats) and the table's size.
+template <typename REAL>
+static void bench_precision(Input const &in, int repeats, char const *name) {
+    using Factory = Far::LimitStencilTableFactoryReal<REAL>;
     // locations grouped per ptex face, as LimitStencilTableFactory takes them
-    std::vector<Far::LimitStencilTableFactory::LocationArray> arrays;
-    std::vector<float> s(in.u.begin(), in.u.end()), t(in.v.begin(), in.v.end());
+    std::vector<typename Factory::LocationArray> arrays;
+    std::vector<REAL> s(in.u.begin(), in.u.end()), t(in.v.begin(), in.v.end());
     for (size_t i = 0; i < in.face.size();) {
         size_t j = i;
         while (j < in.face.size() && in.face[j] == in.face[i]) ++j;
-        Far::LimitStencilTableFactory::LocationArray a;
+        typename Factory::LocationArray a;
         a.ptexIdx = in.face[i];
         a.numLocations = (int)(j - i);
         a.s = &s[i];
@@ -170,30 +168,38 @@ static int bench(Input const &in, int repeats) {
         i = j;
     }
     double build = 1e30, update = 1e30;
-    std::unique_ptr<Far::LimitStencilTable const> table;
+    std::unique_ptr<Far::LimitStencilTableReal<REAL> const> table;
     for (int r = 0; r < repeats; ++r) {
         auto t0 = std::chrono::steady_clock::now();
         std::unique_ptr<Far::TopologyRefiner> refiner(make_refiner(in));
         refiner->RefineAdaptive(adaptive_options(in.level));
-        Far::LimitStencilTableFactory::Options options;
+        typename Factory::Options options;
         options.generate1stDerivatives = true;
-        table.reset(Far::LimitStencilTableFactory::Create(*refiner, arrays, 0, 0, options));
+        table.reset(Factory::Create(*refiner, arrays, 0, 0, options));
         build = std::min(build, seconds_since(t0));
     }
-    std::vector<Point3f> src(in.points.size());
+    std::vector<Point<REAL>> src(in.points.size());
     for (size_t i = 0; i < in.points.size(); ++i)
-        for (int k = 0; k < 3; ++k) src[i].p[k] = (float)in.points[i].p[k];
+        for (int k = 0; k < 3; ++k) src[i].p[k] = (REAL)in.points[i].p[k];
     size_t n = table->GetNumStencils();
-    std::vector<Point3f> p(n), du(n), dv(n);
+    std::vector<Point<REAL>> p(n), du(n), dv(n);
     for (int r = 0; r < repeats; ++r) {
         auto t0 = std::chrono::steady_clock::now();
         table->UpdateValues(src.data(), p.data());
         table->UpdateDerivs(src.data(), du.data(), dv.data());
         update = std::min(update, seconds_since(t0));
     }
-    std::printf("locations %zu stencils %zu weights %d build %.6f update %.6f check %.6g\n",
-                in.face.size(), n, table->GetNumControlVertices() ? (int)table->GetWeights().size() : 0,
-                build, update, (double)p[n / 2].p[0] + du[n / 2].p[1] + dv[n / 2].p[2]);
+    std::printf("%s_build %.6f %s_update %.6f %s_check %.6g %s_stencils %zu %s_weights %zu ",
+                name, build, name, update, name,
+                (double)p[n / 2].p[0] + du[n / 2].p[1] + dv[n / 2].p[2], name, n, name,
+                table->GetWeights().size());
+}
+
+// The benchmark: float (Far::LimitStencilTable, OpenSubdiv's default), then double.
+static int bench(Input const &in, int repeats) {
+    bench_precision<float>(in, repeats, "float");
+    bench_precision<double>(in, repeats, "double");
+    std::printf("\n");
     return 0;
 }
 
