@@ -188,7 +188,9 @@ class _GridPath:
                                                     block_len):
             faces = irregular[members]
             stop = start + 3 * len(faces)
-            self.classes.append((faces, slice(start, stop), m.T.astype(dtype)))
+            # one (R, L) matrix per output, so each lands contiguous in its own rows
+            self.classes.append((faces, slice(start, stop),
+                                 [np.ascontiguousarray(w.T, dtype=dtype) for w in np.split(m, 3)]))
             gather.append((3 * support[None] + np.arange(3)[:, None, None])
                           .reshape(-1, support.shape[1]))
             rows_out.append((np.arange(3)[:, None] * n_blocks + faces).ravel())
@@ -199,7 +201,7 @@ class _GridPath:
         # gathers use mode="clip" because numpy buffers take(out=) under mode="raise"
         self._gathered = np.empty(self.gather.shape, dtype=dtype)
         self._local = np.empty(self.class_gather.shape, dtype=dtype)
-        self._res = np.empty((len(self.class_rows), 3 * block_len), dtype=dtype)
+        self._res = np.empty((3, len(self.class_rows), block_len), dtype=dtype)
         out_bytes = 9 * len(patch) * np.dtype(dtype).itemsize
         self.chunk = _CHUNK if out_bytes > _CACHED_BYTES else len(self.gather)
 
@@ -215,9 +217,11 @@ class _GridPath:
                                 [rows] * self.threads, bounds[:-1], bounds[1:]))
         if self.classes:
             local = np.take(points.ravel(), self.class_gather, out=self._local, mode="clip")
-            for _, span, matrix in self.classes:
-                np.matmul(local[span], matrix, out=self._res[span])
-            rows[:, self.class_rows, :] = self._res.reshape(len(local), 3, -1).transpose(1, 0, 2)
+            for _, span, matrices in self.classes:
+                for o, matrix in enumerate(matrices):
+                    np.matmul(local[span], matrix, out=self._res[o, span])
+            for o in range(3):
+                rows[o, self.class_rows] = self._res[o]
 
     def _products(self, gathered, rows, lo, hi):
         """Rows ``lo:hi`` of the three GEMMs, ``self.chunk`` rows per call."""
