@@ -15,11 +15,11 @@ from palooza.subdiv.endcaps import gregory_weights
 from palooza.subdiv.patches import patch_weights
 
 _BITS = 15  # quadtree depth and cell index limits of the location keys
-# GEMM rows per call of the grid path when its output outgrows the last-level cache
-# (measured on the benchmark: 1024-row calls are 15-20% faster than one call over
-# 45 MiB of float64, and 10-15% slower over 22 MiB of float32, which stays cached)
-_CHUNK = 1024
-_CACHED_BYTES = 32 * 2**20
+# Largest M * N * K of one GEMM call of the grid path: OpenBLAS takes products up to
+# this size to its small-matrix kernels (no packing, each output written once; an
+# (L, 16) x (16, 64) block above it is zeroed, then accumulated). On the benchmark,
+# 976-row calls run the float32 GEMMs 1.7-2x faster than 977-row or unchunked ones.
+_GEMM_SIZE = 1_000_000
 
 
 def _keys(face, depth, iu, iv):
@@ -171,7 +171,7 @@ class _GridPath:
         self.block_len = block_len
         rows = np.arange(ref * block_len, (ref + 1) * block_len)
         _, weights = location_weights(table, patch[rows], s[rows], t[rows])
-        self.grid = [w[:, :16].T.astype(dtype) for w in weights]
+        self.grid = [np.ascontiguousarray(w[:, :16].T, dtype=dtype) for w in weights]
         # blocks off the GEMM path borrow the reference block's patch: no extra CVs
         block_patch = np.where(whole, patch[::block_len], patch[rows[0]])
         used, block_cvs = np.unique(table.cvs[block_patch], return_inverse=True)
@@ -202,8 +202,7 @@ class _GridPath:
         self._gathered = np.empty(self.gather.shape, dtype=dtype)
         self._local = np.empty(self.class_gather.shape, dtype=dtype)
         self._res = np.empty((3, len(self.class_rows), block_len), dtype=dtype)
-        out_bytes = 9 * len(patch) * np.dtype(dtype).itemsize
-        self.chunk = _CHUNK if out_bytes > _CACHED_BYTES else len(self.gather)
+        self.chunk = max(1, _GEMM_SIZE // (16 * block_len))
 
     def __call__(self, points, out):
         cv = (self.stencils @ points).ravel()
