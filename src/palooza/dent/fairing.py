@@ -5,11 +5,10 @@ from a cubic height field fitted to the rim; rim validation picks it per connect
 """
 
 import numpy as np
-import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
-from scipy.sparse.linalg import splu
 
-from palooza.dent.operators import cotangent_laplacian, mass_matrix, vertex_normals
+from palooza.dent.operators import vertex_normals
+from palooza.dent.polyharmonic import PolyharmonicFill
 from palooza.dent.topology import adjacency, rings
 
 
@@ -140,30 +139,3 @@ class CubicBase:
 def _cubic_terms(Q):
     x, y = Q[:, 0], Q[:, 1]
     return np.stack([x ** i * y ** (d - i) for d in range(4) for i in range(d + 1)], axis=1)
-
-
-class PolyharmonicFill:
-    """A k-harmonic fill of one region, factored once and applied to any number of frames.
-
-    Built from the surface V, F (its cotangent L and lumped M) and the boolean mask
-    ``free``; calling it with new positions (an animated frame of the same mesh) solves
-    only a back-substitution. The result is linear in the positions, so it moves exactly
-    as smoothly as the surroundings do from frame to frame.
-    """
-
-    def __init__(self, V, F, free, order):
-        L = cotangent_laplacian(V, F).tocsr()
-        inv_mass = sp.diags(1.0 / mass_matrix(V, F).diagonal())
-        Q = L
-        for _ in range(order - 1):
-            Q = L @ (inv_mass @ Q)
-        rows = Q.tocsr()[free]
-        self.free, self.fixed = free, ~free
-        self.coupling = rows[:, self.fixed]
-        self.lu = splu(rows[:, free].tocsc())
-
-    def __call__(self, V):
-        """(n, 3) positions with the free vertices filled from the others in ``V``."""
-        X = np.array(V, dtype=np.float64)
-        X[self.free] = self.lu.solve(-(self.coupling @ X[self.fixed]))
-        return X
