@@ -5,9 +5,16 @@ import pytest
 
 from palooza import PaloozaError
 from palooza.dent import DEFAULT, METHODS, pull
-from palooza.dent.cases import belly, grid_faces, neck, plane_trough
-from palooza.dent.fairing import CubicBase, PolyharmonicFill, region_parts, validated_fill
+from palooza.dent.cases import belly, elbow, grid_faces, neck, plane_trough
+from palooza.dent.fairing import (
+    BASES,
+    PolyharmonicFill,
+    ValidatedFill,
+    region_parts,
+    validated_fill,
+)
 from palooza.dent.geodesic import dent_directions, total_curvature, trace_length
+from palooza.dent.loft import LoftBase
 from palooza.dent.pull import DentPatch
 from palooza.dent.topology import edge_keys, triangulate
 
@@ -137,34 +144,115 @@ def test_default_halves_the_best_baseline_error_on_a_dented_belly():
     assert all(default < 0.5 * value for value in baselines.values()), (default, baselines)
 
 
-def candidate_fill(V, F, part, based, order):
-    """One candidate of the validated default: the k-harmonic fill, plain or over the base."""
+def candidate_fill(V, F, part, base, order):
+    """One candidate of the validated default: the k-harmonic fill, plain or over a base."""
     fill = PolyharmonicFill(V, F, part, order)
-    if not based:
+    if base is None:
         return fill(V)
-    B = CubicBase(V, F, part, 3)(V)
+    B = BASES[base](V, F, part, 3)(V)
     X = V.copy()
     X[part] = (B + fill(V - B))[part]
     return X
+
+
+def candidate_errors(case, base_names):
+    """Per region part of ``case``: its patch, the part, and each candidate's RMS error."""
+    patch = DentPatch(case.dented, case.F, case.region)
+    V = patch.V[patch.vertices]
+    for part in region_parts(patch.faces, patch.free):
+        errors = {}
+        for base in (None,) + base_names:
+            for order in (2, 3):
+                X = patch.V.copy()
+                X[patch.vertices] = candidate_fill(V, patch.faces, part, base, order)
+                errors[base, order] = np.sqrt(np.mean(case.distance(X[patch.vertices[part]]) ** 2))
+        yield patch, V, part, errors
 
 
 @pytest.mark.parametrize("make", [lambda: neck("along", 0.5), lambda: belly(0.5)],
                          ids=["neck along", "belly"])
 def test_rim_validation_picks_the_candidate_with_the_smallest_error_on_each_dent(make):
     case = make()
-    patch = DentPatch(case.dented, case.F, case.region)
-    V = patch.V[patch.vertices]
-    parts = region_parts(patch.faces, patch.free)
+    parts = list(candidate_errors(case, ("cubic",)))
     assert len(parts) == (3 if case.name == "belly" else 1)
-    for part in parts:
-        errors = {}
-        for based in (False, True):
-            for order in (2, 3):
-                X = patch.V.copy()
-                X[patch.vertices] = candidate_fill(V, patch.faces, part, based, order)
-                errors[based, order] = np.sqrt(np.mean(case.distance(X[patch.vertices[part]]) ** 2))
+    for patch, V, part, errors in parts:
         assert validated_fill(V, patch.faces, part) == min(errors, key=errors.get)
         assert max(errors.values()) > 1.5 * min(errors.values())
+
+
+def test_default_beats_every_baseline_on_a_skinned_elbow_without_widening_it():
+    case = elbow(scale=0.5)
+    ladders = {"biharmonic": [1, 2], "laplacian": [1, 5, 20], "taubin": [1, 5, 20, 100, 200],
+               "flow": [1, 3]}
+    X = pull(case.dented, case.F, case.region)
+    default = rms(case, X)
+    baselines = {m: best_rms(case, m, ladder) for m, ladder in ladders.items()}
+    assert default < 0.5 * rms(case, case.dented)
+    assert all(default < 0.6 * value for value in baselines.values()), (default, baselines)
+    assert default < 0.5 * baselines["biharmonic"]
+    assert width(case, X) < 1.0
+
+
+def squeezed_limb(nu=40, nv=60, seed=0):
+    """An elliptic cylinder (semi-axes 0.3, 0.2), turned and moved off the axes, whose
+    band |z| < 0.35 is squeezed toward the axis by up to 30%; the region |z| < 0.45."""
+    rng = np.random.default_rng(seed)
+    u, z = np.linspace(0.0, 2 * np.pi, nu, endpoint=False), np.linspace(-1.0, 1.0, nv)
+    U, Z = (c.ravel() for c in np.meshgrid(u, z))
+    U = U + rng.uniform(-0.25, 0.25, U.shape) * (u[1] - u[0])
+    rest = np.c_[0.3 * np.cos(U), 0.2 * np.sin(U), Z]
+    squeeze = 1.0 - 0.3 * np.clip(1.0 - (Z / 0.35) ** 2, 0.0, None) ** 3
+    dented = rest * np.c_[squeeze, squeeze, np.ones_like(Z)]
+    turn = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+    return (rest @ turn.T + [0.5, -1.0, 2.0], dented @ turn.T + [0.5, -1.0, 2.0],
+            grid_faces(nu, nv, periodic_u=True), np.abs(Z) < 0.45)
+
+
+def test_a_band_squeezed_around_a_limb_is_made_round_again():
+    truth, dented, F, region = squeezed_limb()
+    depth = np.linalg.norm(dented - truth, axis=1).max()
+    X = pull(dented, F, region)
+    patch = DentPatch(dented, F, region)
+    assert validated_fill(patch.V[patch.vertices], patch.faces, patch.free)[0] == "loft"
+    assert np.linalg.norm(X - truth, axis=1).max() < 0.05 * depth
+    fill = pull(dented, F, region, method="biharmonic")
+    assert np.linalg.norm(fill - truth, axis=1).max() > 0.5 * depth
+
+
+def test_soft_weights_on_a_band_scale_how_far_each_vertex_moves():
+    _, dented, F, region = squeezed_limb()
+    weights = np.where(region, 0.5, 0.0)
+    hard = pull(dented, F, region)
+    np.testing.assert_allclose(pull(dented, F, weights) - dented, 0.5 * (hard - dented),
+                               atol=1e-12)
+
+
+def test_the_band_fill_follows_the_limb_when_it_moves_rigidly():
+    # An animated shot factors the fill on its first frame and refits the loft per frame.
+    _, dented, F, region = squeezed_limb()
+    patch = DentPatch(dented, F, region)
+    V = patch.V[patch.vertices]
+    fill = ValidatedFill(V, patch.faces, patch.free)
+    turn = np.linalg.qr(np.random.default_rng(1).normal(size=(3, 3)))[0]
+    moved = V @ turn.T + [1.0, 2.0, -0.5]
+    np.testing.assert_allclose(fill(moved), fill(V) @ turn.T + [1.0, 2.0, -0.5], atol=1e-9)
+
+
+def test_the_loft_is_a_candidate_only_on_a_band_around_a_limb(monkeypatch):
+    trough = plane_trough(scale=0.4)
+    holed = trough.region.copy()
+    holed[np.argmin(np.linalg.norm(trough.dented[:, :2], axis=1))] = False
+    cases = [(c.dented, c.F, c.region) for c in (neck("across", 0.4), belly(0.4))]
+    cases.append((trough.dented, trough.F, holed))
+    elbow_case = elbow(scale=0.5)
+    patch = DentPatch(elbow_case.dented, elbow_case.F, elbow_case.region)
+    assert LoftBase(patch.V[patch.vertices], patch.faces, patch.free, 3).applies
+    with_loft = [pull(V, F, region) for V, F, region in cases]
+    # Without the loft among the bases, patches (one with an unpainted vertex in it too)
+    # get exactly what they got with it.
+    monkeypatch.delitem(BASES, "loft")
+    for (V, F, region), X in zip(cases, with_loft, strict=True):
+        np.testing.assert_array_equal(X, pull(V, F, region))
 
 
 def dented_paraboloid(n=31):
@@ -181,7 +269,7 @@ def dented_paraboloid(n=31):
 def test_default_restores_a_dented_paraboloid_exactly_where_polyharmonic_fills_cannot():
     truth, dented, F, region = dented_paraboloid()
     X = pull(dented, F, region)
-    assert validated_fill(dented, F, region)[0]
+    assert validated_fill(dented, F, region)[0] == "cubic"
     assert np.abs(X - truth).max() < 1e-12
     for order in (2, 3):
         assert np.abs(PolyharmonicFill(dented, F, region, order)(dented) - truth).max() > 0.01

@@ -1,12 +1,14 @@
 """Polyharmonic fairing of a dent region over fixed surroundings: palooza's default pull.
 
 The region is filled with a bi- or triharmonic surface, either directly or as an offset
-from a cubic height field fitted to the rim; rim validation picks it per connected region.
+from a base fitted to the rim (a cubic height field; for a band around a limb, a lofted
+generalized cylinder); rim validation picks it per connected region.
 """
 
 import numpy as np
 from scipy.sparse.csgraph import connected_components
 
+from palooza.dent.loft import LoftBase
 from palooza.dent.operators import vertex_normals
 from palooza.dent.polyharmonic import PolyharmonicFill
 from palooza.dent.topology import adjacency, rings
@@ -36,33 +38,39 @@ def polyharmonic_fill(V, F, free, order=None, iterations=1):
 
 
 def validated_fill(V, F, free, orders=(2, 3), band=3):
-    """The fill, (cubic base or not, order), that best predicts the region's undented rim.
+    """The fill, (base or None, order), that best predicts the region's undented rim.
 
     Candidates, for each k in ``orders``: the k-harmonic fill of the positions (Botsch &
-    Kobbelt 2004), and the k-harmonic fill of their offset from the least-squares cubic
-    height field of the surroundings (:class:`CubicBase`, an osculating jet fit as in
-    Cazals & Pouget 2003, "Estimating differential quantities using polynomial fitting
-    of osculating jets"), which takes the surface's varying curvature across the region
-    (an ellipsoid's) from the whole rim rather than from the k rings a fill sees.
-    Leave-out validation: the region and the ``band`` rings around it (which are not
-    dented) are filled from what lies beyond (the base fitted on the next ``band``
-    rings), and the candidate whose fill lands closest to the band's actual positions
-    (RMS) wins. The base is a candidate only where the rings of both its fits are a
-    height field over the fit's frame (see :class:`CubicBase`): not on a band around a
-    limb, nor across most of a tube's girth. Returns (uses_base, order).
+    Kobbelt 2004), and the k-harmonic fill of their offset from a base surface fitted to
+    the surroundings, one of :data:`BASES`: ``"cubic"``, the least-squares cubic height
+    field of the surroundings (:class:`CubicBase`, an osculating jet fit as in Cazals &
+    Pouget 2003, "Estimating differential quantities using polynomial fitting of
+    osculating jets"), which takes the surface's varying curvature across the region
+    (an ellipsoid's) from the whole rim rather than from the k rings a fill sees; and
+    ``"loft"``, for a band around a limb, the generalized cylinder swept along the
+    band's own centreline with the rims' cross-section
+    (:class:`palooza.dent.loft.LoftBase`), which keeps the limb round where a fill
+    shrinks it like a soap film. Leave-out validation: the region and the ``band`` rings
+    around it (which are not dented) are filled from what lies beyond (the base fitted
+    on the next ``band`` rings), and the candidate whose fill lands closest to the
+    band's actual positions (RMS) wins. A base is a candidate only where it
+    ``applies`` to both the region and the region with its rings: the cubic where the
+    rings of both its fits are a height field over the fit's frame (not on a band
+    around a limb, nor across most of a tube's girth), the loft where both are bands.
     """
     ring = np.any(rings(adjacency(F, len(V)), free, band), axis=0)
     test = free | ring
-    offsets = {False: np.zeros_like(V)}
-    base = CubicBase(V, F, test, band)
-    if base.is_graph and CubicBase(V, F, free, band).is_graph:
-        offsets[True] = V - base(V)
+    offsets = {None: np.zeros_like(V)}
+    for name, Base in BASES.items():
+        base = Base(V, F, test, band)
+        if base.applies and Base(V, F, free, band).applies:
+            offsets[name] = V - base(V)
     errors = {}
     for k in orders:
         fill = PolyharmonicFill(V, F, test, k)
-        for based, offset in offsets.items():
-            X = (V - offset) + fill(offset) if based else fill(V)
-            errors[based, k] = np.sqrt(np.mean(np.sum((X - V)[ring] ** 2, axis=1)))
+        for name, offset in offsets.items():
+            X = (V - offset) + fill(offset) if name else fill(V)
+            errors[name, k] = np.sqrt(np.mean(np.sum((X - V)[ring] ** 2, axis=1)))
     return min(errors, key=errors.get)
 
 
@@ -91,8 +99,8 @@ class ValidatedFill:
     def __init__(self, V, F, free, band=3):
         self.parts = []
         for part in region_parts(F, free):
-            based, order = validated_fill(V, F, part, band=band)
-            base = CubicBase(V, F, part, band) if based else None
+            name, order = validated_fill(V, F, part, band=band)
+            base = BASES[name](V, F, part, band) if name else None
             self.parts.append((part, base, PolyharmonicFill(V, F, part, order)))
 
     def __call__(self, V):
@@ -114,7 +122,7 @@ class CubicBase:
     fixed at construction; calling it with positions fits z = p(x, y), a polynomial of
     degree 3, to those rings by least squares in that frame and moves every vertex along
     the frame's z onto it, so V - base(V) is the height off the fit (0 on the rings
-    wherever the surroundings are such a height field, e.g. a plane). ``is_graph``
+    wherever the surroundings are such a height field, e.g. a plane). ``applies``
     says whether the rings are a height field over the frame at all: every ring
     vertex normal on the same side of the frame's plane.
     """
@@ -125,7 +133,7 @@ class CubicBase:
         self.origin = P.mean(axis=0)
         self.frame = np.linalg.svd(P - self.origin, full_matrices=False)[2]
         up = vertex_normals(V, F)[self.ring] @ self.frame[2]
-        self.is_graph = bool(np.all(up > 0.0) or np.all(up < 0.0))
+        self.applies = bool(np.all(up > 0.0) or np.all(up < 0.0))
 
     def __call__(self, V):
         """(n, 3): ``V`` moved along the frame's z onto the cubic fitted to its rings."""
@@ -139,3 +147,7 @@ class CubicBase:
 def _cubic_terms(Q):
     x, y = Q[:, 0], Q[:, 1]
     return np.stack([x ** i * y ** (d - i) for d in range(4) for i in range(d + 1)], axis=1)
+
+
+# The bases a validated fill may fill the offset from, by name (see validated_fill).
+BASES = {"cubic": CubicBase, "loft": LoftBase}

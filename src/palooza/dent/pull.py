@@ -23,7 +23,9 @@ METHODS = {
 DEFAULT = "fair"
 # Surrounding rings each method reads: a k-harmonic fill sees k rings out, the
 # operators of the outermost ring read one more, and the default's validation fills 3
-# more rings and fits its base on the 3 beyond them (up to order 4: 3 + 4 + 1).
+# more rings and fits its base on the 3 beyond them (up to order 4: 3 + 4 + 1); the
+# loft base of a band reaches 2 rings past those and fixes its coordinate on the ring
+# beyond (3 + 3 + 2 + 1: ring 9 comes with ring 8's faces).
 _MARGIN = 8
 
 
