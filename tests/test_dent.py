@@ -238,6 +238,21 @@ def test_the_band_fill_follows_the_limb_when_it_moves_rigidly():
     np.testing.assert_allclose(fill(moved), fill(V) @ turn.T + [1.0, 2.0, -0.5], atol=1e-9)
 
 
+def test_a_band_result_changes_no_more_than_its_surroundings_between_frames():
+    # As ``palooza dent`` does a shot: validated and factored on the first frame; the
+    # limb sways and its squeeze deepens from 30% to 60% of its radius.
+    truth, dented, F, region = squeezed_limb()
+    frames = [truth + [0.0, 0.02 * t, 0.0] * np.sin(truth) + (1.0 + 0.25 * t) * (dented - truth)
+              for t in range(5)]
+    patch = DentPatch(frames[0], F, region)
+    fill = ValidatedFill(frames[0][patch.vertices], patch.faces, patch.free)
+    result = [patch.blend(P, fill(P[patch.vertices])) for P in frames]
+    for t in range(1, 5):
+        change = np.linalg.norm(result[t] - result[t - 1], axis=1).max()
+        step = np.linalg.norm(frames[t] - frames[t - 1], axis=1)
+        assert change <= 1.5 * step[~region].max() < step[region].max()
+
+
 def test_the_loft_is_a_candidate_only_on_a_band_around_a_limb(monkeypatch):
     trough = plane_trough(scale=0.4)
     holed = trough.region.copy()
