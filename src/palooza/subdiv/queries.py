@@ -26,7 +26,7 @@ _FROM_POWER = np.linalg.inv(np.array([[1, 0, 0, 0], [-3, 3, 0, 0], [3, -6, 3, 0]
 _SAMPLES = 5        # samples per patch side, for seeds and distance bounds
 _CELLS = 4          # sub-patches per patch side whose hulls seed the ray solver
 _CHUNK = 1 << 15    # queries per batch: bounds the size of the candidate arrays
-_PACKET = 8         # consecutive queries that traverse the BVH together
+_PACKET = 16        # consecutive queries that traverse the BVH together
 _ITERATIONS = 12
 _STEP_TOL = 1e-5    # Newton stops after a step below this (quadratic: error ~ its square)
 
@@ -168,22 +168,27 @@ class LimitSurface:
         """(query, patch) pairs whose patch box is within ``sqrt(bound2)`` of the query.
 
         Packet traversal: runs of consecutive (Morton-sorted, so nearby) queries go down
-        the BVH together with their bounding box and largest bound; the patches that
-        survive are then tested query by query.
+        the BVH together as the box around their balls ``|y - x| <= bound`` (any patch box
+        that meets a ball meets it); the patches that survive are then tested query by
+        query. The ball box, not the box of the points grown by the largest bound, keeps
+        a packet tight where its bounds differ, as they do above a ground.
         """
-        starts = np.arange(0, len(x), _PACKET)
-        g_lo, g_hi = np.minimum.reduceat(x, starts), np.maximum.reduceat(x, starts)
         bound2 = bound2 * (1.0 + 1e-9)
-        g_bound = np.maximum.reduceat(bound2, starts)
+        pad = -len(x) % _PACKET  # padding queries have a negative bound: they meet nothing
+        x = np.concatenate((x, np.repeat(x[-1:], pad, axis=0)))
+        bound2 = np.concatenate((bound2, np.full(pad, -1.0)))
+        radius = np.sqrt(np.maximum(bound2, 0.0))[:, None]
+        g_lo = (x - radius).reshape(-1, _PACKET, 3).min(axis=1)
+        g_hi = (x + radius).reshape(-1, _PACKET, 3).max(axis=1)
         g, node = self.bvh.descend(
-            lambda g, lo, hi: box_distance2(g_lo[g], g_hi[g], lo, hi) <= g_bound[g],
-            np.arange(len(starts)))
-        size = np.minimum(starts[g] + _PACKET, len(x)) - starts[g]
-        pair = np.repeat(np.arange(len(g)), size)
-        q = starts[g][pair] + np.arange(len(pair)) - np.repeat(np.cumsum(size) - size, size)
-        p = self.bvh.order[node][pair]
-        keep = box_distance2(x[q], None, self.lo[p], self.hi[p]) <= bound2[q]
-        return q[keep], p[keep]
+            lambda g, lo, hi: box_distance2(g_lo[g], g_hi[g], lo, hi) <= 0.0,
+            np.arange(len(g_lo)))
+        p = self.bvh.order[node]
+        # Each surviving (packet, patch) pair tests its packet's queries at once.
+        xg = x.reshape(-1, _PACKET, 3)[g]
+        gap = np.maximum(np.maximum(self.lo[p][:, None] - xg, xg - self.hi[p][:, None]), 0.0)
+        pair, lane = np.nonzero(_norm2(gap) <= bound2.reshape(-1, _PACKET)[g])
+        return _PACKET * g[pair] + lane, p[pair]
 
     def _newton_closest(self, patch, x, s, t):
         """Minimise ``|P(s, t) - x|^2`` on each patch over the unit square.
