@@ -27,6 +27,7 @@ _SAMPLES = 5        # samples per patch side, for seeds and distance bounds
 _CELLS = 4          # sub-patches per patch side whose hulls seed the ray solver
 _CHUNK = 1 << 15    # queries per batch: bounds the size of the candidate arrays
 _PACKET = 16        # consecutive queries that traverse the BVH together
+_SEED_EPS = 1.0     # seeds: a sample within (1 + this) times the nearest sample's distance
 _ITERATIONS = 12
 _STEP_TOL = 1e-5    # Newton stops after a step below this (quadratic: error ~ its square)
 
@@ -96,14 +97,12 @@ class LimitSurface:
         self.cell_lo, self.cell_hi = _cell_boxes(self.coeffs)
         self.lo, self.hi = self.cell_lo.min(axis=1), self.cell_hi.max(axis=1)
         self.frame, self.frame_lo, self.frame_hi = _oriented_boxes(self.coeffs)
+        self.samples, self.sample_jets = _sample_jets(self.coeffs)
         knots = np.linspace(0.0, 1.0, _SAMPLES)
-        basis = _power_basis(knots, 0)[:, 0]
-        self.samples = np.einsum("ia,jb,nabk->njik", basis, basis, self.coeffs).reshape(
-            len(table), _SAMPLES * _SAMPLES, 3)
-        self.sample_s = np.tile(knots, _SAMPLES)
-        self.sample_t = np.repeat(knots, _SAMPLES)
+        self.sample_s, self.sample_t = np.tile(knots, _SAMPLES), np.repeat(knots, _SAMPLES)
         self.bvh = BVH(self.lo, self.hi)
-        self.sample_tree = cKDTree(self.samples.reshape(-1, 3))
+        # Median-of-extent splits: a quicker build than the default's, as good a tree here.
+        self.sample_tree = cKDTree(self.samples.reshape(-1, 3), balanced_tree=False)
         self.diagonal = float(np.linalg.norm(self.hi.max(0) - self.lo.min(0))) if len(
             table) else 0.0
 
@@ -149,17 +148,20 @@ class LimitSurface:
         return self._hit(x, patch, s, t)
 
     def _closest_chunk(self, x, _):
-        near = self.sample_tree.query(x)[1]
+        # Any sample makes a valid seed, so an approximate nearest one will do: eps=1 finds
+        # one at most twice as far as the nearest, in practice nearly always the nearest
+        # itself, in about half the time.
+        near = self.sample_tree.query(x, eps=_SEED_EPS)[1]
         patch0 = near // (_SAMPLES * _SAMPLES)
         k0 = near % (_SAMPLES * _SAMPLES)
-        s0, t0, f0 = self._newton_closest(patch0, x, self.sample_s[k0], self.sample_t[k0])
+        s0, t0, f0 = self._newton_closest(patch0, x, k0)
         q, p = self._closest_candidates(x, f0)
         xl = np.einsum("mij,mj->mi", self.frame[p], x[q])
         other = (p != patch0[q]) & (
             box_distance2(xl, None, self.frame_lo[p], self.frame_hi[p]) <= f0[q] * (1.0 + 1e-9))
         q, p = q[other], p[other]
         k = np.argmin(_norm2(self.samples[p] - x[q][:, None, :]), axis=1)
-        s, t, f = self._newton_closest(p, x[q], self.sample_s[k], self.sample_t[k])
+        s, t, f = self._newton_closest(p, x[q], k)
         return _pick(len(x), np.concatenate((np.arange(len(x)), q)),
                      np.concatenate((patch0, p)), np.concatenate((s0, s)),
                      np.concatenate((t0, t)), np.concatenate((f0, f)))
@@ -190,24 +192,28 @@ class LimitSurface:
         pair, lane = np.nonzero(_norm2(gap) <= bound2.reshape(-1, _PACKET)[g])
         return _PACKET * g[pair] + lane, p[pair]
 
-    def _newton_closest(self, patch, x, s, t):
-        """Minimise ``|P(s, t) - x|^2`` on each patch over the unit square.
+    def _newton_closest(self, patch, x, k):
+        """Minimise ``|P(s, t) - x|^2`` on each patch over the unit square, from sample k.
 
         Newton steps on the exact Hessian, replaced by the Gauss-Newton matrix
         ``J^T J`` where it is not positive definite; a coordinate on its bound whose
-        gradient points outward is held there (the active set). Returns the best
+        gradient points outward is held there (the active set). The first step uses the
+        sample's stored derivatives, so it costs no evaluation. Returns the best
         (s, t, squared distance) seen, so a result is never worse than its seed.
         """
-        s, t = s.copy(), t.copy()
+        s, t = self.sample_s[k], self.sample_t[k]
         best_s, best_t = s.copy(), t.copy()
         best_f = np.full(len(s), np.inf)
         live = np.arange(len(s))
-        coeffs = self.coeffs[patch]
-        for _ in range(_ITERATIONS):
+        for step in range(_ITERATIONS):
             if not len(live):
                 break
             cs, ct = s[live], t[live]
-            P, Ps, Pt, Pss, Pst, Ptt = _evaluate(coeffs[live], cs, ct, order=2)
+            if step:
+                P, Ps, Pt, Pss, Pst, Ptt = _evaluate(self.coeffs[patch[live]], cs, ct, order=2)
+            else:
+                P, (Ps, Pt, Pss, Pst, Ptt) = self.samples[patch, k], np.moveaxis(
+                    self.sample_jets[patch, k], 1, 0)
             r = P - x[live]
             f = _norm2(r)
             better = f < best_f[live]
@@ -226,7 +232,7 @@ class LimitSurface:
             t[live] = np.clip(ct + dt, 0.0, 1.0)
             moved = np.maximum(np.abs(s[live] - cs), np.abs(t[live] - ct)) > _STEP_TOL
             live = live[moved]
-        f = _norm2(_evaluate(coeffs, s, t, order=0)[0] - x)
+        f = _norm2(_evaluate(self.coeffs[patch], s, t, order=0)[0] - x)
         better = f < best_f
         return (np.where(better, s, best_s), np.where(better, t, best_t),
                 np.where(better, f, best_f))
@@ -379,6 +385,20 @@ def _oriented_boxes(coeffs):
     frame = np.stack((e1, np.cross(n, e1), n), axis=1)
     local = np.einsum("nij,nkj->nki", frame, _bezier_nets(coeffs, [0.0], 1.0)[:, 0, 0])
     return frame, local.min(axis=1), local.max(axis=1)
+
+
+def _sample_jets(coeffs):
+    """Each patch's ``_SAMPLES x _SAMPLES`` grid of limit points (n, k, 3), sample k at
+    (``sample_s[k]``, ``sample_t[k]``), and their derivatives (n, k, 5, 3): ``dP/ds,
+    dP/dt, d2P/ds2, d2P/dsdt, d2P/dt2``, one matrix product for all patches, for
+    Newton's first step from a sample."""
+    knots = np.linspace(0.0, 1.0, _SAMPLES)
+    basis = _power_basis(knots, 2)  # [knot, derivative, power]
+    pairs = [(0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2)]  # (s, t) derivative orders
+    weights = np.stack([np.einsum("ia,jb->jiab", basis[:, i], basis[:, j])
+                        for i, j in pairs], axis=2).reshape(_SAMPLES**2 * 6, 16)
+    jets = (weights @ coeffs.reshape(len(coeffs), 16, 3)).reshape(len(coeffs), _SAMPLES**2, 6, 3)
+    return np.ascontiguousarray(jets[:, :, 0]), np.ascontiguousarray(jets[:, :, 1:])
 
 
 def _unit(v):
