@@ -75,10 +75,11 @@ class LimitSurface:
     its first and second derivatives) and, cut into 4 x 4 cells, to the cells' Bezier
     control points, whose boxes bound the patch (convex-hull property) far more
     tightly than its B-spline control points do; the BVH is built over the union of
-    each patch's cell boxes. Also kept: an oriented box per patch (a second, tighter
-    bound for tilted patches) and a 5 x 5 grid of limit samples in a k-d tree (seeds and
-    first distance bounds). Building costs a few vectorised passes over the patches;
-    rebuild it for every new frame of an animated surface.
+    each patch's cell boxes. Also kept: oriented boxes per patch and per 2 x 2 cell
+    (finer lower bounds for tilted and curved patches) and a 5 x 5 grid of limit samples
+    with their first and second derivatives, the samples in a k-d tree (seeds, first
+    distance bounds and Newton's first step). Building costs a few vectorised passes
+    over the patches; rebuild it for every new frame of an animated surface.
 
     table: the :class:`PatchTable`; cv: (n_cv, 3) control vertices; flip: reverse the
     reported normals (a left-handed mesh's front side is ``dP/dv x dP/du``).
@@ -96,8 +97,10 @@ class LimitSurface:
         self.coeffs = np.einsum("ai,bj,njik->nabk", _POWER, _POWER, grid)
         self.cell_lo, self.cell_hi = _cell_boxes(self.coeffs)
         self.lo, self.hi = self.cell_lo.min(axis=1), self.cell_hi.max(axis=1)
-        self.frame, self.frame_lo, self.frame_hi = _oriented_boxes(self.coeffs)
+        self.oriented = _oriented_boxes(self.coeffs)
+        self.oriented_cells = _oriented_boxes(self.coeffs, 2)
         self.samples, self.sample_jets = _sample_jets(self.coeffs)
+        self.sample_norm2 = _norm2(self.samples)
         knots = np.linspace(0.0, 1.0, _SAMPLES)
         self.sample_s, self.sample_t = np.tile(knots, _SAMPLES), np.repeat(knots, _SAMPLES)
         self.bvh = BVH(self.lo, self.hi)
@@ -112,8 +115,8 @@ class LimitSurface:
         Branch and bound: Newton's method on ``|P(s, t) - x|^2`` over the unit square
         (exact Hessian, active set at the edges) refines the patch of the nearest
         sample first; its exact distance then bounds a BVH search for every other
-        patch whose box (and oriented box) could hold a closer point, each refined the
-        same way from its nearest sample. The smallest distance wins.
+        patch whose box (then oriented boxes) could hold a closer point, each refined
+        the same way from its nearest sample. The smallest distance wins.
         """
         x = _points(points, "points")
         return self._batched(x, None, self._closest_chunk)
@@ -156,15 +159,21 @@ class LimitSurface:
         k0 = near % (_SAMPLES * _SAMPLES)
         s0, t0, f0 = self._newton_closest(patch0, x, k0)
         q, p = self._closest_candidates(x, f0)
-        xl = np.einsum("mij,mj->mi", self.frame[p], x[q])
-        other = (p != patch0[q]) & (
-            box_distance2(xl, None, self.frame_lo[p], self.frame_hi[p]) <= f0[q] * (1.0 + 1e-9))
+        other = p != patch0[q]
         q, p = q[other], p[other]
-        k = np.argmin(_norm2(self.samples[p] - x[q][:, None, :]), axis=1)
+        # Two finer lower bounds, each on the survivors of the one before: the patch's
+        # oriented box, then those of its 2 x 2 cells.
+        for frame, lo, hi in (self.oriented, self.oriented_cells):
+            inside = _oriented_distance2(frame[p], lo[p], hi[p], x[q]) <= f0[q] * (1.0 + 1e-9)
+            q, p = q[inside], p[inside]
+        # Nearest sample of each candidate patch: |y - x|^2 less the common |x|^2.
+        k = np.argmin(self.sample_norm2[p] - 2.0 * np.einsum("mkj,mj->mk", self.samples[p],
+                                                             x[q]), axis=1)
         s, t, f = self._newton_closest(p, x[q], k)
-        return _pick(len(x), np.concatenate((np.arange(len(x)), q)),
-                     np.concatenate((patch0, p)), np.concatenate((s0, s)),
-                     np.concatenate((t0, t)), np.concatenate((f0, f)))
+        win = _first_per_group(q, f)
+        win = win[f[win] < f0[q[win]]]  # ties keep the seed's patch
+        patch0[q[win]], s0[q[win]], t0[q[win]] = p[win], s[win], t[win]
+        return patch0, s0, t0
 
     def _closest_candidates(self, x, bound2):
         """(query, patch) pairs whose patch box is within ``sqrt(bound2)`` of the query.
@@ -186,10 +195,14 @@ class LimitSurface:
             lambda g, lo, hi: box_distance2(g_lo[g], g_hi[g], lo, hi) <= 0.0,
             np.arange(len(g_lo)))
         p = self.bvh.order[node]
-        # Each surviving (packet, patch) pair tests its packet's queries at once.
-        xg = x.reshape(-1, _PACKET, 3)[g]
-        gap = np.maximum(np.maximum(self.lo[p][:, None] - xg, xg - self.hi[p][:, None]), 0.0)
-        pair, lane = np.nonzero(_norm2(gap) <= bound2.reshape(-1, _PACKET)[g])
+        # Each surviving (packet, patch) pair tests its packet's queries at once, one axis
+        # at a time: rows of _PACKET lanes are far quicker in numpy than rows of 3.
+        gap2 = np.zeros((len(g), _PACKET))
+        for axis in range(3):
+            xa = x[:, axis].reshape(-1, _PACKET)[g]
+            gap = np.maximum(self.lo[p, axis][:, None] - xa, xa - self.hi[p, axis][:, None])
+            gap2 += np.maximum(gap, 0.0) ** 2
+        pair, lane = np.nonzero(gap2 <= bound2.reshape(-1, _PACKET)[g])
         return _PACKET * g[pair] + lane, p[pair]
 
     def _newton_closest(self, patch, x, k):
@@ -371,20 +384,32 @@ def _cell_boxes(coeffs):
     return nets.min(axis=2), nets.max(axis=2)
 
 
-def _oriented_boxes(coeffs):
-    """Per patch a frame (n, 3, 3) (rows: dP/ds, its normal complement, the normal at
-    the centre) and the box (lo, hi) of the Bezier control points in that frame.
+def _oriented_boxes(coeffs, k=1):
+    """Per patch and per cell of its ``k x k`` cells a frame (n, k*k, 3, 3) (rows:
+    dP/ds, its normal complement, the normal at the cell's centre) and the box (lo, hi)
+    (n, k*k, 3) of the cell's Bezier control points in that frame.
 
     Tighter than the axis-aligned box for a tilted patch: it bounds only the patch's
-    bending, not its slope.
+    bending, not its slope; halving the cells quarters that bending.
     """
-    half = np.full(len(coeffs), 0.5)
-    _, Ps, Pt = _evaluate(coeffs, half, half)
-    n = _unit(np.cross(Ps, Pt))
+    n = len(coeffs)
+    centre = (np.arange(k) + 0.5) / k
+    _, Ps, Pt = _evaluate(np.repeat(coeffs, k * k, axis=0), np.tile(centre, k * n),
+                          np.tile(np.repeat(centre, k), n))
+    normal = _unit(np.cross(Ps, Pt))
     e1 = _unit(Ps)
-    frame = np.stack((e1, np.cross(n, e1), n), axis=1)
-    local = np.einsum("nij,nkj->nki", frame, _bezier_nets(coeffs, [0.0], 1.0)[:, 0, 0])
-    return frame, local.min(axis=1), local.max(axis=1)
+    frame = np.stack((e1, np.cross(normal, e1), normal), axis=1).reshape(n, k * k, 3, 3)
+    nets = _bezier_nets(coeffs, np.arange(k) / k, 1.0 / k).reshape(n, k * k, 16, 3)
+    local = np.einsum("ncij,nckj->ncki", frame, nets)
+    return frame, local.min(axis=2), local.max(axis=2)
+
+
+def _oriented_distance2(frame, lo, hi, x):
+    """Squared distance from points x (m, 3) to the nearest of each row's oriented boxes
+    (frame (m, c, 3, 3), lo and hi (m, c, 3) from :func:`_oriented_boxes`): a lower
+    bound on the distance to the surface they hold."""
+    local = np.einsum("mcij,mj->mci", frame, x)
+    return _norm2(np.maximum(np.maximum(lo - local, local - hi), 0.0)).min(axis=1)
 
 
 def _sample_jets(coeffs):
