@@ -213,6 +213,10 @@ class LimitSurface:
         gradient points outward is held there (the active set). The first step uses the
         sample's stored derivatives, so it costs no evaluation. Returns the best
         (s, t, squared distance) seen, so a result is never worse than its seed.
+
+        A step below ``_STEP_TOL`` lands within about its square of the minimum
+        (Newton's quadratic convergence): it is taken and valued by the quadratic model,
+        exact to third order in the step, instead of by one more evaluation.
         """
         s, t = self.sample_s[k], self.sample_t[k]
         best_s, best_t = s.copy(), t.copy()
@@ -229,26 +233,28 @@ class LimitSurface:
                     self.sample_jets[patch, k], 1, 0)
             r = P - x[live]
             f = _norm2(r)
-            better = f < best_f[live]
-            best_f[live[better]], best_s[live[better]], best_t[live[better]] = (
-                f[better], cs[better], ct[better])
             gs, gt = _dot(Ps, r), _dot(Pt, r)
             a, b, c = _dot(Ps, Ps), _dot(Ps, Pt), _dot(Pt, Pt)
             ha, hb, hc = a + _dot(Pss, r), b + _dot(Pst, r), c + _dot(Ptt, r)
             indefinite = (ha <= 0.0) | (ha * hc - hb * hb <= 0.0)
-            ha, hb, hc = (np.where(indefinite, a, ha), np.where(indefinite, b, hb),
-                          np.where(indefinite, c, hc))
             hold_s = ((cs <= 0.0) & (gs > 0.0)) | ((cs >= 1.0) & (gs < 0.0))
             hold_t = ((ct <= 0.0) & (gt > 0.0)) | ((ct >= 1.0) & (gt < 0.0))
-            ds, dt = _solve2(ha, hb, hc, -gs, -gt, hold_s, hold_t)
-            s[live] = np.clip(cs + ds, 0.0, 1.0)
-            t[live] = np.clip(ct + dt, 0.0, 1.0)
-            moved = np.maximum(np.abs(s[live] - cs), np.abs(t[live] - ct)) > _STEP_TOL
+            ds, dt = _solve2(np.where(indefinite, a, ha), np.where(indefinite, b, hb),
+                             np.where(indefinite, c, hc), -gs, -gt, hold_s, hold_t)
+            ns, nt = np.clip(cs + ds, 0.0, 1.0), np.clip(ct + dt, 0.0, 1.0)
+            ds, dt = ns - cs, nt - ct
+            moved = np.maximum(np.abs(ds), np.abs(dt)) > _STEP_TOL
+            model = f + 2.0 * (gs * ds + gt * dt) + ha * ds * ds + 2.0 * hb * ds * dt + (
+                hc * dt * dt)
+            value = np.where(moved, f, np.maximum(model, 0.0))
+            better = value < best_f[live]
+            rows = live[better]
+            best_f[rows] = value[better]
+            best_s[rows] = np.where(moved, cs, ns)[better]
+            best_t[rows] = np.where(moved, ct, nt)[better]
+            s[live], t[live] = ns, nt
             live = live[moved]
-        f = _norm2(_evaluate(self.coeffs[patch], s, t, order=0)[0] - x)
-        better = f < best_f
-        return (np.where(better, s, best_s), np.where(better, t, best_t),
-                np.where(better, f, best_f))
+        return best_s, best_t, best_f
 
     def _ray_chunk(self, o, d):
         inv = inverse_directions(d)
