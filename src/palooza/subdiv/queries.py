@@ -28,6 +28,7 @@ _CELLS = 4          # sub-patches per patch side whose hulls seed the ray solver
 _CHUNK = 1 << 15    # queries per batch: bounds the size of the candidate arrays
 _PACKET = 16        # consecutive queries that traverse the BVH together
 _SEED_EPS = 1.0     # seeds: a sample within (1 + this) times the nearest sample's distance
+_RAY_PACKET = 4     # rays in a packet: their segments' box grows fast with more
 _ITERATIONS = 12
 _STEP_TOL = 1e-5    # Newton stops after a step below this (quadratic: error ~ its square)
 
@@ -257,17 +258,47 @@ class LimitSurface:
         return best_s, best_t, best_f
 
     def _ray_chunk(self, o, d):
-        inv = inverse_directions(d)
-
-        def accept(q, lo, hi):
-            entry, exit_ = ray_box_interval(o[q], inv[q], lo, hi)
-            return (entry <= exit_) & (exit_ >= 0.0)
-
-        q, node = self.bvh.descend(accept, np.arange(len(o)))
-        p = self.bvh.order[node]
+        q, p = self._ray_candidates(o, d)
         sq, sp, ss, st = self._ray_seeds(q, p, o, d)
         s, t, lam, ok = self._newton_ray(sp, o[sq], d[sq], ss, st)
         return _pick(len(o), sq[ok], sp[ok], s[ok], t[ok], lam[ok])
+
+    def _ray_candidates(self, o, d):
+        """(ray, patch) pairs whose rays meet the patch's box (the slab test).
+
+        Packet traversal as for closest points: each ray is cut to the segment inside
+        the surface's bounding box, and runs of consecutive (Morton-sorted) rays go down
+        the BVH as the box around their segments, which holds every point of theirs that
+        can meet a patch; the patches that survive are then tested ray by ray.
+        """
+        pad = -len(o) % _RAY_PACKET
+        o = np.concatenate((o, np.repeat(o[-1:], pad, axis=0)))
+        d = np.concatenate((d, np.repeat(d[-1:], pad, axis=0)))
+        inv = inverse_directions(d)
+        root_lo, root_hi = self.bvh.levels_lo[0], self.bvh.levels_hi[0]
+        entry, exit_ = ray_box_interval(o, inv, root_lo, root_hi)
+        entry = np.maximum(entry, 0.0)
+        empty = ~(entry <= exit_)  # misses the bounding box (or padding): meets nothing
+        empty[len(o) - pad:] = True
+        entry, exit_ = np.where(empty, 0.0, entry), np.where(empty, 0.0, exit_)
+        a, b = o + entry[:, None] * d, o + exit_[:, None] * d
+        # Rounding in o + t d: grow each segment's box by far more than it can be off.
+        slack = 1e-12 * (np.abs(o).max(axis=1) + exit_) + self._eps()
+        seg_lo = np.minimum(a, b) - slack[:, None]
+        seg_hi = np.maximum(a, b) + slack[:, None]
+        seg_lo[empty], seg_hi[empty] = np.inf, -np.inf
+        g_lo = seg_lo.reshape(-1, _RAY_PACKET, 3).min(axis=1)
+        g_hi = seg_hi.reshape(-1, _RAY_PACKET, 3).max(axis=1)
+        g, node = self.bvh.descend(
+            lambda g, lo, hi: box_distance2(g_lo[g], g_hi[g], lo, hi) <= 0.0,
+            np.arange(len(g_lo)))
+        p = self.bvh.order[node]
+        entry, exit_ = ray_box_interval(o.reshape(-1, _RAY_PACKET, 3)[g],
+                                        inv.reshape(-1, _RAY_PACKET, 3)[g],
+                                        self.lo[p][:, None], self.hi[p][:, None])
+        pair, lane = np.nonzero((entry <= exit_) & (exit_ >= 0.0) & ~empty.reshape(
+            -1, _RAY_PACKET)[g])
+        return _RAY_PACKET * g[pair] + lane, p[pair]
 
     def _ray_seeds(self, q, p, o, d):
         """(query, patch, s, t) seeds: the centres of the patch's cells the ray meets.
