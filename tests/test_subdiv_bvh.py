@@ -57,3 +57,17 @@ def test_a_ray_in_a_box_face_plane_enters_the_box():
                                     inverse_directions(np.array([[0.0, 0.0, -1.0]])),
                                     np.array([[0.0, 0.0, 0.0]]), np.array([[1.0, 1.0, 1.0]]))
     assert entry[0] == 4.0 and exit_[0] == 5.0
+
+
+@pytest.mark.parametrize("n", [1, 2, 7, 300])
+def test_overlaps_match_brute_force_including_touching_and_empty_boxes(n):
+    lo, hi = random_boxes(n, n)
+    bvh = BVH(lo, hi)
+    q_lo, q_hi = random_boxes(40, 7, size=2.0)
+    q_lo[0], q_hi[0] = hi[0], hi[0] + 1.0  # touches item 0 at a corner
+    q_lo[1], q_hi[1] = np.inf, -np.inf  # empty: overlaps nothing
+    q, leaf = bvh.overlaps(q_lo, q_hi)
+    qq, ii = np.meshgrid(np.arange(len(q_lo)), np.arange(n), indexing="ij")
+    brute = np.all((lo[ii] <= q_hi[qq]) & (q_lo[qq] <= hi[ii]), axis=2)
+    assert brute[0, 0] and not brute[1].any()
+    assert pairs(q, bvh.order[leaf]) == pairs(qq[brute], ii[brute])

@@ -92,6 +92,9 @@ class BVH:
             below_lo, below_hi = self.levels_lo[0], self.levels_hi[0]
             self.levels_lo.insert(0, np.minimum(below_lo[0::2], below_lo[1::2]))
             self.levels_hi.insert(0, np.maximum(below_hi[0::2], below_hi[1::2]))
+        # [lo, -hi] per node: an overlap test is then one sum and one max (see overlaps).
+        self._signed = [np.concatenate((lo, -hi), axis=1)
+                        for lo, hi in zip(self.levels_lo, self.levels_hi, strict=True)]
 
     def descend(self, accept, query):
         """(query, leaf) pairs whose boxes pass ``accept`` from the root to the leaves.
@@ -101,6 +104,23 @@ class BVH:
         hi)`` (arrays, one row per pair, ``lo``/``hi`` the node's box; returns a bool
         mask). ``self.order[leaf]`` are the items (the last item may repeat).
         """
+        return self._descend(lambda q, level, node: accept(
+            q, self.levels_lo[level][node], self.levels_hi[level][node]), query)
+
+    def overlaps(self, lo, hi):
+        """(box, leaf) pairs where boxes [lo, hi] (m, 3) overlap (or touch) leaf boxes.
+
+        :meth:`descend` with the overlap test written for one pass: boxes a and b
+        overlap where ``[lo_b, -hi_b] + [-hi_a, lo_a] <= 0`` in all six components. An
+        empty box (lo = inf, hi = -inf) overlaps nothing.
+        """
+        key = np.concatenate((-np.asarray(hi, dtype=float), np.asarray(lo, dtype=float)),
+                             axis=1)
+        return self._descend(lambda q, level, node: (
+            self._signed[level][node] + key[q]).max(axis=1) <= 0.0, np.arange(len(key)))
+
+    def _descend(self, accept, query):
+        """:meth:`descend` with ``accept(query, level, node)``."""
         query = np.asarray(query)
         node = np.zeros(len(query), dtype=np.int64)
         if self.size == 0:
@@ -109,6 +129,6 @@ class BVH:
             if level:
                 query = np.repeat(query, 2)
                 node = (2 * node[:, None] + np.array([0, 1])).ravel()
-            keep = accept(query, self.levels_lo[level][node], self.levels_hi[level][node])
+            keep = accept(query, level, node)
             query, node = query[keep], node[keep]
         return query, node

@@ -12,7 +12,6 @@ from scipy.spatial import cKDTree
 from palooza.errors import PaloozaError
 from palooza.subdiv.bvh import (
     BVH,
-    box_distance2,
     inverse_directions,
     morton_codes,
     ray_box_interval,
@@ -192,9 +191,7 @@ class LimitSurface:
         radius = np.sqrt(np.maximum(bound2, 0.0))[:, None]
         g_lo = (x - radius).reshape(-1, _PACKET, 3).min(axis=1)
         g_hi = (x + radius).reshape(-1, _PACKET, 3).max(axis=1)
-        g, node = self.bvh.descend(
-            lambda g, lo, hi: box_distance2(g_lo[g], g_hi[g], lo, hi) <= 0.0,
-            np.arange(len(g_lo)))
+        g, node = self.bvh.overlaps(g_lo, g_hi)
         p = self.bvh.order[node]
         # Each surviving (packet, patch) pair tests its packet's queries at once, one axis
         # at a time: rows of _PACKET lanes are far quicker in numpy than rows of 3.
@@ -289,9 +286,7 @@ class LimitSurface:
         seg_lo[empty], seg_hi[empty] = np.inf, -np.inf
         g_lo = seg_lo.reshape(-1, _RAY_PACKET, 3).min(axis=1)
         g_hi = seg_hi.reshape(-1, _RAY_PACKET, 3).max(axis=1)
-        g, node = self.bvh.descend(
-            lambda g, lo, hi: box_distance2(g_lo[g], g_hi[g], lo, hi) <= 0.0,
-            np.arange(len(g_lo)))
+        g, node = self.bvh.overlaps(g_lo, g_hi)
         p = self.bvh.order[node]
         entry, exit_ = ray_box_interval(o.reshape(-1, _RAY_PACKET, 3)[g],
                                         inv.reshape(-1, _RAY_PACKET, 3)[g],
