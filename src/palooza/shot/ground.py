@@ -19,10 +19,13 @@ class Ground:
     """The limit surface of a UsdGeomMesh ground prim, in world space, at any frame.
 
     The mesh (topology and patch table) is read once, or per frame if its points or
-    topology are animated; the query structure is rebuilt only when the world-space
-    points can change (deforming mesh or animated transform). Normals face the
-    mesh's front: ``dP/du x dP/dv`` for USD's default rightHanded orientation,
-    reversed for leftHanded and for a mirroring transform.
+    topology are animated. The query structure is built once for a static ground and
+    per frame for a deforming one; a rigid ground (static points) that only moves
+    keeps one structure in its own space and carries queries in and results out
+    (:class:`PlacedSurface`) on every frame whose transform is a similarity, rebuilding
+    only on frames that shear or scale unevenly. Normals face the mesh's front:
+    ``dP/du x dP/dv`` for USD's default rightHanded orientation, reversed for
+    leftHanded and for a mirroring transform.
     """
 
     def __init__(self, shot_stage, path):
@@ -32,7 +35,7 @@ class Ground:
             geom.GetPointsAttr(), geom.GetFaceVertexCountsAttr(),
             geom.GetFaceVertexIndicesAttr()))
         self.moving = len(stage.transform_times(self.prim)) > 1
-        self._mesh = self._surface = self._key = None
+        self._mesh = self._surface = self._key = self._local = None
 
     def _key_of(self, frame):
         return float(frame) if (self.deforming or self.moving) else None
@@ -44,16 +47,24 @@ class Ground:
         return self._mesh
 
     def surface(self, frame):
-        """(:class:`LimitSurface`, mesh, world points) at ``frame``; cached while valid."""
+        """(surface, mesh, world points) at ``frame``; cached while valid. The surface
+        is a world-space :class:`LimitSurface` or, for a rigid ground moved by a
+        similarity, a :class:`PlacedSurface`; both answer ``closest_point``."""
         key = self._key_of(frame)
         if self._surface is None or self._key != key:
             mesh = self.mesh(frame)
             m = stage.world_matrices(self.prim, [float(frame)])[0]
             world = mesh.points @ m[:3, :3] + m[3, :3]
             table = mesh.patch_table()
-            flip = mesh.left_handed != bool(np.linalg.det(m[:3, :3]) < 0.0)
-            self._surface = (LimitSurface(table, table.control_vertices(world), flip=flip),
-                             mesh, world)
+            if not self.deforming and is_similarity(m[:3, :3]):
+                if self._local is None:
+                    self._local = LimitSurface(table, table.control_vertices(mesh.points),
+                                               flip=mesh.left_handed)
+                surface = PlacedSurface(self._local, m)
+            else:
+                flip = mesh.left_handed != bool(np.linalg.det(m[:3, :3]) < 0.0)
+                surface = LimitSurface(table, table.control_vertices(world), flip=flip)
+            self._surface = (surface, mesh, world)
             self._key = key
         return self._surface
 
@@ -123,6 +134,40 @@ class Ground:
         of half of it for the float between samples, so anything resting on the
         polygons counts as touching the ground."""
         return 1.5 * self.stand_in_float(frame) + 1e-9
+
+
+def is_similarity(linear, tol=1e-9):
+    """Whether a (3, 3) linear map is a rotation or mirror times a uniform scale:
+    ``A A^T = s^2 I`` to ``tol`` relative to ``s^2``."""
+    gram = linear @ linear.T
+    s2 = np.trace(gram) / 3.0
+    return bool(s2 > 0.0 and np.all(np.abs(gram - s2 * np.eye(3)) <= tol * s2))
+
+
+class PlacedSurface:
+    """A :class:`LimitSurface` built in an object's space, queried in world space.
+
+    ``matrix`` (4, 4; USD's row-vector convention, ``world = p @ M``) must be a
+    similarity (:func:`is_similarity`): it scales every distance alike, so the closest
+    point of the moved surface is the moved closest point. Queries go in by the
+    inverse map; points come out by the matrix, distances times its scale and normals
+    by the inverse transpose, ``n @ A / s`` for ``A = s R``. The object-space normals
+    face the mesh's front, and so do these, mirror or not (for a world-space build
+    the mirror has to reverse ``dP/du x dP/dv``).
+    """
+
+    def __init__(self, surface, matrix):
+        self.surface = surface
+        self.linear, self.offset = matrix[:3, :3], matrix[3, :3]
+        self.scale = float(np.sqrt(np.trace(self.linear @ self.linear.T) / 3.0))
+        self.inverse = np.linalg.inv(self.linear)
+
+    def closest_point(self, points):
+        """:meth:`LimitSurface.closest_point` for world-space ``points`` (n, 3)."""
+        points = np.asarray(points, dtype=float)
+        hit = self.surface.closest_point((points - self.offset) @ self.inverse)
+        return Hit(hit.point @ self.linear + self.offset, hit.face, hit.u, hit.v,
+                   hit.distance * self.scale, hit.normal @ self.linear / self.scale)
 
 
 def signed_distance(hit, points):
