@@ -397,14 +397,17 @@ def _restriction(x0, h):
 
 
 def _bezier_nets(coeffs, starts, h):
-    """(n, k, k, 16, 3) Bezier control points of each patch's pieces
-    ``[s0, s0 + h] x [t0, t0 + h]`` for s0 and t0 in ``starts`` (k values): [patch,
-    t piece, s piece, point, xyz]."""
+    """(16, n, k, k, 3) Bezier control points of each patch's pieces
+    ``[s0, s0 + h] x [t0, t0 + h]`` for s0 and t0 in ``starts`` (k values): [point,
+    patch, t piece, s piece, xyz]. One matrix product per direction over all patches
+    (the power index leading), rather than one small product per patch; the points
+    lead so that reducing over them (boxes) runs over contiguous blocks."""
     k, n = len(starts), len(coeffs)
     rs = np.concatenate([_restriction(x0, h) for x0 in starts])  # (4k, 4)
-    along_s = (rs @ coeffs.reshape(n, 4, 12)).reshape(n, k, 4, 4, 3)  # [n, si, i, b, xyz]
-    nets = np.einsum("pb,nsibk->npsik", rs, along_s, optimize=True)  # [n, 4k (tj, j), ...]
-    return nets.reshape(n, k, 4, k, 4, 3).transpose(0, 1, 3, 4, 2, 5).reshape(n, k, k, 16, 3)
+    along_s = rs @ coeffs.transpose(1, 0, 2, 3).reshape(4, -1)  # [(si, i), (n, b, xyz)]
+    along_s = along_s.reshape(4 * k, n, 4, 3).transpose(2, 1, 0, 3).reshape(4, -1)
+    nets = (rs @ along_s).reshape(k, 4, n, k, 4, 3)  # [tj, j, n, si, i, xyz]
+    return nets.transpose(1, 4, 2, 0, 3, 5).reshape(16, n, k, k, 3)
 
 
 def _cell_boxes(coeffs):
@@ -412,8 +415,8 @@ def _cell_boxes(coeffs):
     ``_CELLS x _CELLS`` cells (cell ``c`` spans s-cell ``c % _CELLS``, t-cell
     ``c // _CELLS``); together they bound the patch far tighter than its own hull."""
     nets = _bezier_nets(coeffs, np.arange(_CELLS) / _CELLS, 1.0 / _CELLS)
-    nets = nets.reshape(len(coeffs), _CELLS * _CELLS, 16, 3)
-    return nets.min(axis=2), nets.max(axis=2)
+    nets = nets.reshape(16, len(coeffs), _CELLS * _CELLS, 3)
+    return nets.min(axis=0), nets.max(axis=0)
 
 
 def _oriented_boxes(coeffs, k=1):
@@ -431,9 +434,9 @@ def _oriented_boxes(coeffs, k=1):
     normal = _unit(np.cross(Ps, Pt))
     e1 = _unit(Ps)
     frame = np.stack((e1, np.cross(normal, e1), normal), axis=1).reshape(n, k * k, 3, 3)
-    nets = _bezier_nets(coeffs, np.arange(k) / k, 1.0 / k).reshape(n, k * k, 16, 3)
-    local = np.einsum("ncij,nckj->ncki", frame, nets)
-    return frame, local.min(axis=2), local.max(axis=2)
+    nets = _bezier_nets(coeffs, np.arange(k) / k, 1.0 / k).reshape(16, n, k * k, 3)
+    local = np.einsum("ncij,pncj->pnci", frame, nets)
+    return frame, local.min(axis=0), local.max(axis=0)
 
 
 def _oriented_distance2(frame, lo, hi, x):
