@@ -93,8 +93,7 @@ class LimitSurface:
             raise PaloozaError("control vertices are not finite (NaN or inf points)")
         self.table = table
         self.flip = flip
-        grid = cv[table.cvs].reshape(len(table), 4, 4, 3)  # [patch, j (t), i (s), xyz]
-        self.coeffs = np.einsum("ai,bj,njik->nabk", _POWER, _POWER, grid)
+        self.coeffs = _power_coefficients(cv[table.cvs])
         self.cell_lo, self.cell_hi = _cell_boxes(self.coeffs)
         self.lo, self.hi = self.cell_lo.min(axis=1), self.cell_hi.max(axis=1)
         self.oriented = _oriented_boxes(self.coeffs)
@@ -385,6 +384,17 @@ def _points(value, name):
         raise PaloozaError(f"{name} are not finite (NaN or inf at row "
                            f"{int(np.argmax(~np.isfinite(arr).all(axis=1)))})")
     return arr
+
+
+def _power_coefficients(points):
+    """(n, 4, 4, 3) power-basis coefficients [patch, s power, t power, xyz] of bicubic
+    B-spline patches from their (n, 16, 3) control points (row j of t, column i of s,
+    point ``4 j + i``), as one matrix product over all patches."""
+    points = points.reshape(-1, 16, 3)
+    n = len(points)
+    weights = np.einsum("ai,bj->abji", _POWER, _POWER).reshape(16, 16)
+    coeffs = weights @ points.transpose(1, 0, 2).reshape(16, -1)  # [(a, b), (n, xyz)]
+    return np.ascontiguousarray(coeffs.reshape(4, 4, n, 3).transpose(2, 0, 1, 3))
 
 
 def _restriction(x0, h):
