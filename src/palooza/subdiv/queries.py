@@ -12,7 +12,6 @@ from scipy.spatial import cKDTree
 from palooza.errors import PaloozaError
 from palooza.subdiv.bvh import (
     BVH,
-    box_distance2,
     inverse_directions,
     morton_codes,
     ray_box_interval,
@@ -25,8 +24,10 @@ _FROM_POWER = np.linalg.inv(np.array([[1, 0, 0, 0], [-3, 3, 0, 0], [3, -6, 3, 0]
                                       [-1, 3, -3, 1]], dtype=float))
 _SAMPLES = 5        # samples per patch side, for seeds and distance bounds
 _CELLS = 4          # sub-patches per patch side whose hulls seed the ray solver
-_CHUNK = 1 << 15    # queries per batch: bounds the size of the candidate arrays
-_PACKET = 8         # consecutive queries that traverse the BVH together
+_CHUNK = 1 << 13    # queries per batch: keeps its candidate arrays small (cache-sized)
+_PACKET = 16        # consecutive queries that traverse the BVH together
+_SEED_EPS = 1.0     # seeds: a sample within (1 + this) times the nearest sample's distance
+_RAY_PACKET = 4     # rays in a packet: their segments' box grows fast with more
 _ITERATIONS = 12
 _STEP_TOL = 1e-5    # Newton stops after a step below this (quadratic: error ~ its square)
 
@@ -74,10 +75,11 @@ class LimitSurface:
     its first and second derivatives) and, cut into 4 x 4 cells, to the cells' Bezier
     control points, whose boxes bound the patch (convex-hull property) far more
     tightly than its B-spline control points do; the BVH is built over the union of
-    each patch's cell boxes. Also kept: an oriented box per patch (a second, tighter
-    bound for tilted patches) and a 5 x 5 grid of limit samples in a k-d tree (seeds and
-    first distance bounds). Building costs a few vectorised passes over the patches;
-    rebuild it for every new frame of an animated surface.
+    each patch's cell boxes. Also kept: oriented boxes per patch and per 2 x 2 cell
+    (finer lower bounds for tilted and curved patches) and a 5 x 5 grid of limit samples
+    with their first and second derivatives, the samples in a k-d tree (seeds, first
+    distance bounds and Newton's first step). Building costs a few vectorised passes
+    over the patches; rebuild it for every new frame of an animated surface.
 
     table: the :class:`PatchTable`; cv: (n_cv, 3) control vertices; flip: reverse the
     reported normals (a left-handed mesh's front side is ``dP/dv x dP/du``).
@@ -91,19 +93,18 @@ class LimitSurface:
             raise PaloozaError("control vertices are not finite (NaN or inf points)")
         self.table = table
         self.flip = flip
-        grid = cv[table.cvs].reshape(len(table), 4, 4, 3)  # [patch, j (t), i (s), xyz]
-        self.coeffs = np.einsum("ai,bj,njik->nabk", _POWER, _POWER, grid)
+        self.coeffs = _power_coefficients(cv[table.cvs])
         self.cell_lo, self.cell_hi = _cell_boxes(self.coeffs)
         self.lo, self.hi = self.cell_lo.min(axis=1), self.cell_hi.max(axis=1)
-        self.frame, self.frame_lo, self.frame_hi = _oriented_boxes(self.coeffs)
+        self.oriented = _oriented_boxes(self.coeffs)
+        self.oriented_cells = _oriented_boxes(self.coeffs, 2)
+        self.samples, self.sample_jets = _sample_jets(self.coeffs)
+        self.sample_norm2 = _norm2(self.samples)
         knots = np.linspace(0.0, 1.0, _SAMPLES)
-        basis = _power_basis(knots, 0)[:, 0]
-        self.samples = np.einsum("ia,jb,nabk->njik", basis, basis, self.coeffs).reshape(
-            len(table), _SAMPLES * _SAMPLES, 3)
-        self.sample_s = np.tile(knots, _SAMPLES)
-        self.sample_t = np.repeat(knots, _SAMPLES)
+        self.sample_s, self.sample_t = np.tile(knots, _SAMPLES), np.repeat(knots, _SAMPLES)
         self.bvh = BVH(self.lo, self.hi)
-        self.sample_tree = cKDTree(self.samples.reshape(-1, 3))
+        # Median-of-extent splits: a quicker build than the default's, as good a tree here.
+        self.sample_tree = cKDTree(self.samples.reshape(-1, 3), balanced_tree=False)
         self.diagonal = float(np.linalg.norm(self.hi.max(0) - self.lo.min(0))) if len(
             table) else 0.0
 
@@ -113,8 +114,8 @@ class LimitSurface:
         Branch and bound: Newton's method on ``|P(s, t) - x|^2`` over the unit square
         (exact Hessian, active set at the edges) refines the patch of the nearest
         sample first; its exact distance then bounds a BVH search for every other
-        patch whose box (and oriented box) could hold a closer point, each refined the
-        same way from its nearest sample. The smallest distance wins.
+        patch whose box (then oriented boxes) could hold a closer point, each refined
+        the same way from its nearest sample. The smallest distance wins.
         """
         x = _points(points, "points")
         return self._batched(x, None, self._closest_chunk)
@@ -149,95 +150,149 @@ class LimitSurface:
         return self._hit(x, patch, s, t)
 
     def _closest_chunk(self, x, _):
-        near = self.sample_tree.query(x)[1]
+        # Any sample makes a valid seed, so an approximate nearest one will do: eps=1 finds
+        # one at most twice as far as the nearest, in practice nearly always the nearest
+        # itself, in about half the time.
+        near = self.sample_tree.query(x, eps=_SEED_EPS)[1]
         patch0 = near // (_SAMPLES * _SAMPLES)
         k0 = near % (_SAMPLES * _SAMPLES)
-        s0, t0, f0 = self._newton_closest(patch0, x, self.sample_s[k0], self.sample_t[k0])
+        s0, t0, f0 = self._newton_closest(patch0, x, k0)
         q, p = self._closest_candidates(x, f0)
-        xl = np.einsum("mij,mj->mi", self.frame[p], x[q])
-        other = (p != patch0[q]) & (
-            box_distance2(xl, None, self.frame_lo[p], self.frame_hi[p]) <= f0[q] * (1.0 + 1e-9))
+        other = p != patch0[q]
         q, p = q[other], p[other]
-        k = np.argmin(_norm2(self.samples[p] - x[q][:, None, :]), axis=1)
-        s, t, f = self._newton_closest(p, x[q], self.sample_s[k], self.sample_t[k])
-        return _pick(len(x), np.concatenate((np.arange(len(x)), q)),
-                     np.concatenate((patch0, p)), np.concatenate((s0, s)),
-                     np.concatenate((t0, t)), np.concatenate((f0, f)))
+        # Two finer lower bounds, each on the survivors of the one before: the patch's
+        # oriented box, then those of its 2 x 2 cells.
+        for frame, lo, hi in (self.oriented, self.oriented_cells):
+            inside = _oriented_distance2(frame[p], lo[p], hi[p], x[q]) <= f0[q] * (1.0 + 1e-9)
+            q, p = q[inside], p[inside]
+        # Nearest sample of each candidate patch: |y - x|^2 less the common |x|^2.
+        k = np.argmin(self.sample_norm2[p] - 2.0 * np.einsum("mkj,mj->mk", self.samples[p],
+                                                             x[q]), axis=1)
+        s, t, f = self._newton_closest(p, x[q], k)
+        win = _first_per_group(q, f)
+        win = win[f[win] < f0[q[win]]]  # ties keep the seed's patch
+        patch0[q[win]], s0[q[win]], t0[q[win]] = p[win], s[win], t[win]
+        return patch0, s0, t0
 
     def _closest_candidates(self, x, bound2):
         """(query, patch) pairs whose patch box is within ``sqrt(bound2)`` of the query.
 
         Packet traversal: runs of consecutive (Morton-sorted, so nearby) queries go down
-        the BVH together with their bounding box and largest bound; the patches that
-        survive are then tested query by query.
+        the BVH together as the box around their balls ``|y - x| <= bound`` (any patch box
+        that meets a ball meets it); the patches that survive are then tested query by
+        query. The ball box, not the box of the points grown by the largest bound, keeps
+        a packet tight where its bounds differ, as they do above a ground.
         """
-        starts = np.arange(0, len(x), _PACKET)
-        g_lo, g_hi = np.minimum.reduceat(x, starts), np.maximum.reduceat(x, starts)
         bound2 = bound2 * (1.0 + 1e-9)
-        g_bound = np.maximum.reduceat(bound2, starts)
-        g, node = self.bvh.descend(
-            lambda g, lo, hi: box_distance2(g_lo[g], g_hi[g], lo, hi) <= g_bound[g],
-            np.arange(len(starts)))
-        size = np.minimum(starts[g] + _PACKET, len(x)) - starts[g]
-        pair = np.repeat(np.arange(len(g)), size)
-        q = starts[g][pair] + np.arange(len(pair)) - np.repeat(np.cumsum(size) - size, size)
-        p = self.bvh.order[node][pair]
-        keep = box_distance2(x[q], None, self.lo[p], self.hi[p]) <= bound2[q]
-        return q[keep], p[keep]
+        pad = -len(x) % _PACKET  # padding queries have a negative bound: they meet nothing
+        x = np.concatenate((x, np.repeat(x[-1:], pad, axis=0)))
+        bound2 = np.concatenate((bound2, np.full(pad, -1.0)))
+        radius = np.sqrt(np.maximum(bound2, 0.0))[:, None]
+        g_lo = (x - radius).reshape(-1, _PACKET, 3).min(axis=1)
+        g_hi = (x + radius).reshape(-1, _PACKET, 3).max(axis=1)
+        g, node = self.bvh.overlaps(g_lo, g_hi)
+        p = self.bvh.order[node]
+        # Each surviving (packet, patch) pair tests its packet's queries at once, one axis
+        # at a time: rows of _PACKET lanes are far quicker in numpy than rows of 3.
+        gap2 = np.zeros((len(g), _PACKET))
+        for axis in range(3):
+            xa = x[:, axis].reshape(-1, _PACKET)[g]
+            gap = np.maximum(self.lo[p, axis][:, None] - xa, xa - self.hi[p, axis][:, None])
+            gap2 += np.maximum(gap, 0.0) ** 2
+        pair, lane = np.nonzero(gap2 <= bound2.reshape(-1, _PACKET)[g])
+        return _PACKET * g[pair] + lane, p[pair]
 
-    def _newton_closest(self, patch, x, s, t):
-        """Minimise ``|P(s, t) - x|^2`` on each patch over the unit square.
+    def _newton_closest(self, patch, x, k):
+        """Minimise ``|P(s, t) - x|^2`` on each patch over the unit square, from sample k.
 
         Newton steps on the exact Hessian, replaced by the Gauss-Newton matrix
         ``J^T J`` where it is not positive definite; a coordinate on its bound whose
-        gradient points outward is held there (the active set). Returns the best
+        gradient points outward is held there (the active set). The first step uses the
+        sample's stored derivatives, so it costs no evaluation. Returns the best
         (s, t, squared distance) seen, so a result is never worse than its seed.
+
+        A step below ``_STEP_TOL`` lands within about its square of the minimum
+        (Newton's quadratic convergence): it is taken and valued by the quadratic model,
+        exact to third order in the step, instead of by one more evaluation.
         """
-        s, t = s.copy(), t.copy()
+        s, t = self.sample_s[k], self.sample_t[k]
         best_s, best_t = s.copy(), t.copy()
         best_f = np.full(len(s), np.inf)
         live = np.arange(len(s))
-        coeffs = self.coeffs[patch]
-        for _ in range(_ITERATIONS):
+        for step in range(_ITERATIONS):
             if not len(live):
                 break
             cs, ct = s[live], t[live]
-            P, Ps, Pt, Pss, Pst, Ptt = _evaluate(coeffs[live], cs, ct, order=2)
+            if step:
+                P, Ps, Pt, Pss, Pst, Ptt = _evaluate(self.coeffs[patch[live]], cs, ct, order=2)
+            else:
+                P, (Ps, Pt, Pss, Pst, Ptt) = self.samples[patch, k], np.moveaxis(
+                    self.sample_jets[patch, k], 1, 0)
             r = P - x[live]
             f = _norm2(r)
-            better = f < best_f[live]
-            best_f[live[better]], best_s[live[better]], best_t[live[better]] = (
-                f[better], cs[better], ct[better])
             gs, gt = _dot(Ps, r), _dot(Pt, r)
             a, b, c = _dot(Ps, Ps), _dot(Ps, Pt), _dot(Pt, Pt)
             ha, hb, hc = a + _dot(Pss, r), b + _dot(Pst, r), c + _dot(Ptt, r)
             indefinite = (ha <= 0.0) | (ha * hc - hb * hb <= 0.0)
-            ha, hb, hc = (np.where(indefinite, a, ha), np.where(indefinite, b, hb),
-                          np.where(indefinite, c, hc))
             hold_s = ((cs <= 0.0) & (gs > 0.0)) | ((cs >= 1.0) & (gs < 0.0))
             hold_t = ((ct <= 0.0) & (gt > 0.0)) | ((ct >= 1.0) & (gt < 0.0))
-            ds, dt = _solve2(ha, hb, hc, -gs, -gt, hold_s, hold_t)
-            s[live] = np.clip(cs + ds, 0.0, 1.0)
-            t[live] = np.clip(ct + dt, 0.0, 1.0)
-            moved = np.maximum(np.abs(s[live] - cs), np.abs(t[live] - ct)) > _STEP_TOL
+            ds, dt = _solve2(np.where(indefinite, a, ha), np.where(indefinite, b, hb),
+                             np.where(indefinite, c, hc), -gs, -gt, hold_s, hold_t)
+            ns, nt = np.clip(cs + ds, 0.0, 1.0), np.clip(ct + dt, 0.0, 1.0)
+            ds, dt = ns - cs, nt - ct
+            moved = np.maximum(np.abs(ds), np.abs(dt)) > _STEP_TOL
+            model = f + 2.0 * (gs * ds + gt * dt) + ha * ds * ds + 2.0 * hb * ds * dt + (
+                hc * dt * dt)
+            value = np.where(moved, f, np.maximum(model, 0.0))
+            better = value < best_f[live]
+            rows = live[better]
+            best_f[rows] = value[better]
+            best_s[rows] = np.where(moved, cs, ns)[better]
+            best_t[rows] = np.where(moved, ct, nt)[better]
+            s[live], t[live] = ns, nt
             live = live[moved]
-        f = _norm2(_evaluate(coeffs, s, t, order=0)[0] - x)
-        better = f < best_f
-        return (np.where(better, s, best_s), np.where(better, t, best_t),
-                np.where(better, f, best_f))
+        return best_s, best_t, best_f
 
     def _ray_chunk(self, o, d):
-        inv = inverse_directions(d)
-
-        def accept(q, lo, hi):
-            entry, exit_ = ray_box_interval(o[q], inv[q], lo, hi)
-            return (entry <= exit_) & (exit_ >= 0.0)
-
-        q, node = self.bvh.descend(accept, np.arange(len(o)))
-        p = self.bvh.order[node]
+        q, p = self._ray_candidates(o, d)
         sq, sp, ss, st = self._ray_seeds(q, p, o, d)
         s, t, lam, ok = self._newton_ray(sp, o[sq], d[sq], ss, st)
         return _pick(len(o), sq[ok], sp[ok], s[ok], t[ok], lam[ok])
+
+    def _ray_candidates(self, o, d):
+        """(ray, patch) pairs whose rays meet the patch's box (the slab test).
+
+        Packet traversal as for closest points: each ray is cut to the segment inside
+        the surface's bounding box, and runs of consecutive (Morton-sorted) rays go down
+        the BVH as the box around their segments, which holds every point of theirs that
+        can meet a patch; the patches that survive are then tested ray by ray.
+        """
+        pad = -len(o) % _RAY_PACKET
+        o = np.concatenate((o, np.repeat(o[-1:], pad, axis=0)))
+        d = np.concatenate((d, np.repeat(d[-1:], pad, axis=0)))
+        inv = inverse_directions(d)
+        root_lo, root_hi = self.bvh.levels_lo[0], self.bvh.levels_hi[0]
+        entry, exit_ = ray_box_interval(o, inv, root_lo, root_hi)
+        entry = np.maximum(entry, 0.0)
+        empty = ~(entry <= exit_)  # misses the bounding box (or padding): meets nothing
+        empty[len(o) - pad:] = True
+        entry, exit_ = np.where(empty, 0.0, entry), np.where(empty, 0.0, exit_)
+        a, b = o + entry[:, None] * d, o + exit_[:, None] * d
+        # Rounding in o + t d: grow each segment's box by far more than it can be off.
+        slack = 1e-12 * (np.abs(o).max(axis=1) + exit_) + self._eps()
+        seg_lo = np.minimum(a, b) - slack[:, None]
+        seg_hi = np.maximum(a, b) + slack[:, None]
+        seg_lo[empty], seg_hi[empty] = np.inf, -np.inf
+        g_lo = seg_lo.reshape(-1, _RAY_PACKET, 3).min(axis=1)
+        g_hi = seg_hi.reshape(-1, _RAY_PACKET, 3).max(axis=1)
+        g, node = self.bvh.overlaps(g_lo, g_hi)
+        p = self.bvh.order[node]
+        entry, exit_ = ray_box_interval(o.reshape(-1, _RAY_PACKET, 3)[g],
+                                        inv.reshape(-1, _RAY_PACKET, 3)[g],
+                                        self.lo[p][:, None], self.hi[p][:, None])
+        pair, lane = np.nonzero((entry <= exit_) & (exit_ >= 0.0) & ~empty.reshape(
+            -1, _RAY_PACKET)[g])
+        return _RAY_PACKET * g[pair] + lane, p[pair]
 
     def _ray_seeds(self, q, p, o, d):
         """(query, patch, s, t) seeds: the centres of the patch's cells the ray meets.
@@ -331,6 +386,17 @@ def _points(value, name):
     return arr
 
 
+def _power_coefficients(points):
+    """(n, 4, 4, 3) power-basis coefficients [patch, s power, t power, xyz] of bicubic
+    B-spline patches from their (n, 16, 3) control points (row j of t, column i of s,
+    point ``4 j + i``), as one matrix product over all patches."""
+    points = points.reshape(-1, 16, 3)
+    n = len(points)
+    weights = np.einsum("ai,bj->abji", _POWER, _POWER).reshape(16, 16)
+    coeffs = weights @ points.transpose(1, 0, 2).reshape(16, -1)  # [(a, b), (n, xyz)]
+    return np.ascontiguousarray(coeffs.reshape(4, 4, n, 3).transpose(2, 0, 1, 3))
+
+
 def _restriction(x0, h):
     """(4, 4) map from a span's power coefficients to the Bezier points of its piece
     ``[x0, x0 + h]``: ``(x0 + h y)^a = sum_b C(a, b) x0^(a - b) h^b y^b``."""
@@ -341,14 +407,17 @@ def _restriction(x0, h):
 
 
 def _bezier_nets(coeffs, starts, h):
-    """(n, k, k, 16, 3) Bezier control points of each patch's pieces
-    ``[s0, s0 + h] x [t0, t0 + h]`` for s0 and t0 in ``starts`` (k values): [patch,
-    t piece, s piece, point, xyz]."""
+    """(16, n, k, k, 3) Bezier control points of each patch's pieces
+    ``[s0, s0 + h] x [t0, t0 + h]`` for s0 and t0 in ``starts`` (k values): [point,
+    patch, t piece, s piece, xyz]. One matrix product per direction over all patches
+    (the power index leading), rather than one small product per patch; the points
+    lead so that reducing over them (boxes) runs over contiguous blocks."""
     k, n = len(starts), len(coeffs)
     rs = np.concatenate([_restriction(x0, h) for x0 in starts])  # (4k, 4)
-    along_s = (rs @ coeffs.reshape(n, 4, 12)).reshape(n, k, 4, 4, 3)  # [n, si, i, b, xyz]
-    nets = np.einsum("pb,nsibk->npsik", rs, along_s, optimize=True)  # [n, 4k (tj, j), ...]
-    return nets.reshape(n, k, 4, k, 4, 3).transpose(0, 1, 3, 4, 2, 5).reshape(n, k, k, 16, 3)
+    along_s = rs @ coeffs.transpose(1, 0, 2, 3).reshape(4, -1)  # [(si, i), (n, b, xyz)]
+    along_s = along_s.reshape(4 * k, n, 4, 3).transpose(2, 1, 0, 3).reshape(4, -1)
+    nets = (rs @ along_s).reshape(k, 4, n, k, 4, 3)  # [tj, j, n, si, i, xyz]
+    return nets.transpose(1, 4, 2, 0, 3, 5).reshape(16, n, k, k, 3)
 
 
 def _cell_boxes(coeffs):
@@ -356,24 +425,50 @@ def _cell_boxes(coeffs):
     ``_CELLS x _CELLS`` cells (cell ``c`` spans s-cell ``c % _CELLS``, t-cell
     ``c // _CELLS``); together they bound the patch far tighter than its own hull."""
     nets = _bezier_nets(coeffs, np.arange(_CELLS) / _CELLS, 1.0 / _CELLS)
-    nets = nets.reshape(len(coeffs), _CELLS * _CELLS, 16, 3)
-    return nets.min(axis=2), nets.max(axis=2)
+    nets = nets.reshape(16, len(coeffs), _CELLS * _CELLS, 3)
+    return nets.min(axis=0), nets.max(axis=0)
 
 
-def _oriented_boxes(coeffs):
-    """Per patch a frame (n, 3, 3) (rows: dP/ds, its normal complement, the normal at
-    the centre) and the box (lo, hi) of the Bezier control points in that frame.
+def _oriented_boxes(coeffs, k=1):
+    """Per patch and per cell of its ``k x k`` cells a frame (n, k*k, 3, 3) (rows:
+    dP/ds, its normal complement, the normal at the cell's centre) and the box (lo, hi)
+    (n, k*k, 3) of the cell's Bezier control points in that frame.
 
     Tighter than the axis-aligned box for a tilted patch: it bounds only the patch's
-    bending, not its slope.
+    bending, not its slope; halving the cells quarters that bending.
     """
-    half = np.full(len(coeffs), 0.5)
-    _, Ps, Pt = _evaluate(coeffs, half, half)
-    n = _unit(np.cross(Ps, Pt))
+    n = len(coeffs)
+    centre = (np.arange(k) + 0.5) / k
+    _, Ps, Pt = _evaluate(np.repeat(coeffs, k * k, axis=0), np.tile(centre, k * n),
+                          np.tile(np.repeat(centre, k), n))
+    normal = _unit(np.cross(Ps, Pt))
     e1 = _unit(Ps)
-    frame = np.stack((e1, np.cross(n, e1), n), axis=1)
-    local = np.einsum("nij,nkj->nki", frame, _bezier_nets(coeffs, [0.0], 1.0)[:, 0, 0])
-    return frame, local.min(axis=1), local.max(axis=1)
+    frame = np.stack((e1, np.cross(normal, e1), normal), axis=1).reshape(n, k * k, 3, 3)
+    nets = _bezier_nets(coeffs, np.arange(k) / k, 1.0 / k).reshape(16, n, k * k, 3)
+    local = np.einsum("ncij,pncj->pnci", frame, nets)
+    return frame, local.min(axis=0), local.max(axis=0)
+
+
+def _oriented_distance2(frame, lo, hi, x):
+    """Squared distance from points x (m, 3) to the nearest of each row's oriented boxes
+    (frame (m, c, 3, 3), lo and hi (m, c, 3) from :func:`_oriented_boxes`): a lower
+    bound on the distance to the surface they hold."""
+    local = np.einsum("mcij,mj->mci", frame, x)
+    return _norm2(np.maximum(np.maximum(lo - local, local - hi), 0.0)).min(axis=1)
+
+
+def _sample_jets(coeffs):
+    """Each patch's ``_SAMPLES x _SAMPLES`` grid of limit points (n, k, 3), sample k at
+    (``sample_s[k]``, ``sample_t[k]``), and their derivatives (n, k, 5, 3): ``dP/ds,
+    dP/dt, d2P/ds2, d2P/dsdt, d2P/dt2``, one matrix product for all patches, for
+    Newton's first step from a sample."""
+    knots = np.linspace(0.0, 1.0, _SAMPLES)
+    basis = _power_basis(knots, 2)  # [knot, derivative, power]
+    pairs = [(0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2)]  # (s, t) derivative orders
+    weights = np.stack([np.einsum("ia,jb->jiab", basis[:, i], basis[:, j])
+                        for i, j in pairs], axis=2).reshape(_SAMPLES**2 * 6, 16)
+    jets = (weights @ coeffs.reshape(len(coeffs), 16, 3)).reshape(len(coeffs), _SAMPLES**2, 6, 3)
+    return np.ascontiguousarray(jets[:, :, 0]), np.ascontiguousarray(jets[:, :, 1:])
 
 
 def _unit(v):
