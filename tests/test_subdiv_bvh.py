@@ -1,9 +1,9 @@
-"""The BVH finds exactly the boxes a brute-force scan finds, for ranges and rays."""
+"""The BVH finds exactly the boxes a brute-force scan finds; the ray slab test is exact."""
 
 import numpy as np
 import pytest
 
-from palooza.subdiv.bvh import BVH, box_distance2, inverse_directions, ray_box_interval
+from palooza.subdiv.bvh import BVH, inverse_directions, ray_box_interval
 
 
 def random_boxes(n, seed=0, size=0.8):
@@ -16,40 +16,19 @@ def pairs(q, items):
     return sorted(set(zip(q.tolist(), items.tolist(), strict=True)))
 
 
-@pytest.mark.parametrize("n", [1, 2, 7, 300])
-def test_range_search_matches_brute_force_for_any_box_count(n):
-    lo, hi = random_boxes(n, n)
-    bvh = BVH(lo, hi)
-    x = np.random.default_rng(1).uniform(-1.0, 11.0, size=(50, 3))
-    radius2 = 1.5**2
-    q, leaf = bvh.descend(lambda q, a, b: box_distance2(x[q], None, a, b) <= radius2,
-                          np.arange(len(x)))
-    qq, ii = np.meshgrid(np.arange(len(x)), np.arange(n), indexing="ij")
-    brute = box_distance2(np.repeat(x, n, 0), None, np.tile(lo, (len(x), 1)),
-                          np.tile(hi, (len(x), 1))) <= radius2
-    assert pairs(q, bvh.order[leaf]) == pairs(qq.ravel()[brute], ii.ravel()[brute])
-
-
-def test_ray_search_matches_brute_force_including_axis_parallel_rays():
+def test_axis_parallel_rays_hit_exactly_the_boxes_across_their_line():
     lo, hi = random_boxes(200, size=3.0)
-    lo[:10, 0] = 5.0  # rays start exactly in some slabs' planes
-    bvh = BVH(lo, hi)
     rng = np.random.default_rng(2)
     o = rng.uniform(0.0, 10.0, size=(60, 3))
-    o[:20, 0] = 5.0
-    d = rng.normal(size=(60, 3))
-    d[:30, 1:] = 0.0  # along x only
-    inv = inverse_directions(d)
-
-    def hits(q, a, b):
-        entry, exit_ = ray_box_interval(o[q], inv[q], a, b)
-        return (entry <= exit_) & (exit_ >= 0.0)
-
-    q, leaf = bvh.descend(hits, np.arange(len(o)))
-    qq, ii = np.meshgrid(np.arange(len(o)), np.arange(len(lo)), indexing="ij")
-    brute = hits(qq.ravel(), lo[ii.ravel()], hi[ii.ravel()])
-    assert brute.sum() > 30
-    assert pairs(q, bvh.order[leaf]) == pairs(qq.ravel()[brute], ii.ravel()[brute])
+    o[:10, 1] = lo[:10, 1]  # some rays run in a box's face plane
+    d = np.tile([1.0, 0.0, 0.0], (60, 1))
+    qq, ii = (a.ravel() for a in np.meshgrid(np.arange(60), np.arange(200), indexing="ij"))
+    entry, exit_ = ray_box_interval(o[qq], inverse_directions(d)[qq], lo[ii], hi[ii])
+    across = np.all((lo[ii, 1:] <= o[qq, 1:]) & (o[qq, 1:] <= hi[ii, 1:]), axis=1)
+    assert across.sum() > 30
+    np.testing.assert_array_equal(entry <= exit_, across)
+    np.testing.assert_allclose(entry[across], lo[ii[across], 0] - o[qq[across], 0])
+    np.testing.assert_allclose(exit_[across], hi[ii[across], 0] - o[qq[across], 0])
 
 
 def test_a_ray_in_a_box_face_plane_enters_the_box():

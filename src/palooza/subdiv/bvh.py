@@ -27,16 +27,6 @@ def _spread_bits(x):
     return (x | (x << 2)) & 0x09249249
 
 
-def box_distance2(lo_a, hi_a, lo_b, hi_b):
-    """Squared distance between boxes [lo_a, hi_a] and [lo_b, hi_b], row by row (m, 3).
-
-    0 where they overlap; ``hi_a=None`` makes the first box the point ``lo_a``.
-    """
-    hi_a = lo_a if hi_a is None else hi_a
-    d = np.maximum(np.maximum(lo_b - hi_a, lo_a - hi_b), 0.0)
-    return np.einsum("ij,ij->i", d, d)
-
-
 def inverse_directions(directions):
     """``1 / directions`` per axis for :func:`ray_box_interval`: +inf for a zero component
     of either sign, so the slab test needs only one convention."""
@@ -96,32 +86,18 @@ class BVH:
         self._signed = [np.concatenate((lo, -hi), axis=1)
                         for lo, hi in zip(self.levels_lo, self.levels_hi, strict=True)]
 
-    def descend(self, accept, query):
-        """(query, leaf) pairs whose boxes pass ``accept`` from the root to the leaves.
-
-        Breadth-first over all queries at once: the frontier of (query, node) pairs
-        moves down one level per step, keeping the pairs that pass ``accept(query, lo,
-        hi)`` (arrays, one row per pair, ``lo``/``hi`` the node's box; returns a bool
-        mask). ``self.order[leaf]`` are the items (the last item may repeat).
-        """
-        return self._descend(lambda q, level, node: accept(
-            q, self.levels_lo[level][node], self.levels_hi[level][node]), query)
-
     def overlaps(self, lo, hi):
-        """(box, leaf) pairs where boxes [lo, hi] (m, 3) overlap (or touch) leaf boxes.
+        """(box, leaf) pairs where boxes [lo, hi] (m, 3) overlap (or touch) leaf boxes;
+        ``self.order[leaf]`` are the items (the last item may repeat).
 
-        :meth:`descend` with the overlap test written for one pass: boxes a and b
-        overlap where ``[lo_b, -hi_b] + [-hi_a, lo_a] <= 0`` in all six components. An
-        empty box (lo = inf, hi = -inf) overlaps nothing.
+        Breadth-first over all boxes at once: the frontier of (box, node) pairs moves
+        down one level per step, keeping the overlapping pairs. Boxes a and b overlap
+        where ``[lo_b, -hi_b] + [-hi_a, lo_a] <= 0`` in all six components, one sum and
+        one max per pair. An empty box (lo = inf, hi = -inf) overlaps nothing.
         """
         key = np.concatenate((-np.asarray(hi, dtype=float), np.asarray(lo, dtype=float)),
                              axis=1)
-        return self._descend(lambda q, level, node: (
-            self._signed[level][node] + key[q]).max(axis=1) <= 0.0, np.arange(len(key)))
-
-    def _descend(self, accept, query):
-        """:meth:`descend` with ``accept(query, level, node)``."""
-        query = np.asarray(query)
+        query = np.arange(len(key))
         node = np.zeros(len(query), dtype=np.int64)
         if self.size == 0:
             return query[:0], node
@@ -129,6 +105,6 @@ class BVH:
             if level:
                 query = np.repeat(query, 2)
                 node = (2 * node[:, None] + np.array([0, 1])).ravel()
-            keep = accept(query, level, node)
+            keep = (self._signed[level][node] + key[query]).max(axis=1) <= 0.0
             query, node = query[keep], node[keep]
         return query, node
