@@ -245,6 +245,26 @@ def test_boundary_none_faces_have_no_surface():
         mesh.evaluate([0], [0.5], [0.5])
 
 
+@pytest.mark.parametrize("face, u, message", [
+    (-1, 0.5, "ptex face -1 has no limit surface"),
+    (10**6, 0.5, "ptex face 1000000 has no limit surface"),
+    (0, 1.5, r"outside \[0, 1\]"),
+    (0, np.nan, r"outside \[0, 1\]"),
+])
+def test_locations_off_the_surface_are_named(face, u, message):
+    mesh = Mesh(**meshes.cases()["holes"])
+    good = np.flatnonzero(~mesh.ptex_hole)[:3]
+    with pytest.raises(PaloozaError, match=message):
+        mesh.evaluator(np.r_[good, face], np.r_[0.5, 0.5, 0.5, u], np.full(4, 0.5))
+
+
+def test_a_location_in_a_hole_is_named():
+    mesh = Mesh(**meshes.cases()["holes"])
+    hole = int(np.flatnonzero(mesh.ptex_hole)[0])
+    with pytest.raises(PaloozaError, match=f"location 1: ptex face {hole} has no limit"):
+        mesh.evaluate([0, hole], [0.2, 0.2], [0.7, 0.7])
+
+
 @pytest.mark.parametrize("change, message", [
     (dict(face_vertex_indices=[0, 1, 2, 3, 0, 1, 4, 5, 0, 1, 6, 7]), "shared by 3 faces"),
     (dict(face_vertex_indices=[0, 1, 1, 3, 4, 5, 6, 7, 0, 2, 6, 4]), "uses vertex 1 more"),

@@ -14,7 +14,6 @@ from palooza.errors import PaloozaError
 from palooza.subdiv.endcaps import gregory_weights
 from palooza.subdiv.patches import patch_weights
 
-_BITS = 15  # quadtree depth and cell index limits of the location keys
 # Largest M * N * K of one GEMM call of the grid path: OpenBLAS takes products up to
 # this size to its small-matrix kernels (no packing, each output written once; an
 # (L, 16) x (16, 64) block above it is zeroed, then accumulated). On the benchmark,
@@ -22,9 +21,20 @@ _BITS = 15  # quadtree depth and cell index limits of the location keys
 _GEMM_SIZE = 1_000_000
 
 
-def _keys(face, depth, iu, iv):
-    return (face.astype(np.int64) << (2 * _BITS + 4)) | (depth.astype(np.int64) << 2 * _BITS) \
-        | (iu.astype(np.int64) << _BITS) | iv.astype(np.int64)
+def _interleave(x):
+    """Spread the low 16 bits of ``x`` (int64) to the even bits: half a 2-D Morton code."""
+    x = (x | (x << 8)) & 0x00FF00FF
+    x = (x | (x << 4)) & 0x0F0F0F0F
+    x = (x | (x << 2)) & 0x33333333
+    return (x | (x << 1)) & 0x55555555
+
+
+def _whole_face_patch(patch_face, depth, face):
+    """The patch of each location whose ptex ``face`` is one whole patch, else -1."""
+    whole = np.full(int(patch_face.max(initial=-1)) + 1, -1, dtype=np.int64)
+    whole[patch_face[depth == 0]] = np.flatnonzero(depth == 0)
+    known = (face >= 0) & (face < len(whole))
+    return np.where(known, whole[np.where(known, face, 0)], -1)
 
 
 def locate(table, face, u, v):
@@ -33,6 +43,12 @@ def locate(table, face, u, v):
     table: :class:`~palooza.subdiv.patches.PatchTable`; face, u, v: (N,) ptex faces
     and parameters in [0, 1]. Returns ``(patch, s, t)``; raises :class:`PaloozaError`
     for a location outside every patch (bad face index, hole, u or v out of range).
+
+    The patches of a ptex face are the leaves of a quadtree over it, so on a Z-order
+    (Morton) curve through its cells at the deepest level each patch is one interval,
+    and the patches of all faces, ordered by (face, curve position), partition the
+    keys: one binary search finds every location's patch (``Far::PatchMap`` walks the
+    quadtree instead); faces that are one patch are looked up directly.
     """
     face = np.asarray(face, dtype=np.int64).ravel()
     u = np.asarray(u, dtype=float).ravel()
@@ -44,23 +60,28 @@ def locate(table, face, u, v):
         i = int(np.flatnonzero(outside)[0])
         raise PaloozaError(f"location {i}: (u, v) = ({u[i]}, {v[i]}) is outside [0, 1]")
     depth = np.rint(-np.log2(table.size)).astype(np.int64)
+    patch = _whole_face_patch(table.face, depth, face)
+    rest = np.flatnonzero(patch < 0)
+    deepest = int(depth.max(initial=0))
     cell = np.rint(table.origin / table.size[:, None]).astype(np.int64)
-    keys = _keys(table.face, depth, cell[:, 0], cell[:, 1])
-    order = np.argsort(keys)
-    sorted_keys = keys[order]
-    patch = np.full(len(face), -1, dtype=np.int64)
-    todo = np.arange(len(face))
-    for d in np.unique(depth):
-        n = 1 << int(d)
-        iu = np.minimum((u[todo] * n).astype(np.int64), n - 1)
-        iv = np.minimum((v[todo] * n).astype(np.int64), n - 1)
-        k = _keys(face[todo], np.full(len(todo), d), iu, iv)
-        pos = np.minimum(np.searchsorted(sorted_keys, k), len(keys) - 1)
-        hit = sorted_keys[pos] == k
-        patch[todo[hit]] = order[pos[hit]]
-        todo = todo[~hit]
-    if np.any(patch < 0):
-        i = int(np.flatnonzero(patch < 0)[0])
+    span = np.left_shift(1, 2 * (deepest - depth))
+    start = (table.face.astype(np.int64) << 2 * deepest) | (
+        ((_interleave(cell[:, 0]) << 1) | _interleave(cell[:, 1])) * span)
+    order = np.argsort(start)
+    start = start[order]
+    # floor(u 2^D) >> (D - d) = floor(u 2^d): one deepest cell names the cell at every depth
+    n = 1 << deepest
+    iu = np.minimum((u[rest] * n).astype(np.int64), n - 1)
+    iv = np.minimum((v[rest] * n).astype(np.int64), n - 1)
+    key = (face[rest] << 2 * deepest) | (_interleave(iu) << 1) | _interleave(iv)
+    if len(start):
+        pos = np.clip(np.searchsorted(start, key, side="right") - 1, 0, len(start) - 1)
+        patch[rest] = order[pos]
+        missing = (key < start[pos]) | (key >= start[pos] + span[patch[rest]])
+    else:
+        missing = np.ones(len(rest), dtype=bool)
+    if np.any(missing):
+        i = int(rest[np.flatnonzero(missing)[0]])
         raise PaloozaError(
             f"location {i}: ptex face {face[i]} has no limit surface there (a hole, a "
             "boundary face with interpolateBoundary none, or no such face)"
