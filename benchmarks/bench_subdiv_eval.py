@@ -8,8 +8,10 @@ UpdateDerivs (per frame), timed inside tests/reference/osd_eval.cpp (-O2), in fl
 (``LimitStencilTableReal<double>``): each of palooza's precisions is compared with the
 same precision. palooza:
 Mesh(...) + mesh.evaluator(...) (build) and ev(points, out=buffer) (per frame, into
-a buffer reused frame after frame, as OpenSubdiv writes into its own). The floor is
-numpy filling an array of the bytes ev writes (P, dPdu, dPdv). Best of three
+a buffer reused frame after frame, as OpenSubdiv writes into its own). Two floors for
+the bytes ev writes (P, dPdu, dPdv): numpy filling an array of that size again and
+again (it stays in the last-level cache when it fits), and those bytes at the write
+bandwidth to memory (a 1 GiB fill). Best of three
 interleaved rounds (OpenSubdiv, then palooza): the machine is shared and its load
 drifts. One BLAS thread (OPENBLAS_NUM_THREADS=1) unless set otherwise; ev runs with
 one thread (as OpenSubdiv's reference) and with two (``threads=2``: two Python
@@ -56,6 +58,12 @@ def ground(n=50, split_every=25, seed=0):
                 face_vertex_indices=fine.topo.vert)
 
 
+def _write_bandwidth(nbytes=2**30):
+    """Bytes per second numpy writes into an array far larger than any cache."""
+    big = np.empty(nbytes // 8)
+    return big.nbytes / best(lambda: big.fill(1.0), 3)
+
+
 def main():
     kw = ground()
     mesh = Mesh(**kw)
@@ -90,6 +98,10 @@ def main():
             out = np.empty((9, n), dtype=dtype)
             floor[name] = min(floor.get(name, np.inf), best(lambda out=out: out.fill(1.0), 10))
             nbytes[name] = out.nbytes
+    # write bandwidth past every cache: a fill of the same bytes as ev's output stays in
+    # the last-level cache when the output fits (the float32 one does, on this machine)
+    bandwidth = _write_bandwidth()
+    print(f"memory write bandwidth (1 GiB fill): {bandwidth / 1e9:.1f} GB/s\n")
     # each precision against OpenSubdiv's table of the same precision
     osd_name = {"float64": "double", "float32": "float"}
 
@@ -111,6 +123,9 @@ def main():
                   + (f"{n / ref[f'{theirs}_update'] / 1e6:12.1f}" if ref else ""))
             print(f"  {'  floor: fill ' + f'{nbytes[name] / 2**20:.0f} MiB (ms)':36s} "
                   f"{1e3 * floor[name]:12.3f}   ev / floor = {t_ev / floor[name]:.2f}")
+            dram = nbytes[name] / bandwidth
+            print(f"  {'  floor: the same bytes to DRAM (ms)':36s} {1e3 * dram:12.3f}   "
+                  f"ev / floor = {t_ev / dram:.2f}")
     if ref:
         print(f"\nOpenSubdiv limit stencils: {int(ref['float_stencils'])} stencils, "
               f"{int(ref['float_weights'])} weights")
