@@ -1,4 +1,5 @@
-"""Shared fixtures: real USD shots written to temporary folders, and the real CLI."""
+"""Shared fixtures: real USD shots written to temporary folders, the real CLI, and a
+squeezed limb for the dent tools."""
 
 import subprocess
 import sys
@@ -7,6 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 from pxr import Gf, Usd, UsdGeom
+
+from palooza.dent.cases import grid_faces
 
 
 def write_ball_shot(path, up_axis="Y", frames=range(1, 25), radius=0.5, parent_xform=True,
@@ -50,3 +53,18 @@ def run_cli(*args, cwd=None):
     """Run the installed ``palooza`` command line for real; returns the CompletedProcess."""
     return subprocess.run([sys.executable, "-m", "palooza", *map(str, args)],
                           capture_output=True, text=True, cwd=cwd, timeout=300)
+
+
+def squeezed_limb(nu=40, nv=60, seed=0):
+    """An elliptic cylinder (semi-axes 0.3, 0.2), turned and moved off the axes, whose
+    band |z| < 0.35 is squeezed toward the axis by up to 30%; the region |z| < 0.45."""
+    rng = np.random.default_rng(seed)
+    u, z = np.linspace(0.0, 2 * np.pi, nu, endpoint=False), np.linspace(-1.0, 1.0, nv)
+    U, Z = (c.ravel() for c in np.meshgrid(u, z))
+    U = U + rng.uniform(-0.25, 0.25, U.shape) * (u[1] - u[0])
+    rest = np.c_[0.3 * np.cos(U), 0.2 * np.sin(U), Z]
+    squeeze = 1.0 - 0.3 * np.clip(1.0 - (Z / 0.35) ** 2, 0.0, None) ** 3
+    dented = rest * np.c_[squeeze, squeeze, np.ones_like(Z)]
+    turn = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+    return (rest @ turn.T + [0.5, -1.0, 2.0], dented @ turn.T + [0.5, -1.0, 2.0],
+            grid_faces(nu, nv, periodic_u=True), np.abs(Z) < 0.45)

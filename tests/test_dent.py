@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from conftest import squeezed_limb
 
 from palooza import PaloozaError
 from palooza.dent import DEFAULT, METHODS, pull
@@ -191,21 +192,6 @@ def test_default_beats_every_baseline_on_a_skinned_elbow_without_widening_it():
     assert all(default < 0.6 * value for value in baselines.values()), (default, baselines)
     assert default < 0.5 * baselines["biharmonic"]
     assert width(case, X) < 1.0
-
-
-def squeezed_limb(nu=40, nv=60, seed=0):
-    """An elliptic cylinder (semi-axes 0.3, 0.2), turned and moved off the axes, whose
-    band |z| < 0.35 is squeezed toward the axis by up to 30%; the region |z| < 0.45."""
-    rng = np.random.default_rng(seed)
-    u, z = np.linspace(0.0, 2 * np.pi, nu, endpoint=False), np.linspace(-1.0, 1.0, nv)
-    U, Z = (c.ravel() for c in np.meshgrid(u, z))
-    U = U + rng.uniform(-0.25, 0.25, U.shape) * (u[1] - u[0])
-    rest = np.c_[0.3 * np.cos(U), 0.2 * np.sin(U), Z]
-    squeeze = 1.0 - 0.3 * np.clip(1.0 - (Z / 0.35) ** 2, 0.0, None) ** 3
-    dented = rest * np.c_[squeeze, squeeze, np.ones_like(Z)]
-    turn = np.linalg.qr(rng.normal(size=(3, 3)))[0]
-    return (rest @ turn.T + [0.5, -1.0, 2.0], dented @ turn.T + [0.5, -1.0, 2.0],
-            grid_faces(nu, nv, periodic_u=True), np.abs(Z) < 0.45)
 
 
 def test_a_band_squeezed_around_a_limb_is_made_round_again():

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from conftest import squeezed_limb
 from pxr import Sdf, Usd, UsdGeom, Vt
 
 from palooza.cli import main
@@ -101,27 +102,39 @@ def test_ply_keeps_faces_and_extra_properties(tmp_path, case, binary):
         assert first_column == [r.split()[0] for r in a._layout["rows"]]
 
 
-def animated_shot(path, case, frames):
-    """A USD mesh whose dent deepens while the sheet bends, with a dentMask primvar."""
+def write_shot(path, F, frames, region):
+    """A USD mesh /World/body with ``frames`` of points on time codes 1, 2, ... and the
+    ``region`` as a dentMask primvar; returns the points as USD stores them."""
     shot = Usd.Stage.CreateNew(str(path))
     shot.SetStartTimeCode(1)
-    shot.SetEndTimeCode(frames)
+    shot.SetEndTimeCode(len(frames))
     mesh = UsdGeom.Mesh.Define(shot, "/World/body")
-    mesh.CreateFaceVertexCountsAttr(Vt.IntArray([3] * len(case.F)))
-    mesh.CreateFaceVertexIndicesAttr(Vt.IntArray(case.F.ravel().tolist()))
-    dent = case.dented - case.truth
-    x, y = case.truth[:, 0], case.truth[:, 1]
-    points = []
-    for t in range(1, frames + 1):
-        bend = np.c_[np.zeros_like(x), 0.005 * t * np.sin(x), 0.01 * t * (x ** 2 - 0.5 * y)]
-        P = case.truth + bend + (1.0 + 0.5 * t) * dent
-        points.append(P)
+    mesh.CreateFaceVertexCountsAttr(Vt.IntArray([F.shape[1]] * len(F)))
+    mesh.CreateFaceVertexIndicesAttr(Vt.IntArray(F.ravel().tolist()))
+    for t, P in enumerate(frames, start=1):
         mesh.GetPointsAttr().Set(Vt.Vec3fArray.FromNumpy(P.astype(np.float32)), t)
     mask = UsdGeom.PrimvarsAPI(mesh).CreatePrimvar(
         "palooza:dentMask", Sdf.ValueTypeNames.FloatArray, UsdGeom.Tokens.vertex)
-    mask.Set(Vt.FloatArray(case.region.astype(float).tolist()))
+    mask.Set(Vt.FloatArray(region.astype(float).tolist()))
     shot.Save()
-    return [p.astype(np.float32).astype(np.float64) for p in points]
+    return [P.astype(np.float32).astype(np.float64) for P in frames]
+
+
+def animated_shot(path, case, frames):
+    """A USD mesh whose dent deepens while the sheet bends, with a dentMask primvar."""
+    dent = case.dented - case.truth
+    x, y = case.truth[:, 0], case.truth[:, 1]
+    points = [case.truth + np.c_[np.zeros_like(x), 0.005 * t * np.sin(x),
+                                 0.01 * t * (x ** 2 - 0.5 * y)] + (1.0 + 0.5 * t) * dent
+              for t in range(1, frames + 1)]
+    return write_shot(path, case.F, points, case.region)
+
+
+def shot_result(path, frames):
+    """The points ``palooza dent`` wrote on each of ``frames`` time codes."""
+    result_stage = Usd.Stage.Open(str(path))  # held: its prims die with it
+    attr = UsdGeom.Mesh(result_stage.GetPrimAtPath("/World/body")).GetPointsAttr()
+    return [np.asarray(attr.Get(t), dtype=np.float64) for t in range(1, frames + 1)]
 
 
 def test_usd_shot_gets_a_layer_over_the_input_with_every_frame(tmp_path, case):
@@ -145,9 +158,7 @@ def test_shot_result_changes_no_more_than_its_surroundings_between_frames(tmp_pa
     src, out = tmp_path / "shot.usda", tmp_path / "fixed.usda"
     points = animated_shot(src, case, 6)
     assert run(["dent", str(src), "-o", str(out), "--region", "primvars:palooza:dentMask"]) == 0
-    result_stage = Usd.Stage.Open(str(out))
-    attr = UsdGeom.Mesh(result_stage.GetPrimAtPath("/World/body")).GetPointsAttr()
-    result = [np.asarray(attr.Get(t), dtype=np.float64) for t in range(1, 7)]
+    result = shot_result(out, 6)
     outside = ~case.region
     for t in range(1, 6):
         change = np.linalg.norm(result[t] - result[t - 1], axis=1)
@@ -155,6 +166,24 @@ def test_shot_result_changes_no_more_than_its_surroundings_between_frames(tmp_pa
         # The dent deepens every frame inside the region; the result must not follow it.
         inside = np.linalg.norm(points[t] - points[t - 1], axis=1)[case.region].max()
         assert change.max() <= 1.5 * surroundings < inside
+
+
+def test_a_squeezed_limb_shot_is_made_round_and_does_not_pop(tmp_path):
+    # A band around a limb (the loft base): the limb sways and its squeeze deepens.
+    truth, dented, F, region = squeezed_limb()
+    frames = [truth + [0.0, 0.02 * t, 0.0] * np.sin(truth) + (1.0 + 0.25 * t) * (dented - truth)
+              for t in range(4)]
+    src, out = tmp_path / "limb.usda", tmp_path / "fixed.usda"
+    points = write_shot(src, F, frames, region)
+    assert run(["dent", str(src), "-o", str(out), "--region", "primvars:palooza:dentMask"]) == 0
+    result = shot_result(out, 4)
+    np.testing.assert_allclose(result[0], pull(points[0], F, region), atol=1e-6)
+    squeeze = np.linalg.norm(dented - truth, axis=1).max()  # frames[0] is the dented limb
+    assert np.linalg.norm(result[0] - truth, axis=1).max() < 0.05 * squeeze
+    for t in range(1, 4):
+        change = np.linalg.norm(result[t] - result[t - 1], axis=1).max()
+        step = np.linalg.norm(points[t] - points[t - 1], axis=1)
+        assert change <= 1.5 * step[~region].max() < step[region].max()
 
 
 def test_geodesic_method_runs_on_a_static_usd_mesh(tmp_path, case):
