@@ -103,7 +103,8 @@ def _terms_matrix(idx, w, n_vertices):
 
 
 def regular_patch_cvs(topo, wall, faces):
-    """(16 P, V) sparse control vertices of the regular B-spline patches of ``faces``.
+    """Control vertices of the regular B-spline patches of ``faces`` as terms: ``(idx,
+    w)``, each (16 P, 4), control vertex r = sum of ``w[r, j]`` times vertex ``idx[r, j]``.
 
     topo: quad-mesh :class:`~palooza.subdiv.topology.Topology` whose faces start at
     their ptex (u, v) corner; wall: (H,) half-edges on a boundary or an inf-sharp
@@ -123,8 +124,9 @@ def regular_patch_cvs(topo, wall, faces):
         a.append(_where(walls[k], _mirror(v[k], v[k - 1]), real_a))
         b.append(_where(walls[k], _mirror(v[(k + 1) % 4], v[(k + 2) % 4]), real_b))
         diag.append(_point(topo.vert[topo.prev[beyond]]))
-    idx = np.zeros((len(faces), 16, 4), dtype=np.int64)
-    w = np.zeros((len(faces), 16, 4))
+    # slot-major while filling (each slot's rows contiguous), face-major when returned
+    idx = np.zeros((16, len(faces), 4), dtype=np.int64)
+    w = np.zeros((16, len(faces), 4))
     for k in range(4):
         prev = k - 1
         # 2 p - q of two-term points p, q: four terms
@@ -136,9 +138,9 @@ def regular_patch_cvs(topo, wall, faces):
         corner = _where(walls[k], across_k, _where(walls[prev], along_k, real))
         slot_a, slot_b, slot_d = _ACROSS_SLOTS[k]
         for slot, p in ((_FACE_SLOT[k], v[k]), (slot_a, a[k]), (slot_b, b[k])):
-            idx[:, slot, :2], w[:, slot, :2] = p
-        idx[:, slot_d], w[:, slot_d] = corner
-    return _terms_matrix(idx.reshape(-1, 4), w.reshape(-1, 4), topo.n_vertices)
+            idx[slot, :, :2], w[slot, :, :2] = p
+        idx[slot_d], w[slot_d] = corner
+    return idx.transpose(1, 0, 2).reshape(-1, 4), w.transpose(1, 0, 2).reshape(-1, 4)
 
 
 def _walls(level):
@@ -154,8 +156,8 @@ def _sharp_corners(level):
     return vertex_rule(np.where(inf_v, level.vertex_sharpness, 0.0), inf_e) == CORNER
 
 
-def _check_exact(level, cvs, what):
-    used = np.unique(cvs.indices)
+def _check_exact(level, used, what):
+    """Raise if any of the level's points ``used`` (indices) is not exact."""
     if not level.valid[used].all():
         raise RuntimeError(f"internal error: {what} patch uses a point outside the refined region")
 
@@ -188,16 +190,16 @@ def build_patch_table(base, max_level, rings=1):
         walls = _walls(level)
         if len(emit):
             if regular_cvs is None:
-                cvs = regular_patch_cvs(level.topo, walls, emit)
-                _check_exact(level, cvs, "a regular")
-                regular_cvs = _shared_points(cvs)
+                regular_cvs = _shared_points(*regular_patch_cvs(level.topo, walls, emit),
+                                             level.topo.n_vertices)
+                _check_exact(level, np.r_[regular_cvs[0], regular_cvs[2].indices], "a regular")
             vertices, ids, mixed = regular_cvs
             rows = sp.vstack([level.stencil[vertices], mixed @ level.stencil]).tocsr()
             parts.append((rows, ids, None, level.ptex[emit], level.origin[emit],
                           0.5 ** level.depth[emit]))
         if len(faces):
             gregory, cvs = end_cap_patches(level.topo, walls, _sharp_corners(level), faces)
-            _check_exact(level, gregory, "an end-cap")
+            _check_exact(level, gregory.indices, "an end-cap")
             parts.append((cvs @ level.stencil, np.arange(cvs.shape[0]), gregory @ level.stencil,
                           level.ptex[faces], level.origin[faces], 0.5 ** level.depth[faces]))
         if last:
@@ -216,19 +218,27 @@ def _plain(rows):
     return plain, rows.indices[first]
 
 
-def _shared_points(cvs):
-    """Split control-vertex rows (over a level's points) into level points used as
-    they are, each kept once, and mixed rows (phantoms): ``(vertices, ids, mixed)``,
-    ``ids`` numbering the rows of ``[vertices; mixed]`` for each control vertex."""
-    cvs = cvs.tocsr()
-    cvs.eliminate_zeros()
-    plain, column = _plain(cvs)
+def _shared_points(idx, w, n_vertices):
+    """Split control vertices given as terms (see :func:`regular_patch_cvs`) into level
+    points used as they are, each kept once, and mixed rows (phantoms): ``(vertices,
+    ids, mixed)``, ``ids`` numbering the rows of ``[vertices; mixed]`` for each control
+    vertex, ``mixed`` a sparse matrix over the level's points."""
+    single = (w[:, 0] == 1.0) & ~np.any(w[:, 1:], axis=1)
+    rest = np.flatnonzero(~single)
+    mixed = _terms_matrix(idx[rest], w[rest], n_vertices)
+    mixed.eliminate_zeros()
+    # terms of one vertex that sum to weight 1 are that vertex too
+    plain_rest, column_rest = _plain(mixed)
+    plain = single.copy()
+    plain[rest[plain_rest]] = True
+    column = idx[:, 0].copy()
+    column[rest[plain_rest]] = column_rest[plain_rest]
     vertices, ids = np.unique(column[plain], return_inverse=True)
-    out = np.empty(cvs.shape[0], dtype=np.int64)
+    out = np.empty(len(idx), dtype=np.int64)
     out[plain] = ids.ravel()
-    mixed = np.flatnonzero(~plain)
-    out[mixed] = len(vertices) + np.arange(len(mixed))
-    return vertices, out, cvs[mixed]
+    still = ~plain
+    out[still] = len(vertices) + np.arange(int(still.sum()))
+    return vertices, out, mixed[np.flatnonzero(~plain_rest)]
 
 
 def _assemble(parts, n_points):
