@@ -251,7 +251,8 @@ def end_cap_patches(topo, wall, sharp, faces):
 
 def _select(mask, a, b):
     """Rows of ``a`` where ``mask``, else of ``b`` (sparse, same shape)."""
-    return (sp.diags(mask.astype(float)) @ a + sp.diags((~mask).astype(float)) @ b).tocsr()
+    rows = np.arange(len(mask))
+    return sp.vstack([a, b]).tocsr()[np.where(mask, rows, rows + len(mask))]
 
 
 def _interleave(rows, p_count):
