@@ -185,15 +185,17 @@ def _face_point(corners, k, far, far_row, sign, n_v):
         np.add.at(r, (rows, np.minimum(slot, width - 1)), np.where(slot < width, w, 0.0))
     e_near = c["rows"][1] if sign > 0 else c["rows"][2]
     shape = (len(r), n_v)
-    out = (sp.diags(f["cos"] / 3) @ _pad(c["rows"][0], shape)
-           + sp.diags((3 - 2 * c["cos"] - f["cos"]) / 3) @ _pad(e_near, shape)
-           + sp.diags(2 * c["cos"] / 3) @ _pad(f["rows"][far_row], shape))
+    out = (_pad(c["rows"][0], shape, f["cos"] / 3)
+           + _pad(e_near, shape, (3 - 2 * c["cos"] - f["cos"]) / 3)
+           + _pad(f["rows"][far_row], shape, 2 * c["cos"] / 3))
     return out + _pad(_ring_matrix(ring, r), shape)
 
 
-def _pad(m, shape):
+def _pad(m, shape, scale=None):
+    """``m`` (sparse) widened to ``shape``, its rows optionally times ``scale``."""
     m = m.tocsr()
-    return sp.csr_matrix((m.data, m.indices, m.indptr), shape=shape)
+    data = m.data if scale is None else m.data * np.repeat(scale, np.diff(m.indptr))
+    return sp.csr_matrix((data, m.indices, m.indptr), shape=shape)
 
 
 def end_cap_patches(topo, wall, sharp, faces):

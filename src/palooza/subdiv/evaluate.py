@@ -299,7 +299,7 @@ def _block_stencils(table, cvs):
     n_blocks, n_slots = cvs.shape
     valid = (cvs >= 0).ravel()
     rows = table.stencils[np.maximum(cvs.ravel(), 0)]
-    rows = (sp.diags(valid.astype(float)) @ rows).tocsr()
+    rows.data[np.repeat(~valid, np.diff(rows.indptr))] = 0.0
     rows.eliminate_zeros()
     # one row per block: a random projection of each of its points' slot weights,
     # rounded so that equal configurations sort alike despite rounding noise
