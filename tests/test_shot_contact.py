@@ -35,12 +35,10 @@ def hills(x, y):
     return 0.8 * np.sin(0.6 * x) * np.cos(0.5 * y)
 
 
-def write_shot(path, height=hills, ball=None, feet=None, n=12, rise=0.0, left_handed=False):
-    """Z-up shot: /World/Ground (a moved, turned Catmull-Clark grid, its points rising
-    by ``rise`` per frame if non-zero), a ball keyed at ``ball`` (N, 3) world centres
-    and feet keyed at ``feet`` {name: (N, 3)}. ``left_handed`` winds the faces the
-    other way and says so with ``orientation``: the same surface, the same front."""
-    stage = Usd.Stage.CreateNew(str(path))
+def define_ground(stage, n, height, left_handed=False):
+    """/World/Ground in a Z-up ``stage``: an n x n Catmull-Clark grid of ``height``, its
+    faces wound the other way and said so with ``orientation`` when ``left_handed`` (the
+    same surface, the same front). Returns (UsdGeom.Mesh, its points)."""
     UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z)
     UsdGeom.Xform.Define(stage, "/World")
     ground = UsdGeom.Mesh.Define(stage, "/World/Ground")
@@ -48,12 +46,23 @@ def write_shot(path, height=hills, ball=None, feet=None, n=12, rise=0.0, left_ha
     if left_handed:
         quads = quads[:, ::-1]
         ground.CreateOrientationAttr(UsdGeom.Tokens.leftHanded)
-    attr = ground.CreatePointsAttr([Gf.Vec3f(*map(float, p)) for p in points])
-    for f in FRAMES if rise else ():
-        attr.Set([Gf.Vec3f(*map(float, p + [0, 0, rise * f])) for p in points], f)
+    ground.CreatePointsAttr([Gf.Vec3f(*map(float, p)) for p in points])
     ground.CreateFaceVertexCountsAttr([4] * len(quads))
     ground.CreateFaceVertexIndicesAttr([int(i) for i in quads.ravel()])
     ground.CreateSubdivisionSchemeAttr("catmullClark")
+    return ground, points
+
+
+def write_shot(path, height=hills, ball=None, feet=None, n=12, rise=0.0, left_handed=False):
+    """Z-up shot: /World/Ground (a moved, turned Catmull-Clark grid, its points rising
+    by ``rise`` per frame if non-zero), a ball keyed at ``ball`` (N, 3) world centres
+    and feet keyed at ``feet`` {name: (N, 3)}. ``left_handed`` winds the faces the
+    other way and says so with ``orientation``: the same surface, the same front."""
+    stage = Usd.Stage.CreateNew(str(path))
+    ground, points = define_ground(stage, n, height, left_handed)
+    for f in FRAMES if rise else ():
+        ground.GetPointsAttr().Set([Gf.Vec3f(*map(float, p + [0, 0, rise * f]))
+                                    for p in points], f)
     ground.AddTranslateOp().Set(Gf.Vec3d(-0.5, 0.3, -0.2))
     ground.AddRotateZOp().Set(10.0)
     if ball is not None:

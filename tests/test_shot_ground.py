@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from pxr import Gf, Usd, UsdGeom
 from scipy.spatial import cKDTree
-from test_shot_contact import grid, hills
+from test_shot_contact import define_ground, hills
 
 from palooza.shot.ground import Ground, PlacedSurface, is_similarity
 from palooza.subdiv.mesh import Mesh
@@ -25,17 +25,7 @@ def moving_ground(path, scale, left_handed=False):
     rotateXYZ and scale (``scale(frame)``, a 3-vector). Returns (stage, Ground): the
     stage must outlive the Ground's prim."""
     stage = Usd.Stage.CreateNew(str(path))
-    UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.z)
-    UsdGeom.Xform.Define(stage, "/World")
-    ground = UsdGeom.Mesh.Define(stage, "/World/Ground")
-    points, quads = grid(N, hills)
-    if left_handed:
-        quads = quads[:, ::-1]
-        ground.CreateOrientationAttr(UsdGeom.Tokens.leftHanded)
-    ground.CreatePointsAttr([Gf.Vec3f(*map(float, p)) for p in points])
-    ground.CreateFaceVertexCountsAttr([4] * len(quads))
-    ground.CreateFaceVertexIndicesAttr([int(i) for i in quads.ravel()])
-    ground.CreateSubdivisionSchemeAttr("catmullClark")
+    ground, _ = define_ground(stage, N, hills, left_handed)
     translate, rotate, scale_op = ground.AddTranslateOp(), ground.AddRotateXYZOp(), \
         ground.AddScaleOp()
     for f in FRAMES:
