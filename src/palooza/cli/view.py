@@ -7,37 +7,28 @@ from pathlib import Path
 import click
 from rich.console import Console
 
+from palooza.demo import scene as demo
 from palooza.viewer.scene import export_scene
 from palooza.viewer.server import ViewerServer, bundle_files
 
 
 def _demo_shot(directory):
     """The demo scene's shot, written into ``directory``."""
-    from palooza.demo.scene import build
+    return demo.build(Path(directory) / "demo.usda")
 
-    return build(Path(directory) / "demo.usda")
+
+def _prim_option(name, default, what):
+    """``--NAME PRIM``, defaulting to the demo scene's prim of that role."""
+    return click.option(f"--{name}", default=default, show_default=True,
+                        help=f"Prim path of {what}.")
 
 
 @click.command("view")
 @click.argument("shot", required=False, type=click.Path(dir_okay=False))
-@click.option(
-    "--ground",
-    default="/World/Ground",
-    show_default=True,
-    help="Prim path of the ground UsdGeom.Mesh, drawn as its limit surface.",
-)
-@click.option(
-    "--ball",
-    default="/World/Ball",
-    show_default=True,
-    help="Prim path of the ball (skipped if the stage has none).",
-)
-@click.option(
-    "--character",
-    default="/World/Rhino",
-    show_default=True,
-    help="Prim path of the character stand-in (skipped if the stage has none).",
-)
+@_prim_option("ground", demo.GROUND, "the ground UsdGeom.Mesh, drawn as its limit surface")
+@_prim_option("ball", demo.BALL, "the ball (skipped if the stage has none)")
+@_prim_option("character", demo.CHARACTER,
+              "the character stand-in (skipped if the stage has none)")
 @click.option(
     "--contact",
     "contacts",

@@ -6,6 +6,7 @@ contact gaps between them and the ground's limit surface.
 import numpy as np
 from pxr import Usd, UsdGeom
 
+from palooza.demo import scene as demo
 from palooza.errors import PaloozaError
 from palooza.shot.ground import Ground
 from palooza.subdiv.mesh import Mesh
@@ -191,9 +192,8 @@ def _gprims(prim):
     ]
 
 
-def export_scene(
-    shot, ground="/World/Ground", ball="/World/Ball", character="/World/Rhino", contacts=None
-):
+def export_scene(shot, ground=demo.GROUND, ball=demo.BALL, character=demo.CHARACTER,
+                 contacts=None):
     """Everything the viewer draws for SHOT, as a :class:`ScenePackage`.
 
     ground: path of the UsdGeom.Mesh drawn as its Catmull-Clark limit surface.
