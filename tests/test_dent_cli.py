@@ -5,7 +5,7 @@ import pytest
 from conftest import squeezed_limb
 from pxr import Sdf, Usd, UsdGeom, Vt
 
-from palooza.cli import main
+from palooza.apps.cli import main
 from palooza.dent import pull
 from palooza.dent.cases import plane_trough
 from palooza.dent.meshio import read_mesh

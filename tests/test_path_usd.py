@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 from pxr import Gf, Sdf, Usd, UsdGeom
 
-from palooza.cli import main
+from palooza.apps.cli import main
+from palooza.apps.demo import scene
+from palooza.apps.demo.run import WALK
+from palooza.apps.demo.run import run as run_demo
 from palooza.cycle import cycle_frames
-from palooza.demo import scene
-from palooza.demo.run import WALK
-from palooza.demo.run import run as run_demo
 from palooza.geometry import quaternion as quat
 from palooza.geometry.path import keyed_curve
 from palooza.shot.cycle import CYCLE_FRAME, SOURCE_TIME, clip_times

@@ -17,6 +17,7 @@ from palooza.shot.contact import contact_shot
 from palooza.shot.float_report import float_report
 from palooza.subdiv.mesh import Mesh
 from palooza.usd import stage as usd_stage
+from palooza.usd.mesh import subdiv_mesh
 from palooza.usd.stage import world_rotations
 
 FRAMES = range(1, 21)
@@ -86,7 +87,7 @@ def world_ground(path, frame=1.0):
     stage = Usd.Stage.Open(str(path))
     prim = stage.GetPrimAtPath("/World/Ground")
     m = usd_stage.world_matrices(prim, [frame])[0]
-    mesh = Mesh.from_usd(prim, frame)
+    mesh = subdiv_mesh(prim, frame)
     world = mesh.points @ m[:3, :3] + m[3, :3]
     points, quads = grid(12, hills)
     return Mesh(world, [4] * len(quads), quads.ravel())

@@ -11,10 +11,10 @@ from pxr import Gf, Usd, UsdGeom
 from scipy.spatial import cKDTree
 from test_shot_contact import define_ground, hills
 
-from palooza.shot.ground import Ground, PlacedSurface, is_similarity
 from palooza.subdiv.mesh import Mesh
 from palooza.subdiv.queries import LimitSurface
 from palooza.usd import stage as usd_stage
+from palooza.usd.ground import Ground, PlacedSurface, is_similarity
 
 FRAMES = (1.0, 4.0, 9.0)
 N = 8  # grid faces per side

@@ -6,6 +6,7 @@ from pxr import Sdf, Usd, UsdGeom
 
 from palooza.errors import PaloozaError
 from palooza.subdiv.mesh import Mesh
+from palooza.usd.mesh import subdiv_mesh
 from tests.reference import meshes
 
 
@@ -325,12 +326,12 @@ def test_from_usd_reads_topology_tags_and_animated_points(tmp_path):
     stage.GetRootLayer().Save()
 
     reopened = Usd.Stage.Open(str(tmp_path / "ground.usda"))
-    mesh = Mesh.from_usd(reopened.GetPrimAtPath("/Ground"), 2.0)
+    mesh = subdiv_mesh(reopened.GetPrimAtPath("/Ground"), 2.0)
     want = Mesh(**dict(kw, points=lifted, hole_indices=[3], interpolate_boundary="edgeOnly"))
     face, u, v = [5, 20, 30], [0.2, 0.5, 0.9], [0.7, 0.5, 0.1]
     np.testing.assert_allclose(mesh.evaluate(face, u, v)[0], want.evaluate(face, u, v)[0])
     assert mesh.hole[3] and mesh.interpolate_boundary == "edgeOnly"
-    first = Mesh.from_usd(reopened.GetPrimAtPath("/Ground"), 1.0)
+    first = subdiv_mesh(reopened.GetPrimAtPath("/Ground"), 1.0)
     np.testing.assert_allclose(first.points, kw["points"])
 
 
@@ -339,4 +340,4 @@ def test_from_usd_rejects_prims_that_are_not_meshes(tmp_path):
     stage = Usd.Stage.Open(layer)
     xform = UsdGeom.Xform.Define(stage, "/NotAMesh").GetPrim()
     with pytest.raises(PaloozaError, match="not a UsdGeomMesh"):
-        Mesh.from_usd(xform)
+        subdiv_mesh(xform)

@@ -16,6 +16,7 @@ from palooza import PaloozaError
 from palooza.subdiv.evaluate import evaluate_patches, locate
 from palooza.subdiv.mesh import Mesh
 from palooza.subdiv.queries import LimitSurface, closest_point, raycast
+from palooza.usd.mesh import subdiv_mesh
 
 MESHES = {"terrain": terrain(8, 8), "cube": cube(), "torus": torus(),
           "valence 3/5/6/8": valences()}
@@ -141,9 +142,9 @@ def test_left_handed_meshes_from_usd_face_the_other_way(tmp_path):
     usd_mesh.CreateFaceVertexCountsAttr([4] * 6)
     usd_mesh.CreateFaceVertexIndicesAttr(np.ravel(kw["face_vertex_indices"]).tolist())
     outside = np.array([[0.5, 0.5, 3.0], [-2.0, 0.5, 0.5]])
-    right = Mesh.from_usd(usd_mesh.GetPrim()).closest_point(outside)
+    right = subdiv_mesh(usd_mesh.GetPrim()).closest_point(outside)
     usd_mesh.CreateOrientationAttr(UsdGeom.Tokens.leftHanded)
-    left = Mesh.from_usd(usd_mesh.GetPrim()).closest_point(outside)
+    left = subdiv_mesh(usd_mesh.GetPrim()).closest_point(outside)
     np.testing.assert_allclose(left.point, right.point)
     np.testing.assert_allclose(left.normal, -right.normal)
     with pytest.raises(PaloozaError, match="orientation"):

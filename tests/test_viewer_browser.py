@@ -17,10 +17,10 @@ from viewer_support import (
     write_shot,
 )
 
-from palooza.subdiv.mesh import Mesh
+from palooza.apps.viewer.scene import drawing_table
 from palooza.subdiv.patches import patch_weights
+from palooza.usd.mesh import subdiv_mesh
 from palooza.usd.stage import open_stage
-from palooza.viewer.scene import drawing_table
 
 require_browser()
 
@@ -102,7 +102,7 @@ def ground_mesh(shot, frame=1):
     stage = open_stage(shot)
     prim = stage.GetPrimAtPath("/World/Ground")
     points = np.asarray(UsdGeom.Mesh(prim).GetPointsAttr().Get(frame), dtype=float)
-    return Mesh.from_usd(prim, frame), points
+    return subdiv_mesh(prim, frame), points
 
 
 def holes(rgb):

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 from viewer_support import (
+    SHOT_PRIMS,
     grid_mesh,
     quad_split,
     rolling_hills,
@@ -13,17 +14,17 @@ from viewer_support import (
     write_shot,
 )
 
+from palooza.apps.viewer.scene import drawing_table, export_scene
+from palooza.apps.viewer.stitching import edge_tables
 from palooza.errors import PaloozaError
-from palooza.subdiv.mesh import Mesh
-from palooza.subdiv.patches import patch_weights
-from palooza.viewer.patch_bounds import (
+from palooza.subdiv.bounds import (
     bounding_spheres,
     curvature_bounds,
     normal_cones,
     patch_controls,
 )
-from palooza.viewer.scene import drawing_table, export_scene
-from palooza.viewer.stitching import edge_tables
+from palooza.subdiv.mesh import Mesh
+from palooza.subdiv.patches import patch_weights
 
 TERRAINS = {
     "quads-with-extraordinary-vertices": lambda: quad_split(*terrain_with_triangles(8)),
@@ -162,7 +163,7 @@ def test_ball_gap_is_its_height_above_the_limit_surface(tmp_path):
     shot = write_shot(
         tmp_path / "ball.usda", points, counts, indices, ball=(radius, centres), frames=(1, 3)
     )
-    pkg = export_scene(shot)
+    pkg = export_scene(shot, **SHOT_PRIMS)
     gap = np.frombuffer(
         pkg.files()["scene.bin"],
         dtype="<f4",
@@ -181,7 +182,7 @@ def test_animated_ground_sends_control_vertices_per_frame_and_one_topology(tmp_p
     shot = write_shot(
         tmp_path / "wave.usda", points, counts, indices, frames=(1, 4), animate_ground=wave
     )
-    pkg = export_scene(shot)
+    pkg = export_scene(shot, **SHOT_PRIMS)
     arrays = pkg.meta["arrays"]
     assert pkg.meta["ground"]["animated"] is True
     assert arrays["ground.cvFrames"]["shape"][0] == 4

@@ -12,7 +12,7 @@ import sys
 import pytest
 from viewer_support import grid_mesh, rolling_hills, write_shot
 
-from palooza.viewer.server import ViewerServer
+from palooza.apps.viewer.server import ViewerServer
 
 BUNDLE = {"/index.html": b"<!doctype html><title>t</title>", "/assets/app.js": b"console.log(1)"}
 SCENE = {"scene.json": b'{"name": "s"}', "scene.bin": b"\x00" * 16}

@@ -19,7 +19,9 @@ CHROMIUM_ARGS = [
     "--disable-sync",
     "--no-first-run",
 ]
-BUNDLE = Path(__file__).parents[1] / "src" / "palooza" / "viewer" / "static" / "index.html"
+BUNDLE = Path(__file__).parents[1] / "src/palooza/apps/viewer/static/index.html"
+# The prims write_shot makes: what the viewer is asked to draw.
+SHOT_PRIMS = {"ground": "/World/Ground", "ball": "/World/Ball", "character": "/World/Rhino"}
 
 
 def grid_mesh(n, size=20.0, height=None):
@@ -95,10 +97,10 @@ def browser():
 @contextmanager
 def viewer_page(chromium, shot, size=(480, 320), **export):
     """A page showing ``shot`` served by a ViewerServer; yields (page, package)."""
-    from palooza.viewer.scene import export_scene
-    from palooza.viewer.server import ViewerServer, bundle_files
+    from palooza.apps.viewer.scene import export_scene
+    from palooza.apps.viewer.server import ViewerServer, bundle_files
 
-    pkg = export_scene(shot, **export)
+    pkg = export_scene(shot, **{**SHOT_PRIMS, **export})
     with ViewerServer(bundle_files(), pkg.files()) as server:
         page = chromium.new_page(viewport={"width": size[0], "height": size[1]})
         errors = []

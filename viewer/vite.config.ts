@@ -5,7 +5,7 @@ import { defineConfig } from "vite";
 export default defineConfig({
   base: "./",
   build: {
-    outDir: "../src/palooza/viewer/static",
+    outDir: "../src/palooza/apps/viewer/static",
     emptyOutDir: true,
     chunkSizeWarningLimit: 1024,
   },

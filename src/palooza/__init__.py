@@ -2,7 +2,7 @@
 
 One module or subpackage per tool: :mod:`palooza.rolling` and :mod:`palooza.rig` (the
 hamster ball), :mod:`palooza.orient` and :mod:`palooza.cycle` (path tools),
-:mod:`palooza.subdiv` (limit surfaces and ground contact), :mod:`palooza.viewer`,
+:mod:`palooza.subdiv` (limit surfaces and ground contact), :mod:`palooza.apps.viewer`,
 :mod:`palooza.dent`; shared math in :mod:`palooza.geometry`, scene I/O in
 :mod:`palooza.usd`, shot-level jobs in :mod:`palooza.shot`.
 """

@@ -1,5 +1,5 @@
 """``python -m palooza`` runs the command line."""
 
-from palooza.cli import main
+from palooza.apps.cli import main
 
 main()

@@ -1,4 +1,4 @@
-"""Ground contact on the limit surface: ``palooza contact`` as a function.
+"""Ground contact on the limit surface: ``palooza contact`` as a job.
 
 A ball placed on the polygonal stand-in floats above the rendered (limit) ground, or
 sinks into it where the ground is concave (the talk, section 3). This job moves the
@@ -10,10 +10,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from palooza.errors import PaloozaError
-from palooza.shot.ground import Ground, rest_ball, signed_distance
-from palooza.shot.roll import read_ball
-from palooza.shot.track import read_track
 from palooza.usd import layer, stage
+from palooza.usd.ground import Ground, rest_ball, signed_distance
+from palooza.usd.track import author_track, read_ball, read_track
 
 
 @dataclass
@@ -45,9 +44,10 @@ def _extreme(c, pick, sign):
     return float(c.gap[i]), float(c.frames[i])
 
 
-def contact_shot(input_path, ground_path, output_path, ball_path=None, feet=(), radius=None,
-                 tolerance=None):
-    """Put the ball and the feet of a shot on the ground's limit surface; write a layer.
+def contact_stage(shot_stage, ground_path, ball_path=None, feet=(), radius=None,
+                  tolerance=None):
+    """Put the ball and the feet of a shot on the ground's limit surface, authored into
+    the stage's edit target.
 
     ground_path: a UsdGeomMesh (Catmull-Clark unless its subdivisionScheme says
     otherwise), animated or not. ball_path: the ball (a UsdGeom.Sphere, or any
@@ -60,10 +60,10 @@ def contact_shot(input_path, ground_path, output_path, ball_path=None, feet=(), 
     """
     if ball_path is None and not feet:
         raise PaloozaError("nothing to place: give a ball and/or feet")
-    shot = stage.open_stage(input_path)
-    ground = Ground(shot, ground_path)
-    ball, radii = read_ball(shot, ball_path, radius) if ball_path is not None else (None, None)
-    tracks = [read_track(shot, path, _frames(shot, path, ball)) for path in feet]
+    ground = Ground(shot_stage, ground_path)
+    ball, radii = (read_ball(shot_stage, ball_path, radius) if ball_path is not None
+                   else (None, None))
+    tracks = [read_track(shot_stage, path, _frames(shot_stage, path, ball)) for path in feet]
     first = ball.frames[0] if ball is not None else tracks[0].frames[0]
     if tolerance is None:
         tolerance = ground.air_tolerance(first)
@@ -80,12 +80,14 @@ def contact_shot(input_path, ground_path, output_path, ball_path=None, feet=(), 
         moved = gap <= tolerance
         corrections.append(Correction(path, track.frames, gap, moved))
         poses.append((path, track, np.where(moved[:, None], hit.point, track.positions)))
-    with layer.override_stage(input_path, output_path) as out:
-        for path, track, placed in poses:
-            layer.author_world_pose(out.OverridePrim(path), track.frames, placed,
-                                    track.rotations, track.parents, track.scale,
-                                    keep=track.custom)
+    for path, track, placed in poses:
+        author_track(shot_stage, path, track, placed, track.rotations)
     return corrections
+
+
+def contact_shot(input_path, ground_path, output_path, **options):
+    """:func:`contact_stage` on the shot at ``input_path``, written as a layer over it."""
+    return layer.write_over(input_path, output_path, contact_stage, ground_path, **options)
 
 
 def _frames(shot, path, ball):

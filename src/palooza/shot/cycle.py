@@ -1,23 +1,22 @@
 """Link a walk cycle to a shot's character, or retime its blocking to the cycle.
 
-``palooza cycle`` and ``palooza retime`` as functions. A cycle that is a USD asset
+``palooza cycle`` and ``palooza retime`` as jobs. A cycle that is a USD asset
 referenced on the character is played with value clips; otherwise the cycle frame is
 authored as ``palooza:cycleFrame`` for the rig to read.
 """
 
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from pxr import Sdf, Usd, UsdGeom, Vt
+from pxr import Sdf, Usd, Vt
 
 from palooza import cycle
 from palooza.errors import PaloozaError
 from palooza.geometry import quaternion
 from palooza.geometry.path import keyed_curve
-from palooza.shot.track import read_track
 from palooza.usd import layer, stage
+from palooza.usd.track import Track, author_track, read_track
 
 CYCLE_FRAME = "palooza:cycleFrame"
 SOURCE_TIME = "palooza:sourceTime"
@@ -110,52 +109,55 @@ def author_clips(prim, asset, asset_path, times):
     clips.SetClipTimes(Vt.Vec2dArray([(float(t), float(c)) for t, c in times]))
 
 
-def cycle_shot(input_path, prim_path, output_path, stride, cycle_length, forward=(0, 0, 1),
-               start=0.0, asset=None):
-    """Link a walk cycle to the character at ``prim_path``; write a layer over the input.
+def cycle_stage(shot_stage, prim_path, stride, cycle_length, forward=(0, 0, 1), start=0.0,
+                asset=None):
+    """Link a walk cycle to the character at ``prim_path``; author it into the edit target.
 
     The cycle advances with the distance the character travels along the ground
     (:func:`palooza.cycle.cycle_frames`, backwards where it moves against its
-    ``forward`` axis). The cycle asset is ``asset`` (a USD file, referenced by the output
-    on a new child ``<prim>/Cycle``) or else the animated asset already referenced on the
-    character or one of its children; it is played by value clips (clip time = the
-    asset's startTimeCode + cycle frame). With no asset at all, ``palooza:cycleFrame``
-    (in [0, cycle_length)) is authored on every frame for the rig to read.
-    Clip values are as strong as the output layer, so they win over same-named attributes
-    in the shot: a cycle asset should animate the prims below its root, not the root's
-    own transform (the character's path).
+    ``forward`` axis). The cycle asset is ``asset`` (a USD file, referenced on a new child
+    ``<prim>/Cycle`` by a path relative to the edit target's layer) or else the animated
+    asset already referenced on the character or one of its children; it is played by
+    value clips (clip time = the asset's startTimeCode + cycle frame). With no asset at
+    all, ``palooza:cycleFrame`` (in [0, cycle_length)) is authored on every frame for the
+    rig to read. Clip values are as strong as the edit target's layer, so they win over
+    same-named attributes in the shot: a cycle asset should animate the prims below its
+    root, not the root's own transform (the character's path).
     Returns the frames, the unwrapped cycle frames and the (holder path, asset) or None.
     """
-    shot = stage.open_stage(input_path)
-    up = stage.stage_info(shot).up
-    track = read_track(shot, prim_path)
+    up = stage.stage_info(shot_stage).up
+    track = read_track(shot_stage, prim_path)
     facing = quaternion.rotate(track.rotations, np.asarray(forward, dtype=float))
     phase = cycle.cycle_frames(track.positions, stride, cycle_length, normals=up,
                                facing=facing, start=start, wrap=False)
     if asset is not None:
         found = (Sdf.Path(prim_path).AppendChild("Cycle"), cycle_asset(asset))
     else:
-        found = referenced_cycle(shot.GetPrimAtPath(prim_path))
-    with layer.override_stage(input_path, output_path) as out:
-        prim = out.OverridePrim(prim_path)
-        if found is None:
-            attr = prim.CreateAttribute(CYCLE_FRAME, Sdf.ValueTypeNames.Double)
-            for t, c in zip(track.frames, np.mod(phase, cycle_length), strict=True):
-                attr.Set(float(c), Usd.TimeCode(float(t)))
-        else:
-            holder, clip = found
-            relative = os.path.relpath(clip.path, Path(output_path).resolve().parent)
-            if asset is not None:
-                out.DefinePrim(holder).GetReferences().AddReference(
-                    Path(relative).as_posix(), clip.prim_path)
-            author_clips(out.GetPrimAtPath(holder), clip, relative,
-                         clip_times(track.frames, phase, cycle_length, clip.start))
+        found = referenced_cycle(shot_stage.GetPrimAtPath(prim_path))
+    prim = shot_stage.OverridePrim(prim_path)
+    if found is None:
+        attr = prim.CreateAttribute(CYCLE_FRAME, Sdf.ValueTypeNames.Double)
+        for t, c in zip(track.frames, np.mod(phase, cycle_length), strict=True):
+            attr.Set(float(c), Usd.TimeCode(float(t)))
+    else:
+        holder, clip = found
+        relative = layer.asset_path(shot_stage, clip.path)
+        if asset is not None:
+            shot_stage.DefinePrim(holder).GetReferences().AddReference(relative, clip.prim_path)
+        author_clips(shot_stage.GetPrimAtPath(holder), clip, relative,
+                     clip_times(track.frames, phase, cycle_length, clip.start))
     return track.frames, phase, found
 
 
-def retime_shot(input_path, prim_path, output_path, stride, cycle_length, ease=0.0,
-                min_speed=None):
-    """Retime the blocking of ``prim_path`` to the cycle's speed; write a layer over the input.
+def cycle_shot(input_path, prim_path, output_path, stride, cycle_length, **options):
+    """:func:`cycle_stage` on the shot at ``input_path``, written as a layer over it."""
+    return layer.write_over(input_path, output_path, cycle_stage, prim_path, stride,
+                            cycle_length, **options)
+
+
+def retime_stage(shot_stage, prim_path, stride, cycle_length, ease=0.0, min_speed=None):
+    """Retime the blocking of ``prim_path`` to the cycle's speed; author it into the edit
+    target.
 
     The output frames start at the prim's first frame; output frame k shows the prim's
     world pose at source time ``first + retime(...)[k]`` (:func:`palooza.cycle.retime`):
@@ -163,25 +165,26 @@ def retime_shot(input_path, prim_path, output_path, stride, cycle_length, ease=0
     is authored as ``palooza:sourceTime`` so other animation can follow the same timing.
     Returns the output frames and source times.
     """
-    shot = stage.open_stage(input_path)
-    track = read_track(shot, prim_path)
+    track = read_track(shot_stage, prim_path)
     source = cycle.retime(track.positions, stride, cycle_length, ease=ease,
                           min_speed=min_speed)
     first = track.frames[0]
     frames = first + np.arange(len(source), dtype=float)
-    prim = shot.GetPrimAtPath(prim_path)
+    prim = shot_stage.GetPrimAtPath(prim_path)
     positions = keyed_curve(track.positions)(source)
     rotations = stage.world_rotations(stage.procedural_matrices(prim, first + source))
-    with layer.override_stage(input_path, output_path) as out:
-        over = out.OverridePrim(prim_path)
-        if not over.IsA(UsdGeom.Xformable):
-            raise PaloozaError(f"{prim_path} is not Xformable")
-        layer.author_world_pose(over, frames, positions, rotations,
-                                stage.parent_matrices(prim, frames), track.scale,
-                                keep=track.custom)
-        attr = over.CreateAttribute(SOURCE_TIME, Sdf.ValueTypeNames.Double)
-        for t, src in zip(frames, first + source, strict=True):
-            attr.Set(float(src), Usd.TimeCode(float(t)))
-        if out.HasAuthoredMetadata("endTimeCode") and out.GetEndTimeCode() < frames[-1]:
-            out.SetEndTimeCode(frames[-1])
+    retimed = Track(frames, positions, rotations, stage.parent_matrices(prim, frames),
+                    track.scale, track.custom)
+    author_track(shot_stage, prim_path, retimed, positions, rotations)
+    attr = shot_stage.GetPrimAtPath(prim_path).CreateAttribute(SOURCE_TIME,
+                                                               Sdf.ValueTypeNames.Double)
+    for t, src in zip(frames, first + source, strict=True):
+        attr.Set(float(src), Usd.TimeCode(float(t)))
+    layer.extend_end_time(shot_stage, frames[-1])
     return frames, first + source
+
+
+def retime_shot(input_path, prim_path, output_path, stride, cycle_length, **options):
+    """:func:`retime_stage` on the shot at ``input_path``, written as a layer over it."""
+    return layer.write_over(input_path, output_path, retime_stage, prim_path, stride,
+                            cycle_length, **options)

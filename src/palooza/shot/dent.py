@@ -1,23 +1,28 @@
-"""Pull dents out of a mesh file or a whole animated USD shot: ``palooza dent`` as functions.
+"""Pull dents out of a mesh file or a whole animated USD shot: ``palooza dent`` as jobs.
 
-OBJ/PLY in, a new file out; USD in, an override layer out that authors the mesh's points
-on every frame. Frames are pulled with operators factored once, so results do not pop.
+OBJ/PLY in, a new file out; USD in, the mesh's points authored on every frame into the
+stage's edit target (an override layer over the shot for the path form). Frames are
+pulled with operators factored once, so results do not pop.
 """
 
 from pathlib import Path
 
 import numpy as np
-from pxr import Usd, UsdGeom, Vt
 
 from palooza.dent import DEFAULT, METHODS, meshio
 from palooza.dent.fairing import ValidatedFill
 from palooza.dent.pull import DentPatch, pull, region_weights
 from palooza.dent.topology import validate
 from palooza.errors import PaloozaError
-from palooza.progress import track
-from palooza.usd import layer, stage
+from palooza.io import progress
+from palooza.usd import layer, mesh
 
 USD_SUFFIXES = (".usd", ".usda", ".usdc")
+
+
+def _check_method(method):
+    if method not in METHODS:
+        raise PaloozaError(f"unknown dent method {method!r}; choose from {', '.join(METHODS)}")
 
 
 def dent_file(input_path, output_path, region, prim_path=None, method=DEFAULT, iterations=None):
@@ -28,93 +33,54 @@ def dent_file(input_path, output_path, region, prim_path=None, method=DEFAULT, i
     ``primvars:palooza:dentMask``. prim_path: the UsdGeom.Mesh to pull (USD only;
     default: the only mesh, or the only one carrying the primvar).
     """
-    if method not in METHODS:
-        raise PaloozaError(f"unknown dent method {method!r}; choose from {', '.join(METHODS)}")
+    _check_method(method)
     if Path(input_path).suffix.lower() in USD_SUFFIXES:
         return dent_shot(input_path, output_path, region, prim_path, method, iterations)
     if not Path(region).is_file():
         raise PaloozaError(f"{region}: no such region file (primvars need a USD mesh)")
-    mesh = meshio.read_mesh(input_path)
-    weights = region_weights(meshio.read_region(region, len(mesh.V)), len(mesh.V))
-    V = pull(mesh.V, mesh.faces, weights, method=method, iterations=iterations)
-    meshio.write_mesh(mesh, V, output_path)
+    polygon_mesh = meshio.read_mesh(input_path)
+    n = len(polygon_mesh.V)
+    weights = region_weights(meshio.read_region(region, n), n)
+    V = pull(polygon_mesh.V, polygon_mesh.faces, weights, method=method, iterations=iterations)
+    meshio.write_mesh(polygon_mesh, V, output_path)
     return len(V), int(np.count_nonzero(weights)), 1
 
 
-def dent_shot(input_path, output_path, region, prim_path=None, method=DEFAULT, iterations=None):
-    """Pull every time sample of a USD mesh's points and write them as a layer over the input.
+def dent_stage(shot_stage, region, prim_path=None, method=DEFAULT, iterations=None):
+    """Pull every time sample of a USD mesh's points; author them into the edit target.
 
+    region: a vertex-index file or a per-vertex primvar name (see :func:`dent_file`).
     With the default method the fill is validated and factored on the first frame and
     applied to all (linear in the points, over bases refitted smoothly per frame, so the
     result changes only as much as the surroundings do); other methods run frame by frame.
+    Returns (vertex count, region size, frame count).
     """
-    shot = stage.open_stage(input_path)
-    prim = _find_mesh(shot, prim_path, None if Path(region).is_file() else region)
-    mesh = UsdGeom.Mesh(prim)
-    counts = np.asarray(mesh.GetFaceVertexCountsAttr().Get() or [], dtype=np.int64)
-    indices = np.asarray(mesh.GetFaceVertexIndicesAttr().Get() or [], dtype=np.int64)
-    if len(counts) == 0 or counts.sum() != len(indices):
-        raise PaloozaError(f"{prim.GetPath()}: faceVertexCounts and faceVertexIndices disagree")
-    faces = np.split(indices, np.cumsum(counts)[:-1])
-    points = mesh.GetPointsAttr()
-    times = points.GetTimeSamples() or [None]
-    frames = [_points(points, t, prim) for t in times]
+    _check_method(method)
+    region_file = Path(region).is_file()
+    prim = mesh.find_mesh(shot_stage, prim_path, None if region_file else region)
+    times, frames = mesh.point_samples(prim)
+    shape = mesh.polygons(prim, times[0])
+    faces = np.split(shape.indices, np.cumsum(shape.counts)[:-1])
     n = len(frames[0])
-    if any(len(p) != n for p in frames):
-        raise PaloozaError(f"{prim.GetPath()}: the point count changes over time")
-    weights = _region(prim, region, n, times[0])
+    weights = (meshio.read_region(region, n) if region_file
+               else mesh.vertex_weights(prim, region, n, times[0]))
     patch = DentPatch(frames[0], faces, weights)
     fill = None
     if method == DEFAULT and iterations in (None, 1):
         rest = frames[0][patch.vertices]
         fill = ValidatedFill(rest, patch.faces, patch.free)
     results = []
-    for P in track(frames, "pulling dents"):
+    for P in progress.bar(frames, "pulling dents"):
         if fill is None:
             results.append(pull(P, faces, weights, method=method, iterations=iterations))
         else:
             validate(P, patch.triangles)
             results.append(patch.blend(P, fill(P[patch.vertices])))
-    with layer.override_stage(input_path, output_path) as out:
-        attr = UsdGeom.Mesh(out.OverridePrim(prim.GetPath())).CreatePointsAttr()
-        for t, X in zip(times, results, strict=True):
-            value = Vt.Vec3fArray.FromNumpy(X.astype(np.float32))
-            attr.Set(value) if t is None else attr.Set(value, Usd.TimeCode(t))
+    mesh.author_points(shot_stage, prim.GetPath(), times, results)
     return n, int(np.count_nonzero(patch.weights)), len(times)
 
 
-def _points(attr, t, prim):
-    value = attr.Get() if t is None else attr.Get(Usd.TimeCode(t))
-    if value is None:
-        raise PaloozaError(f"{prim.GetPath()} has no points")
-    return np.asarray(value, dtype=np.float64)
-
-
-def _find_mesh(shot, prim_path, primvar):
-    if prim_path is not None:
-        return stage.require_prim(shot, prim_path, UsdGeom.Mesh, "a UsdGeom.Mesh")
-    meshes = [p for p in shot.Traverse() if p.IsA(UsdGeom.Mesh)]
-    if primvar is not None:
-        meshes = [p for p in meshes if UsdGeom.PrimvarsAPI(p).HasPrimvar(_primvar_name(primvar))]
-    if len(meshes) != 1:
-        what = f" with primvar {primvar}" if primvar else ""
-        raise PaloozaError(f"found {len(meshes)} meshes{what}: name one with --prim")
-    return meshes[0]
-
-
-def _primvar_name(name):
-    return name[len("primvars:"):] if name.startswith("primvars:") else name
-
-
-def _region(prim, region, n, time):
-    if Path(region).is_file():
-        return meshio.read_region(region, n)
-    primvar = UsdGeom.PrimvarsAPI(prim).GetPrimvar(_primvar_name(region))
-    if not primvar:
-        raise PaloozaError(f"{prim.GetPath()} has no primvar {region} and no such file exists")
-    code = Usd.TimeCode.Default() if time is None else Usd.TimeCode(time)
-    values = primvar.ComputeFlattened(code)
-    if values is None or len(values) != n:
-        raise PaloozaError(f"primvar {region} must hold one weight per point ({n} values, "
-                           f"vertex interpolation; got {0 if values is None else len(values)})")
-    return np.asarray(values, dtype=np.float64).reshape(n, -1)[:, 0]
+def dent_shot(input_path, output_path, region, prim_path=None, method=DEFAULT, iterations=None):
+    """:func:`dent_stage` on the shot at ``input_path``, written as a layer over it."""
+    return layer.write_over(input_path, output_path, dent_stage, region, prim_path, method,
+                            iterations)

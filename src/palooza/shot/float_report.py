@@ -10,8 +10,8 @@ import numpy as np
 
 from palooza.errors import PaloozaError
 from palooza.io.atomic import atomic_path
-from palooza.shot.ground import Ground
 from palooza.usd import stage
+from palooza.usd.ground import Ground
 
 
 @dataclass
@@ -46,22 +46,27 @@ class FloatReport:
             else float(self.heights.mean())
 
 
-def float_report(input_path, ground_path, frame=None, density=3):
-    """Measure the stand-in of ``ground_path`` against its limit surface at ``frame``.
+def float_report_stage(shot_stage, ground_path, frame=None, density=3):
+    """Measure the stand-in of ``ground_path`` against its limit surface at ``frame``
+    on an open stage (nothing is authored).
 
     frame: a time code (default: the stage's start time code); density: samples per
     triangle side (see :meth:`Ground.stand_in_heights`).
     """
     if int(density) < 1:
         raise PaloozaError(f"density must be at least 1 (got {density})")
-    shot = stage.open_stage(input_path)
-    ground = Ground(shot, ground_path)
-    frame = float(shot.GetStartTimeCode() if frame is None else frame)
+    ground = Ground(shot_stage, ground_path)
+    frame = float(shot_stage.GetStartTimeCode() if frame is None else frame)
     if not np.isfinite(frame):
         raise PaloozaError(f"frame must be finite (got {frame})")
     points, heights, face, weight = ground.stand_in_heights(frame, int(density))
     return FloatReport(ground_path, frame, points, heights, face, weight,
-                       stage.stage_info(shot).up)
+                       stage.stage_info(shot_stage).up)
+
+
+def float_report(input_path, ground_path, **options):
+    """:func:`float_report_stage` on the shot at ``input_path``."""
+    return float_report_stage(stage.open_stage(input_path), ground_path, **options)
 
 
 def write_height_map(report, path):

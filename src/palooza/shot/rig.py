@@ -1,8 +1,8 @@
-"""Rig a shot's character into its ball: ``palooza rig`` as a function.
+"""Rig a shot's character into its ball: ``palooza rig`` as a job.
 
 Reads the ball's animated world pose (as rolled by ``palooza roll`` or keyed by hand),
 makes the character follow its centre and solves the hand/foot guides on the inner
-shell, then writes all of it as a layer over the input.
+shell, then authors all of it into the stage's edit target.
 """
 
 from dataclasses import dataclass, field
@@ -13,9 +13,8 @@ from pxr import Sdf, Usd
 from palooza import rig
 from palooza.geometry import quaternion as quat
 from palooza.geometry import sphere
-from palooza.shot.roll import read_ball
-from palooza.shot.track import read_track
 from palooza.usd import layer, stage
+from palooza.usd.track import author_track, read_ball, read_track
 
 DEFAULT_THICKNESS_METERS = 0.02
 
@@ -31,20 +30,20 @@ class GuideSpec:
     rolls: object = field(default=None, repr=False)
 
 
-def rig_shot(input_path, ball_path, character_path, output_path, guides=(), offset=None,
-             thickness=None, radius=None, forward=(0.0, 0.0, 1.0)):
+def rig_stage(shot_stage, ball_path, character_path, guides=(), offset=None, thickness=None,
+              radius=None, forward=(0.0, 0.0, 1.0)):
     """Make the character ride the ball and keep its guides on the inner shell.
 
     offset: character root minus ball centre, (3,) stage units; default the offset at
     the first frame. thickness: shell thickness in stage units; default 2 cm (through
     the stage's metersPerUnit). Returns {guide prim path: GuideTrack}.
     """
-    shot = stage.open_stage(input_path)
-    info = stage.stage_info(shot)
-    ball, radii = read_ball(shot, ball_path, radius)
+    info = stage.stage_info(shot_stage)
+    ball, radii = read_ball(shot_stage, ball_path, radius)
     frames = ball.frames
-    orient = stage.world_rotations(stage.world_matrices(shot.GetPrimAtPath(ball_path), frames))
-    char = read_track(shot, character_path, frames)
+    ball_prim = shot_stage.GetPrimAtPath(ball_path)
+    orient = stage.world_rotations(stage.world_matrices(ball_prim, frames))
+    char = read_track(shot_stage, character_path, frames)
     if offset is None:
         offset = char.positions[0] - ball.positions[0]
     root = rig.follow(ball.positions, offset)
@@ -54,7 +53,7 @@ def rig_shot(input_path, ball_path, character_path, output_path, guides=(), offs
     shell = rig.inner_radius(radii, thickness)
     tracks = {}
     for spec in guides:
-        prim = stage.require_prim(shot, spec.prim)
+        prim = stage.require_prim(shot_stage, spec.prim)
         rolls = np.zeros(len(frames), bool) if spec.rolls is None else spec.rolls(frames)
         if spec.angles is None:
             start = stage.world_positions(prim, frames[:1])[0] - ball.positions[0]
@@ -63,12 +62,16 @@ def rig_shot(input_path, ball_path, character_path, output_path, guides=(), offs
             start = quat.rotate(char_orient[0], local)
         tracks[spec.prim] = rig.guide(start, ball.positions, orient, shell, rolls,
                                       character=char_orient, up=info.up, forward=forward)
-    with layer.override_stage(input_path, output_path) as out:
-        layer.author_world_pose(out.OverridePrim(character_path), frames, root, char_orient,
-                                char.parents, char.scale, keep=char.custom)
-        for path, track in tracks.items():
-            _author_guide(out, path, frames, track)
+    author_track(shot_stage, character_path, char, root, char_orient)
+    for path, track in tracks.items():
+        _author_guide(shot_stage, path, frames, track)
     return tracks
+
+
+def rig_shot(input_path, ball_path, character_path, output_path, guides=(), **options):
+    """:func:`rig_stage` on the shot at ``input_path``, written as a layer over it."""
+    return layer.write_over(input_path, output_path, rig_stage, ball_path, character_path,
+                            guides, **options)
 
 
 def _author_guide(out, path, frames, track):

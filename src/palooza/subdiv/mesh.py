@@ -1,8 +1,8 @@
 """``Mesh``: a UsdGeomMesh as a Catmull-Clark limit surface (OpenSubdiv 3.5 semantics).
 
-Plain constructor from USD's arrays or ``Mesh.from_usd``; evaluation at ptex
-locations, per-frame evaluators, watertight tessellation, and the patch table the
-queries and the GPU viewer share.
+Plain constructor from USD's arrays (:func:`palooza.usd.mesh.subdiv_mesh` reads a
+prim); evaluation at ptex locations, per-frame evaluators, watertight tessellation, and
+the patch table the queries and the GPU viewer share.
 """
 
 import functools
@@ -80,13 +80,6 @@ class Mesh:
         self.ptex_count = np.where(counts == 4, 1, counts)
         self.ptex_start = np.concatenate(([0], np.cumsum(self.ptex_count)))[:-1]
         self._tables = {}
-
-    @classmethod
-    def from_usd(cls, prim, time=None):
-        """The mesh of a UsdGeomMesh prim at ``time`` (a time code; default time if None)."""
-        from palooza.subdiv.usd import mesh_arguments
-
-        return cls(**mesh_arguments(prim, time))
 
     @property
     def n_ptex_faces(self):

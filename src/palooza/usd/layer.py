@@ -14,25 +14,27 @@ from pxr import Gf, Sdf, Usd, UsdGeom
 
 from palooza.errors import PaloozaError
 from palooza.geometry.quaternion import to_matrix
+from palooza.io import progress
 from palooza.io.atomic import atomic_path
-from palooza.progress import track
+from palooza.usd.stage import open_stage
 
 
 @contextlib.contextmanager
 def override_stage(input_path, output_path):
     """Yield a stage whose root layer sublayers ``input_path``; save it to ``output_path``.
 
-    The sublayer is referenced relative to the output's folder so the pair can move
-    together. The layer is composed and saved at a temporary path beside the output,
-    then renamed; nothing is written if the body raises.
+    The stage's edit target is that new root layer, so a stage-form job run on it
+    authors only there. The sublayer is referenced relative to the output's folder so
+    the pair can move together. The layer is composed and saved at a temporary path
+    beside the output, then renamed; nothing is written if the body raises.
     """
+    source = open_stage(input_path).GetRootLayer()
     input_path = Path(input_path).resolve()
     output_path = Path(output_path)
     if output_path.resolve() == input_path:
         raise PaloozaError(f"{output_path}: output would overwrite the input")
     if output_path.suffix not in (".usd", ".usda", ".usdc"):
         raise PaloozaError(f"{output_path}: output must end in .usda, .usdc or .usd")
-    source = Sdf.Layer.FindOrOpen(str(input_path))
     with atomic_path(output_path) as tmp:
         layer = Sdf.Layer.CreateNew(str(tmp))
         layer.subLayerPaths.append(os.path.relpath(input_path, tmp.resolve().parent))
@@ -40,6 +42,40 @@ def override_stage(input_path, output_path):
         yield Usd.Stage.Open(layer)
         if not layer.Save():
             raise PaloozaError(f"{output_path}: could not write the layer")
+
+
+def write_over(input_path, output_path, job, *args, **options):
+    """Run the stage-form ``job(stage, *args, **options)`` on a new layer over
+    ``input_path`` and save it atomically to ``output_path``; returns the job's result.
+
+    This is every job's path form: open, edit a new layer that sublayers the input,
+    save (see :func:`override_stage`).
+    """
+    with override_stage(input_path, output_path) as out:
+        return job(out, *args, **options)
+
+
+def asset_path(shot_stage, path):
+    """How a layer authored through the stage's edit target should name the file
+    ``path``: relative to that layer's folder, or absolute for an anonymous layer."""
+    target = shot_stage.GetEditTarget().GetLayer()
+    path = Path(path).resolve()
+    if target.anonymous or not target.realPath:
+        return path.as_posix()
+    return Path(os.path.relpath(path, Path(target.realPath).resolve().parent)).as_posix()
+
+
+def extend_end_time(shot_stage, end):
+    """Make the stage's endTimeCode reach ``end`` where the shot authors a time range.
+
+    Stage metadata lives on the root or session layer; it is authored only when the
+    edit target is one of them, so a job editing another layer leaves the root alone.
+    """
+    target = shot_stage.GetEditTarget().GetLayer()
+    if target not in (shot_stage.GetRootLayer(), shot_stage.GetSessionLayer()):
+        return
+    if shot_stage.HasAuthoredMetadata("endTimeCode") and shot_stage.GetEndTimeCode() < end:
+        target.endTimeCode = float(end)
 
 
 def _copy_stage_metadata(source, layer):
@@ -76,7 +112,7 @@ def author_world_pose(prim, times, positions, orientations=None, parents=None, s
     if keep:
         kept = [UsdGeom.XformOp(prim.GetAttribute(name)) for name in keep]
         xf.SetXformOpOrder(xf.GetOrderedXformOps() + kept)
-    for i, t in enumerate(track(times, f"writing {prim.GetPath()}")):
+    for i, t in enumerate(progress.bar(times, f"writing {prim.GetPath()}")):
         code = Usd.TimeCode(float(t))
         m = Gf.Matrix4d(local[i].tolist())
         t_op.Set(Gf.Vec3d(*m.ExtractTranslation()), code)

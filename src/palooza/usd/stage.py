@@ -13,7 +13,7 @@ from pxr import Sdf, Tf, Usd, UsdGeom
 
 from palooza.errors import PaloozaError
 from palooza.geometry import quaternion
-from palooza.progress import track
+from palooza.io import progress
 
 
 @dataclass(frozen=True)
@@ -109,7 +109,7 @@ def world_matrices(prim, times):
     xf = UsdGeom.Xformable(prim)
     cache = UsdGeom.XformCache()
     out = np.empty((len(times), 4, 4))
-    for i, t in enumerate(track(times, f"reading {prim.GetPath()}")):
+    for i, t in enumerate(progress.bar(times, f"reading {prim.GetPath()}")):
         cache.SetTime(Usd.TimeCode(float(t)))
         out[i] = np.array(cache.GetLocalToWorldTransform(xf.GetPrim()))
     return out

@@ -1,4 +1,4 @@
-"""The ``palooza`` command line: one group, one module per command.
+"""The ``palooza`` command line: one group over the commands of :mod:`.commands`.
 
 Bad input (:class:`palooza.PaloozaError`) becomes a one-line message on stderr and
 exit status 2; nothing is written.
@@ -21,21 +21,10 @@ def cli():
 
 
 def _register():
-    from palooza.cli import (
-        contact,
-        cycle,
-        demo,
-        dent,
-        float_report,
-        orient,
-        retime,
-        rig,
-        roll,
-        view,
-    )
+    from palooza.apps.cli.commands import COMMANDS
 
-    for module in (roll, rig, orient, cycle, retime, contact, float_report, dent, demo, view):
-        cli.add_command(module.command)
+    for command in COMMANDS:
+        cli.add_command(command)
 
 
 def main(argv=None):

@@ -1,6 +1,6 @@
 """Progress bars for long per-frame loops, on stderr and only when it is a terminal.
 
-Library loops (reading or authoring every frame of a shot) call :func:`track`; in
+Library loops (reading or authoring every frame of a shot) call :func:`bar`; in
 scripts and CI, where stderr is not a terminal, it is a plain pass-through.
 """
 
@@ -11,7 +11,7 @@ _console = Console(stderr=True)
 MIN_ITEMS = 200
 
 
-def track(sequence, description):
+def bar(sequence, description):
     """Iterate ``sequence`` with a transient progress bar for long loops."""
     quiet = not _console.is_terminal or len(sequence) < MIN_ITEMS
     return rich_track(sequence, description=description, console=_console, transient=True,

@@ -78,7 +78,7 @@ def _lowest_points(prim, frames, axis):
 def limit_gaps(ground, frames, contact, up):
     """Per frame: the contact's point nearest the ground, its closest limit point, the gap.
 
-    ground: a :class:`palooza.shot.ground.Ground` (the limit surface in world space,
+    ground: a :class:`palooza.usd.ground.Ground` (the limit surface in world space,
     animated or not). The gap is the signed distance from the centre to the surface
     (positive on the side of ``up``) minus the radius: positive means floating,
     negative means sinking in.

@@ -3,7 +3,7 @@ its walk cycle, draw it."""
 
 from pathlib import Path
 
-from palooza.demo import picture, scene
+from palooza.apps.demo import picture, scene
 from palooza.shot.cycle import cycle_shot
 from palooza.shot.orient import orient_shot
 from palooza.shot.rig import GuideSpec, rig_shot

@@ -1,6 +1,6 @@
 """A shot's ground: its Catmull-Clark limit surface in world space, frame by frame.
 
-Shared by ``palooza contact``, ``palooza float-report`` and ``palooza roll --ground``.
+Shared by the contact, float-report and rolling jobs and by the viewer's export.
 The stand-in polygons are what the animator sees; the limit surface is what renders.
 """
 
@@ -8,9 +8,9 @@ import numpy as np
 from pxr import UsdGeom
 
 from palooza.errors import PaloozaError
-from palooza.subdiv.mesh import Mesh
 from palooza.subdiv.queries import Hit, LimitSurface
 from palooza.usd import stage
+from palooza.usd.mesh import is_deforming, subdiv_mesh
 
 _REST_ITERATIONS = 16
 
@@ -30,10 +30,7 @@ class Ground:
 
     def __init__(self, shot_stage, path):
         self.prim = stage.require_prim(shot_stage, path, UsdGeom.Mesh, "a UsdGeom.Mesh")
-        geom = UsdGeom.Mesh(self.prim)
-        self.deforming = any(attr.ValueMightBeTimeVarying() for attr in (
-            geom.GetPointsAttr(), geom.GetFaceVertexCountsAttr(),
-            geom.GetFaceVertexIndicesAttr()))
+        self.deforming = is_deforming(self.prim)
         self.moving = len(stage.transform_times(self.prim)) > 1
         self._mesh = self._surface = self._key = self._local = None
 
@@ -43,7 +40,7 @@ class Ground:
     def mesh(self, frame):
         """The :class:`Mesh` at ``frame`` (object space)."""
         if self._mesh is None or self.deforming:
-            self._mesh = Mesh.from_usd(self.prim, float(frame))
+            self._mesh = subdiv_mesh(self.prim, float(frame))
         return self._mesh
 
     def surface(self, frame):

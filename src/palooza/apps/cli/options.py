@@ -1,4 +1,5 @@
-"""Parsing helpers shared by the commands: frame ranges and vectors."""
+"""Options and parsing shared by the commands: the shot argument, prim and output
+options, frame ranges and vectors, each declared once."""
 
 import click
 import numpy as np
@@ -59,3 +60,9 @@ AIR_TOLERANCE = click.option("--tolerance", type=float, default=None,
                              help="With a ground: gaps above this are air time (stage units); "
                                   "default: 1.5 x the stand-in's largest float over the limit "
                                   "surface.")
+SHOT = click.argument("shot", type=click.Path(dir_okay=False))
+PRIM = click.option("--prim", required=True, help="Prim path of the character.")
+STRIDE = click.option("--stride", type=float, required=True,
+                      help="Distance travelled in one full cycle (two steps), stage units.")
+CYCLE_LENGTH = click.option("--cycle-length", type=float, required=True,
+                            help="Frames in one full cycle.")

@@ -6,21 +6,20 @@ contact gaps between them and the ground's limit surface.
 import numpy as np
 from pxr import Usd, UsdGeom
 
-from palooza.demo import scene as demo
+from palooza.apps.viewer.gaps import contact_targets, limit_gaps
+from palooza.apps.viewer.package import ScenePackage
+from palooza.apps.viewer.stitching import edge_tables
 from palooza.errors import PaloozaError
-from palooza.shot.ground import Ground
-from palooza.subdiv.mesh import Mesh
-from palooza.subdiv.patches import patch_weights
-from palooza.usd.stage import open_stage, require_prim, stage_info, transform_times, world_matrices
-from palooza.viewer.contact import contact_targets, limit_gaps
-from palooza.viewer.package import ScenePackage
-from palooza.viewer.patch_bounds import (
+from palooza.subdiv.bounds import (
     bounding_spheres,
     curvature_bounds,
     normal_cones,
     patch_controls,
 )
-from palooza.viewer.stitching import edge_tables
+from palooza.subdiv.patches import patch_weights
+from palooza.usd.ground import Ground
+from palooza.usd.mesh import polygons, subdiv_mesh
+from palooza.usd.stage import open_stage, require_prim, stage_info, transform_times, world_matrices
 
 MIN_LEVEL, MAX_LEVEL = 2, 10
 TOLERANCE = 8e-5  # of the ground's bounding-box diagonal
@@ -109,15 +108,13 @@ def _ground_points(prim, frames):
 
 
 def _export_ground(pkg, prim, frames):
-    mesh_prim = UsdGeom.Mesh(prim)
-    counts = np.asarray(mesh_prim.GetFaceVertexCountsAttr().Get(), dtype=np.int64)
-    indices = np.asarray(mesh_prim.GetFaceVertexIndicesAttr().Get(), dtype=np.int64)
+    shape = polygons(prim, float(frames[0]))
+    counts, indices = shape.counts, shape.indices
     points, animated = _ground_points(prim, frames)
-    table = drawing_table(Mesh.from_usd(prim, Usd.TimeCode(float(frames[0]))))
+    table = drawing_table(subdiv_mesh(prim, float(frames[0])))
     if len(table) == 0:
         raise PaloozaError(f"{prim.GetPath()} has no limit surface to draw")
-    left = mesh_prim.GetOrientationAttr().Get() == UsdGeom.Tokens.leftHanded
-    sign = -1.0 if left else 1.0
+    sign = -1.0 if shape.left_handed else 1.0
     cv = np.stack([table.control_vertices(p) for p in points])
     ctrl = [patch_controls(table.cvs, c) for c in cv]
     edge_key, edge_shift, key_count = edge_tables(table, counts, indices)
@@ -169,12 +166,10 @@ def _export_shape(pkg, prim, frames, key, default_color):
     t = Usd.TimeCode(float(frames[0]))
     attrs = {name: prim.GetAttribute(name).Get(t) for name in ("radius", "height", "size", "axis")}
     if kind == "mesh":
-        m = UsdGeom.Mesh(prim)
-        spec["points"] = pkg.add(f"{key}.points", np.asarray(m.GetPointsAttr().Get(t), dtype=float))
-        tris = _fan_triangles(
-            m.GetFaceVertexCountsAttr().Get(t), m.GetFaceVertexIndicesAttr().Get(t)
-        )
-        if m.GetOrientationAttr().Get() == UsdGeom.Tokens.leftHanded:
+        shape = polygons(prim, t)
+        spec["points"] = pkg.add(f"{key}.points", shape.points)
+        tris = _fan_triangles(shape.counts, shape.indices)
+        if shape.left_handed:
             tris = tris[:, ::-1]
         spec["triangles"] = pkg.add(f"{key}.triangles", tris.reshape(-1))
     spec.update(
@@ -192,8 +187,7 @@ def _gprims(prim):
     ]
 
 
-def export_scene(shot, ground=demo.GROUND, ball=demo.BALL, character=demo.CHARACTER,
-                 contacts=None):
+def export_scene(shot, ground, ball=None, character=None, contacts=None):
     """Everything the viewer draws for SHOT, as a :class:`ScenePackage`.
 
     ground: path of the UsdGeom.Mesh drawn as its Catmull-Clark limit surface.

@@ -1,0 +1,309 @@
+"""The ``palooza`` commands, one function each: parse options, call the shot job, report.
+
+No solver logic lives here: each command turns its options into the arguments of a job
+in :mod:`palooza.shot` (or a front-end: the demo, the viewer) and prints what it did.
+"""
+
+import math
+import tempfile
+import webbrowser
+from pathlib import Path
+
+import click
+from rich.console import Console
+from rich.table import Table
+
+from palooza.apps.cli.options import (
+    AIR_TOLERANCE,
+    BALL_RADIUS,
+    CYCLE_LENGTH,
+    OUTPUT_LAYER,
+    PRIM,
+    SHOT,
+    STRIDE,
+    parse_axis,
+    parse_ranges,
+    parse_vector,
+)
+from palooza.apps.demo import scene as demo
+from palooza.apps.demo.run import run as run_demo
+from palooza.apps.viewer.scene import export_scene
+from palooza.apps.viewer.server import ViewerServer, bundle_files
+from palooza.dent import DEFAULT, METHODS
+from palooza.errors import PaloozaError
+from palooza.shot.contact import contact_shot
+from palooza.shot.cycle import cycle_shot, retime_shot
+from palooza.shot.dent import dent_file
+from palooza.shot.float_report import float_report, write_height_map
+from palooza.shot.orient import orient_shot
+from palooza.shot.rig import GuideSpec, rig_shot
+from palooza.shot.roll import roll_shot
+
+
+@click.command("roll")
+@SHOT
+@click.option("--ball", required=True, help="Prim path of the ball (any Xformable).")
+@BALL_RADIUS
+@click.option("--disable", default="", help="Frames whose rolling step is off, e.g. 30-45,80-90.")
+@click.option("--ground", default=None,
+              help="Ground mesh prim: roll on its limit surface (normals, air time).")
+@AIR_TOLERANCE
+@OUTPUT_LAYER
+def roll_command(shot, ball, radius, disable, ground, tolerance, output):
+    """Roll the ball in SHOT from its motion alone and write OUTPUT over SHOT."""
+    track, _ = roll_shot(shot, ball, output, radius=radius,
+                         disabled=lambda frames: parse_ranges(disable, frames),
+                         ground=ground, tolerance=tolerance)
+    Console().print(f"rolled {ball} over {len(track.frames)} frames "
+                    f"({track.frames[0]:g}-{track.frames[-1]:g}) -> {output}")
+
+
+def parse_guide(text, rolls):
+    """``PRIM`` or ``PRIM@AZ,EL`` (degrees, character space) into a GuideSpec."""
+    prim, _, angles = text.partition("@")
+    placement = None
+    if angles:
+        try:
+            az, el = (float(a) for a in angles.split(","))
+        except ValueError:
+            raise PaloozaError(f"bad guide {text!r}: expected PRIM@AZIMUTH,ELEVATION") from None
+        placement = (math.radians(az), math.radians(el))
+    ranges = rolls.get(prim, "")
+    return GuideSpec(prim, placement, lambda frames: parse_ranges(ranges, frames))
+
+
+def parse_rolls(items):
+    """``PRIM=RANGES`` pairs into a dict."""
+    out = {}
+    for item in items:
+        prim, sep, ranges = item.partition("=")
+        if not sep:
+            raise PaloozaError(f"bad --roll {item!r}: expected PRIM=30-45,80-90")
+        out[prim] = ranges
+    return out
+
+
+@click.command("rig")
+@SHOT
+@click.option("--ball", required=True, help="Prim path of the (rolled) ball.")
+@click.option("--character", required=True, help="Prim path of the character's root.")
+@click.option("--guide", "guides", multiple=True,
+              help="Hand/foot prim to keep on the inner shell: PRIM or PRIM@AZ,EL (degrees).")
+@click.option("--roll", "rolls", multiple=True,
+              help="PRIM=RANGES: frames on which that guide rolls with the ball (else slides).")
+@click.option("--offset", default=None, help="Character root minus ball centre, x,y,z.")
+@click.option("--thickness", type=float, default=None,
+              help="Shell thickness in stage units (default 2 cm).")
+@BALL_RADIUS
+@OUTPUT_LAYER
+def rig_command(shot, ball, character, guides, rolls, offset, thickness, radius, output):
+    """Make CHARACTER follow BALL and keep its guides on the shell; write OUTPUT over SHOT."""
+    roll_ranges = parse_rolls(rolls)
+    unknown = set(roll_ranges) - set(g.partition("@")[0] for g in guides)
+    if unknown:
+        raise PaloozaError(f"--roll names prims that are not guides: {', '.join(sorted(unknown))}")
+    specs = [parse_guide(g, roll_ranges) for g in guides]
+    offset = None if offset is None else parse_vector(offset, "--offset")
+    tracks = rig_shot(shot, ball, character, output, specs, offset=offset,
+                      thickness=thickness, radius=radius)
+    Console().print(f"rigged {character} in {ball} with {len(tracks)} guides -> {output}")
+
+
+@click.command("orient")
+@SHOT
+@click.option("--prim", required=True, help="Prim path of the character (any Xformable).")
+@click.option("--forward", default="+Z", show_default=True,
+              help="The character's forward axis at rest: +X, -Z, ... or x,y,z.")
+@click.option("--ball", default=None, help="Aim along this ball's motion instead.")
+@click.option("--min-speed", type=float, default=None,
+              help="Hold the heading below this speed (units per frame).")
+@click.option("--smoothing", type=float, default=0.0, show_default=True,
+              help="Centred Gaussian smoothing of the velocity, in frames.")
+@OUTPUT_LAYER
+def orient_command(shot, prim, forward, ball, min_speed, smoothing, output):
+    """Orient the character in SHOT along its motion and write OUTPUT over SHOT."""
+    track, _ = orient_shot(shot, prim, output, forward=parse_axis(forward, "--forward"),
+                           ball=ball, min_speed=min_speed, smoothing=smoothing)
+    Console().print(f"oriented {prim} over {len(track.frames)} frames "
+                    f"({track.frames[0]:g}-{track.frames[-1]:g}) -> {output}")
+
+
+@click.command("cycle")
+@SHOT
+@PRIM
+@STRIDE
+@CYCLE_LENGTH
+@click.option("--forward", default="+Z", show_default=True,
+              help="The character's forward axis at rest (moving against it runs backwards).")
+@click.option("--start", type=float, default=0.0, show_default=True,
+              help="Cycle frame shown on the first frame.")
+@click.option("--asset", default=None, type=click.Path(dir_okay=False),
+              help="Cycle asset (USD) to attach as PRIM/Cycle; default: the animated asset "
+                   "already referenced on the character or a child.")
+@OUTPUT_LAYER
+def cycle_command(shot, prim, stride, cycle_length, forward, start, asset, output):
+    """Link a walk cycle to the character's speed and write OUTPUT over SHOT.
+
+    A cycle asset (--asset, or one referenced on the character) is played with USD
+    value clips; without one the cycle frame is written as palooza:cycleFrame.
+    """
+    frames, phase, found = cycle_shot(shot, prim, output, stride, cycle_length,
+                                      forward=parse_axis(forward, "--forward"), start=start,
+                                      asset=asset)
+    how = f"value clips of {found[1].path.name} on {found[0]}" if found else \
+        "palooza:cycleFrame"
+    Console().print(f"linked {prim} over {len(frames)} frames, {phase[-1] - phase[0]:.1f} "
+                    f"cycle frames, as {how} -> {output}")
+
+
+@click.command("retime")
+@SHOT
+@PRIM
+@STRIDE
+@CYCLE_LENGTH
+@click.option("--ease", type=float, default=0.0, show_default=True,
+              help="Frames of ease in and out at each start and stop.")
+@click.option("--min-speed", type=float, default=None,
+              help="Source frames moving less than this are holds (units per frame).")
+@OUTPUT_LAYER
+def retime_command(shot, prim, stride, cycle_length, ease, min_speed, output):
+    """Retime the character's blocking to the cycle's natural speed; write OUTPUT over SHOT."""
+    frames, source = retime_shot(shot, prim, output, stride, cycle_length, ease=ease,
+                                 min_speed=min_speed)
+    Console().print(f"retimed {prim}: {source[-1] - source[0] + 1:g} source frames -> "
+                    f"{len(frames)} frames ({frames[0]:g}-{frames[-1]:g}) -> {output}")
+
+
+@click.command("contact")
+@SHOT
+@click.option("--ground", required=True, help="Prim path of the ground (a UsdGeom.Mesh).")
+@click.option("--ball", default=None, help="Prim path of the ball to rest on the ground.")
+@BALL_RADIUS
+@click.option("--feet", default="", help="Contact points to put on the ground: /a,/b.")
+@AIR_TOLERANCE
+@OUTPUT_LAYER
+def contact_command(shot, ground, ball, radius, feet, tolerance, output):
+    """Move the ball and feet in SHOT onto GROUND's limit surface; write OUTPUT over SHOT."""
+    feet = [p.strip() for p in feet.split(",") if p.strip()]
+    corrections = contact_shot(shot, ground, output, ball_path=ball, feet=feet, radius=radius,
+                               tolerance=tolerance)
+    console = Console(highlight=False, soft_wrap=True)
+    for c in corrections:
+        (up, up_at), (down, down_at) = c.largest_float, c.largest_sink
+        console.print(f"{c.path}: {int(c.moved.sum())} of {len(c.frames)} frames put on the "
+                      f"limit surface ({int((~c.moved).sum())} in the air); largest float "
+                      f"corrected {up:.6g} (frame {up_at:g}), deepest sink {down:.6g} "
+                      f"(frame {down_at:g})")
+    console.print(f"-> {output}")
+
+
+@click.command("float-report")
+@SHOT
+@click.option("--ground", required=True, help="Prim path of the ground (a UsdGeom.Mesh).")
+@click.option("--frame", type=float, default=None,
+              help="Time code to measure at; default: the stage's start.")
+@click.option("--density", type=int, default=3, show_default=True,
+              help="Samples per triangle side on the stand-in polygons.")
+@click.option("--png", type=click.Path(dir_okay=False), default=None,
+              help="Write a height-map PNG here.")
+def float_report_command(shot, ground, frame, density, png):
+    """Print the stand-in's height above GROUND's limit surface in SHOT (max, mean, where)."""
+    report = float_report(shot, ground, frame=frame, density=density)
+    table = Table(title=f"{ground}: stand-in above the limit surface at frame {report.frame:g}")
+    for name in ("", "height", "face", "where"):
+        table.add_column(name, justify="left" if not name else "right")
+    for label, i in (("max", report.highest), ("min", report.lowest)):
+        where = ", ".join(f"{x:.4g}" for x in report.points[i])
+        table.add_row(label, f"{report.heights[i]:.6g}", str(int(report.face[i])), where)
+    table.add_row("mean (area-weighted)", f"{report.mean:.6g}", "", "")
+    console = Console(highlight=False, soft_wrap=True)
+    console.print(table)
+    console.print(f"{len(report.heights)} samples on {len(set(report.face.tolist()))} faces")
+    if png:
+        write_height_map(report, png)
+        console.print(f"height map -> {png}")
+
+
+@click.command("dent")
+@click.argument("mesh", type=click.Path(dir_okay=False))
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+              help="Output: a new .obj/.ply, or for USD a layer (.usda/.usdc) over MESH.")
+@click.option("--region", required=True,
+              help="Vertex-index file (one index, or 'index weight', per line) or, for USD, "
+                   "a per-vertex primvar of weights, e.g. primvars:palooza:dentMask.")
+@click.option("--prim", default=None, help="USD: prim path of the mesh (default: the only one).")
+@click.option("--method", type=click.Choice(list(METHODS)), default=DEFAULT, show_default=True,
+              help="Pulling method; the default measures best on benchmarks/bench_dent.py.")
+@click.option("--iterations", type=click.IntRange(min=1), default=None,
+              help="The method's iteration count (default: its own).")
+def dent_command(mesh, output, region, prim, method, iterations):
+    """Pull the dents out of REGION of MESH and write OUTPUT; MESH is never modified."""
+    n, k, frames = dent_file(mesh, output, region, prim_path=prim, method=method,
+                             iterations=iterations)
+    Console().print(f"pulled {k} of {n} vertices with {method} over {frames} "
+                    f"frame{'s' if frames != 1 else ''} -> {output}")
+
+
+@click.command("demo")
+@click.option("--out", "out_dir", default="demo-output", show_default=True,
+              type=click.Path(file_okay=False), help="Folder for the files written.")
+def demo_command(out_dir):
+    """Build the demo shot, roll the ball, aim, rig and walk the character, draw a picture."""
+    files = run_demo(out_dir)
+    console = Console()
+    console.print("[bold]palooza demo[/] wrote:")
+    for what, path in files.items():
+        console.print(f"  {what:8s} {path}")
+    console.print(f"open [bold]{files['walking']}[/] in usdview (or any USD app) to play it")
+
+
+def _demo_shot(directory):
+    """The demo scene's shot, written into ``directory``."""
+    return demo.build(Path(directory) / "demo.usda")
+
+
+def _prim_option(name, default, what):
+    """``--NAME PRIM``, defaulting to the demo scene's prim of that role."""
+    return click.option(f"--{name}", default=default, show_default=True,
+                        help=f"Prim path of {what}.")
+
+
+@click.command("view")
+@click.argument("shot", required=False, type=click.Path(dir_okay=False))
+@_prim_option("ground", demo.GROUND, "the ground UsdGeom.Mesh, drawn as its limit surface")
+@_prim_option("ball", demo.BALL, "the ball (skipped if the stage has none)")
+@_prim_option("character", demo.CHARACTER,
+              "the character stand-in (skipped if the stage has none)")
+@click.option(
+    "--contact",
+    "contacts",
+    multiple=True,
+    help="Prim whose lowest point should touch the ground (repeatable); "
+    "default: the character's prims named like feet.",
+)
+@click.option("--port", type=click.IntRange(0, 65535), default=0, help="Port; default: a free one.")
+@click.option("--no-browser", is_flag=True, help="Print the URL instead of opening a browser.")
+def view_command(shot, ground, ball, character, contacts, port, no_browser):
+    """Show SHOT's ground as its Catmull-Clark limit surface (default: the demo scene)."""
+    out = Console(highlight=False)
+    bundle = bundle_files()
+    with tempfile.TemporaryDirectory(prefix="palooza-view-") as tmp:
+        path = shot if shot else _demo_shot(tmp)
+        scene = export_scene(
+            path, ground=ground, ball=ball, character=character, contacts=list(contacts)
+        ).files()
+    server = ViewerServer(bundle, scene, port=port)
+    try:
+        where = path if shot else "the demo scene"
+        out.print(f"palooza view: serving {where} at {server.url} (Ctrl-C to stop)", soft_wrap=True)
+        if not no_browser:
+            webbrowser.open(server.url)
+        server.serve_forever()
+    except KeyboardInterrupt:
+        out.print("palooza view: stopped")
+    finally:
+        server.close()
+
+
+COMMANDS = (roll_command, rig_command, orient_command, cycle_command, retime_command,
+            contact_command, float_report_command, dent_command, demo_command, view_command)

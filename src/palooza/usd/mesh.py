@@ -1,0 +1,160 @@
+"""The one reader of ``UsdGeom.Mesh`` prims: polygons for dent pulling and the viewer,
+subdivision meshes (:class:`palooza.subdiv.Mesh`) for the limit-surface tools.
+
+Points are read at a time code; topology and tags use their authored (or fallback)
+values, as UsdImaging hands them to OpenSubdiv.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from pxr import Usd, UsdGeom, Vt
+
+from palooza.errors import PaloozaError
+from palooza.subdiv.mesh import Mesh
+from palooza.usd.stage import require_prim
+
+
+@dataclass(frozen=True)
+class Polygons:
+    """A mesh prim's polygons at one time: points (n, 3) float64, USD's
+    faceVertexCounts (m,) and faceVertexIndices (sum of counts,) as int64, and
+    whether its ``orientation`` is leftHanded (clockwise front faces)."""
+
+    points: np.ndarray
+    counts: np.ndarray
+    indices: np.ndarray
+    left_handed: bool
+
+
+def mesh_schema(prim):
+    """The ``UsdGeom.Mesh`` of ``prim``; bad input if it is not one."""
+    if not prim or not prim.IsA(UsdGeom.Mesh):
+        raise PaloozaError(f"{prim.GetPath() if prim else prim}: not a UsdGeomMesh")
+    return UsdGeom.Mesh(prim)
+
+
+def _code(time):
+    return time if isinstance(time, Usd.TimeCode) else (
+        Usd.TimeCode.Default() if time is None else Usd.TimeCode(float(time)))
+
+
+def _read(attr, code, dtype):
+    value = attr.Get(code)
+    return np.zeros(0, dtype) if value is None else np.asarray(value, dtype=dtype)
+
+
+def polygons(prim, time=None):
+    """The :class:`Polygons` of a UsdGeomMesh ``prim`` at ``time`` (a time code or
+    number; None: the default time). Bad input when it has no points or its counts
+    and indices disagree."""
+    mesh, code = mesh_schema(prim), _code(time)
+    points = _read(mesh.GetPointsAttr(), code, np.float64)
+    if points.size == 0:
+        raise PaloozaError(f"{prim.GetPath()}: mesh has no points")
+    counts = _read(mesh.GetFaceVertexCountsAttr(), code, np.int64)
+    indices = _read(mesh.GetFaceVertexIndicesAttr(), code, np.int64)
+    if len(counts) == 0 or counts.sum() != len(indices):
+        raise PaloozaError(f"{prim.GetPath()}: faceVertexCounts and faceVertexIndices disagree")
+    left = mesh.GetOrientationAttr().Get(code) == UsdGeom.Tokens.leftHanded
+    return Polygons(points.reshape(-1, 3), counts, indices, bool(left))
+
+
+def mesh_arguments(prim, time=None):
+    """Keyword arguments of :class:`palooza.subdiv.Mesh` for a UsdGeomMesh ``prim`` at
+    ``time``: its points, topology, creases, corners, holes and subdivision tags."""
+    mesh, code = mesh_schema(prim), _code(time)
+    points = _read(mesh.GetPointsAttr(), code, float)
+    if points.size == 0:
+        raise PaloozaError(f"{prim.GetPath()}: mesh has no points")
+    return dict(
+        points=points.reshape(-1, 3),
+        face_vertex_counts=_read(mesh.GetFaceVertexCountsAttr(), code, np.int64),
+        face_vertex_indices=_read(mesh.GetFaceVertexIndicesAttr(), code, np.int64),
+        crease_indices=_read(mesh.GetCreaseIndicesAttr(), code, np.int64),
+        crease_lengths=_read(mesh.GetCreaseLengthsAttr(), code, np.int64),
+        crease_sharpnesses=_read(mesh.GetCreaseSharpnessesAttr(), code, float),
+        corner_indices=_read(mesh.GetCornerIndicesAttr(), code, np.int64),
+        corner_sharpnesses=_read(mesh.GetCornerSharpnessesAttr(), code, float),
+        hole_indices=_read(mesh.GetHoleIndicesAttr(), code, np.int64),
+        interpolate_boundary=str(mesh.GetInterpolateBoundaryAttr().Get(code)),
+        triangle_subdivision_rule=str(mesh.GetTriangleSubdivisionRuleAttr().Get(code)),
+        subdivision_scheme=str(mesh.GetSubdivisionSchemeAttr().Get(code)),
+        orientation=str(mesh.GetOrientationAttr().Get(code)),
+    )
+
+
+def subdiv_mesh(prim, time=None):
+    """The :class:`palooza.subdiv.Mesh` (limit surface) of a UsdGeomMesh ``prim`` at ``time``."""
+    return Mesh(**mesh_arguments(prim, time))
+
+
+def is_deforming(prim):
+    """Whether the mesh's points or topology may change over time."""
+    mesh = mesh_schema(prim)
+    return any(attr.ValueMightBeTimeVarying() for attr in (
+        mesh.GetPointsAttr(), mesh.GetFaceVertexCountsAttr(), mesh.GetFaceVertexIndicesAttr()))
+
+
+def point_times(prim):
+    """The time codes of the mesh's points samples; ``[None]`` (the default time) when the
+    points are not animated."""
+    return mesh_schema(prim).GetPointsAttr().GetTimeSamples() or [None]
+
+
+def point_samples(prim):
+    """``(times, points)``: the time codes of the mesh's points samples (``[None]``, the
+    default time, when they are not animated) and the (n, 3) float64 points at each.
+    Bad input when a sample is missing or the point count changes over time."""
+    attr = mesh_schema(prim).GetPointsAttr()
+    times = attr.GetTimeSamples() or [None]
+    points = []
+    for t in times:
+        value = attr.Get(_code(t))
+        if value is None:
+            raise PaloozaError(f"{prim.GetPath()} has no points")
+        points.append(np.asarray(value, dtype=np.float64))
+    if any(len(p) != len(points[0]) for p in points):
+        raise PaloozaError(f"{prim.GetPath()}: the point count changes over time")
+    return times, points
+
+
+def _primvar_name(name):
+    return name[len("primvars:"):] if name.startswith("primvars:") else name
+
+
+def find_mesh(shot_stage, prim_path=None, primvar=None):
+    """The UsdGeom.Mesh prim at ``prim_path``, else the stage's only mesh (carrying
+    ``primvar`` when one is named)."""
+    if prim_path is not None:
+        return require_prim(shot_stage, prim_path, UsdGeom.Mesh, "a UsdGeom.Mesh")
+    meshes = [p for p in shot_stage.Traverse() if p.IsA(UsdGeom.Mesh)]
+    if primvar is not None:
+        meshes = [p for p in meshes
+                  if UsdGeom.PrimvarsAPI(p).HasPrimvar(_primvar_name(primvar))]
+    if len(meshes) != 1:
+        what = f" with primvar {primvar}" if primvar else ""
+        raise PaloozaError(f"found {len(meshes)} meshes{what}: name one with --prim")
+    return meshes[0]
+
+
+def vertex_weights(prim, primvar, n, time=None):
+    """(n,) float64 per-vertex weights from the primvar ``primvar`` (``primvars:`` prefix
+    optional) at ``time``; its first component where it has several."""
+    found = UsdGeom.PrimvarsAPI(prim).GetPrimvar(_primvar_name(primvar))
+    if not found:
+        raise PaloozaError(f"{prim.GetPath()} has no primvar {primvar} and no such file exists")
+    values = found.ComputeFlattened(_code(time))
+    if values is None or len(values) != n:
+        raise PaloozaError(f"primvar {primvar} must hold one weight per point ({n} values, "
+                           f"vertex interpolation; got {0 if values is None else len(values)})")
+    return np.asarray(values, dtype=np.float64).reshape(n, -1)[:, 0]
+
+
+def author_points(shot_stage, prim_path, times, points):
+    """Author the mesh's points, one (n, 3) array per time code (None: the default
+    time), into the stage's edit target, as float32 like UsdGeom's points."""
+    attr = UsdGeom.Mesh(shot_stage.OverridePrim(prim_path)).CreatePointsAttr()
+    for t, X in zip(times, points, strict=True):
+        value = Vt.Vec3fArray.FromNumpy(np.asarray(X, dtype=np.float32))
+        attr.Set(value) if t is None else attr.Set(value, Usd.TimeCode(t))

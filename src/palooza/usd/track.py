@@ -1,0 +1,68 @@
+"""A prim's animated world pose on every frame: read from a stage, authored over it.
+
+Shared by the jobs that animate a prim's transform (roll, rig, orient, cycle, retime,
+contact). The animator's custom ops (``xformOp:*:custom``) are left out when reading
+and kept on top when authoring. A ball is a track with a radius.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+from pxr import UsdGeom
+
+from palooza.errors import PaloozaError
+from palooza.usd import layer, stage
+
+
+@dataclass
+class Track:
+    """A prim's sampled world pose: times, origins, rotations (w, x, y, z), parent
+    matrices (USD row-vector convention), the local scale to keep (None if unit) and
+    the names of its custom ops."""
+
+    frames: np.ndarray
+    positions: np.ndarray
+    rotations: np.ndarray
+    parents: np.ndarray
+    scale: np.ndarray | None
+    custom: list[str]
+
+
+def read_track(shot_stage, prim_path, frames=None):
+    """Sample the prim at ``prim_path`` on ``frames`` (default: every frame it is animated)."""
+    prim = stage.require_prim(shot_stage, prim_path)
+    if frames is None:
+        frames = stage.frame_range(prim)
+    matrices = stage.procedural_matrices(prim, frames)
+    parents = stage.parent_matrices(prim, frames)
+    scale = np.linalg.norm((matrices[0] @ np.linalg.inv(parents[0]))[:3, :3], axis=1)
+    return Track(frames, stage.world_positions(prim, frames, matrices),
+                 stage.world_rotations(matrices), parents,
+                 None if np.allclose(scale, 1.0) else scale, stage.custom_ops(prim))
+
+
+def read_ball(shot_stage, ball_path, radius=None):
+    """The ball's :class:`Track` on every frame of its animation and its (N,) radius:
+    ``radius`` if given, else the ``UsdGeom.Sphere``'s world radius."""
+    track = read_track(shot_stage, ball_path)
+    if radius is None:
+        radii = stage.sphere_radii(shot_stage.GetPrimAtPath(ball_path), track.frames)
+    else:
+        radii = np.full(len(track.frames), float(radius))
+    bad = ~(np.isfinite(radii) & (radii > 0.0))
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise PaloozaError(f"ball radius must be positive and finite (got {radii[i]:g} "
+                           f"at time {track.frames[i]:g})")
+    return track, radii
+
+
+def author_track(shot_stage, prim_path, track, positions, orientations):
+    """Author ``prim_path``'s new world pose on the track's frames into the stage's edit
+    target, keeping its parents, local scale and custom ops from ``track``;
+    orientations (N, 4), or None to author translation only."""
+    prim = shot_stage.OverridePrim(prim_path)
+    if not prim.IsA(UsdGeom.Xformable):
+        raise PaloozaError(f"{prim_path} is not Xformable")
+    layer.author_world_pose(prim, track.frames, positions,
+                            orientations, track.parents, track.scale, keep=track.custom)
