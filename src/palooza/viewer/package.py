@@ -1,17 +1,13 @@
 """The viewer's wire format: a JSON description plus one binary blob of little-endian
-float32/int32 arrays, each named in the JSON with its offset and shape.
+float32/int32 arrays, each named in the JSON with its offset and shape; every key and
+array is one that :mod:`palooza.viewer.schema` declares.
 """
 
 import json
 
 import numpy as np
 
-_DTYPES = {
-    "f": ("f4", np.dtype("<f4")),
-    "i": ("i4", np.dtype("<i4")),
-    "u": ("i4", np.dtype("<i4")),
-    "b": ("i4", np.dtype("<i4")),
-}
+from palooza.viewer.schema import check_array, check_scene
 
 
 class ScenePackage:
@@ -23,15 +19,19 @@ class ScenePackage:
         self._size = 0
 
     def add(self, name, array):
-        """Store ``array`` (floats as float32, integers as int32) under ``name``; returns name."""
+        """Store ``array`` under ``name`` with the dtype the schema declares for it (floats
+        as float32, integers as int32); returns name. Raises SchemaError for an undeclared
+        name or an array of the wrong kind, rank or fixed size."""
         array = np.asarray(array)
-        tag, dtype = _DTYPES[array.dtype.kind]
-        data = np.ascontiguousarray(array, dtype=dtype).tobytes()
+        tag = check_array(name, array).dtype
+        data = np.ascontiguousarray(array, dtype=np.dtype(tag).newbyteorder("<")).tobytes()
         self.meta["arrays"][name] = {"offset": self._size, "dtype": tag, "shape": list(array.shape)}
         self._chunks.append(data)
         self._size += len(data)
         return name
 
     def files(self):
-        """``{"scene.json": bytes, "scene.bin": bytes}``."""
+        """``{"scene.json": bytes, "scene.bin": bytes}``, once the whole scene is checked
+        against the schema."""
+        check_scene(self.meta, self._size)
         return {"scene.json": json.dumps(self.meta).encode(), "scene.bin": b"".join(self._chunks)}
