@@ -1,7 +1,8 @@
 // The shot's animated prims (ball, character stand-in) as three.js objects whose
 // world matrices follow the stage, frame by frame.
 import * as THREE from "three";
-import type { SceneData, ShapeSpec } from "../sceneData";
+import type { SceneData } from "../sceneData";
+import type { ShapeSpec } from "../sceneSchema";
 
 const AXIS_ROTATION: Record<string, THREE.Euler> = {
   X: new THREE.Euler(0, 0, -Math.PI / 2),
