@@ -5,7 +5,7 @@ import * as THREE from "three";
 
 export const MAX_LEVEL = 64;
 
-/** The ground's stitching tables (palooza.viewer.stitching). */
+/** The ground's stitching tables (palooza.apps.viewer.stitching). */
 export interface EdgeTables {
   /** (n, 4) key of the shared edge each patch edge (t=0, s=1, t=1, s=0) lies on. */
   edgeKey: Int32Array;
