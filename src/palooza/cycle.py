@@ -18,6 +18,8 @@ from palooza.geometry.path import (
     still_threshold,
 )
 
+__all__ = ["cycle_frames", "retime"]
+
 
 def cycle_frames(positions, stride, cycle_length, normals=None, facing=None, start=0.0,
                  wrap=True):

@@ -13,6 +13,8 @@ from palooza.geometry import frames
 from palooza.geometry import quaternion as quat
 from palooza.geometry.path import check_directions, check_positions, ground_steps, still_threshold
 
+__all__ = ["aim"]
+
 
 def _rest_axes(forward, up):
     f = check_directions(forward, 1, "forward")[0]

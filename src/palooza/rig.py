@@ -18,6 +18,8 @@ from palooza.errors import PaloozaError
 from palooza.geometry import quaternion as quat
 from palooza.geometry import sphere
 
+__all__ = ["GuideTrack", "follow", "guide", "inner_radius"]
+
 
 def follow(centres, offset=(0.0, 0.0, 0.0)):
     """Character root positions (N, 3): ball centres plus a constant or per-frame offset."""

@@ -18,6 +18,8 @@ import numpy as np
 from palooza.errors import PaloozaError
 from palooza.geometry import quaternion as quat
 
+__all__ = ["Roller", "compose", "roll", "step_rotations", "steps_from"]
+
 
 def _per_frame(value, n, width, name):
     """Broadcast a per-frame or constant array to (n, width) (or (n,) when width is 0)."""

@@ -9,6 +9,8 @@ import numpy as np
 from palooza.errors import PaloozaError
 from palooza.geometry.path import check_positive
 
+__all__ = ["feet", "stance_slide"]
+
 
 def feet(phase, stride, cycle_length, duty=0.6, width=0.2, lift=0.1, forward=(0, 0, 1),
          up=(0, 1, 0)):

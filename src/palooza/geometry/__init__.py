@@ -1,1 +1,5 @@
-"""Shared math over numpy arrays: quaternions, frames and sphere coordinates."""
+"""Shared math over numpy arrays: quaternions, aim frames, sphere coordinates, paths."""
+
+from palooza.geometry import frames, path, quaternion, sphere
+
+__all__ = ["frames", "path", "quaternion", "sphere"]
