@@ -17,8 +17,8 @@ from viewer_support import (
     write_shot,
 )
 
+from palooza.subdiv.basis import patch_weights
 from palooza.subdiv.mesh import Mesh
-from palooza.subdiv.patches import patch_weights
 from palooza.usd.stage import open_stage
 from palooza.viewer.scene import drawing_table
 

@@ -14,8 +14,8 @@ from viewer_support import (
 )
 
 from palooza.errors import PaloozaError
+from palooza.subdiv.basis import patch_weights
 from palooza.subdiv.mesh import Mesh
-from palooza.subdiv.patches import patch_weights
 from palooza.viewer.patch_bounds import (
     bounding_spheres,
     curvature_bounds,

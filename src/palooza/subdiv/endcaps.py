@@ -1,16 +1,17 @@
 """Gregory end caps: the patches OpenSubdiv puts where refinement stops near a feature.
 
 Corner points P, Ep, Em and face points Fp, Fm as OpenSubdiv 3.5's ``GregoryConverter``
-computes them, Gregory-basis evaluation, and the exact conversion of the matching
-bicubic Bezier patch to the B-spline basis the viewer draws.
+computes them, and the exact conversion of the matching bicubic Bezier patch to the
+B-spline basis the viewer draws; the Gregory weights themselves are in basis.py.
 """
 
 import numpy as np
 import scipy.sparse as sp
 
-# Bezier slots of corner k: the corner, its edge points along the face's next and
-# previous edges, and its interior point.
-_BEZIER_SLOTS = ((0, 1, 4, 5), (3, 7, 2, 6), (15, 14, 11, 10), (12, 8, 13, 9))
+from palooza.subdiv.basis import BEZIER_TO_BSPLINE, GREGORY_BEZIER_SLOTS
+
+# Re-exported: palooza.subdiv.evaluate imports it from here.
+from palooza.subdiv.basis import gregory_weights as gregory_weights
 
 
 def _tangent_scale(n):
@@ -114,12 +115,6 @@ def _boundary_corner_weights(k, m, width):
     return out
 
 
-# Bezier -> B-spline change of basis of one cubic span (inverse of the B-spline's
-# Bezier points (c0 + 4 c1 + c2) / 6, (4 c1 + 2 c2) / 6, (2 c1 + 4 c2) / 6, ...).
-_BSPLINE_TO_BEZIER = np.array([[1, 4, 1, 0], [0, 4, 2, 0], [0, 2, 4, 0], [0, 1, 4, 1]]) / 6.0
-_BEZIER_TO_BSPLINE = np.linalg.inv(_BSPLINE_TO_BEZIER)
-
-
 def _ring_matrix(verts, weights):
     """(C, V) sparse rows from ring vertices (C, W) and their weights (C, W)."""
     rows = np.repeat(np.arange(verts.shape[0]), verts.shape[1])
@@ -203,9 +198,10 @@ def end_cap_patches(topo, wall, sharp, faces):
 
     gregory: per corner P, Ep, Em, Fp, Fm as OpenSubdiv 3.5's ``GregoryConverter``
     computes them (limit position and tangents from eigen-analysis, face points after
-    Loop et al. 2009), evaluated with :func:`gregory_weights`. bspline: the bicubic
-    Bezier patch with the same corners and edge points and face points averaged,
-    converted exactly to the B-spline basis (the single patch type of the viewer).
+    Loop et al. 2009), evaluated with :func:`~palooza.subdiv.basis.gregory_weights`.
+    bspline: the bicubic Bezier patch with the same corners and edge points and face
+    points averaged, converted exactly to the B-spline basis (the single patch type of
+    the viewer).
     sharp: (V,) corner-rule vertices (P is the vertex, Ep/Em a third along the edges).
     """
     n_v = topo.n_vertices
@@ -244,10 +240,10 @@ def end_cap_patches(topo, wall, sharp, faces):
     gregory = _interleave(points, p_count)
     bezier = [None] * 16
     for k in range(4):
-        slots = _BEZIER_SLOTS[k]
+        slots = GREGORY_BEZIER_SLOTS[k]
         bezier[slots[0]], bezier[slots[1]], bezier[slots[2]] = points[5 * k: 5 * k + 3]
         bezier[slots[3]] = 0.5 * (points[5 * k + 3] + points[5 * k + 4])
-    change = sp.kron(sp.identity(p_count), np.kron(_BEZIER_TO_BSPLINE, _BEZIER_TO_BSPLINE))
+    change = sp.kron(sp.identity(p_count), np.kron(BEZIER_TO_BSPLINE, BEZIER_TO_BSPLINE))
     return gregory, (change @ _interleave(bezier, p_count)).tocsr()
 
 
@@ -263,41 +259,3 @@ def _interleave(rows, p_count):
     n = len(rows)
     order = (np.arange(n)[None, :] * p_count + np.arange(p_count)[:, None]).ravel()
     return stacked[order]
-
-
-def gregory_weights(s, t):
-    """(n, 20) weights of P, dP/ds, dP/dt of a Gregory patch at local (s, t).
-
-    Points per corner k (counter-clockwise from (0, 0)): P, Ep, Em, Fp, Fm. A bicubic
-    Bezier patch whose interior point at each corner blends Fp and Fm rationally
-    (Fp on the Ep edge, Fm on the Em edge), as OpenSubdiv's ``GREGORY_BASIS``. Like
-    OpenSubdiv, the derivatives hold the blend weights constant (they differ from the
-    exact ones only inside the end caps, 2**-10 of a face wide at the reference level).
-    """
-    s, t = np.asarray(s, dtype=float), np.asarray(t, dtype=float)
-    bs, dbs = _bezier(s)
-    bt, dbt = _bezier(t)
-    w, ws, wt = (np.zeros((len(s), 20)) for _ in range(3))
-    # Fp is weighted by a and Fm by b: Fp alone on the corner's Ep edge, Fm on Em
-    blend = [(s, t), (t, 1 - s), (1 - s, 1 - t), (1 - t, s)]
-    for k in range(4):
-        a, b = blend[k]
-        total = a + b
-        cp = np.where(total > 0, a / np.where(total > 0, total, 1.0), 0.5)
-        for r, slot in enumerate(_BEZIER_SLOTS[k]):
-            i, j = slot % 4, slot // 4
-            basis = (bs[:, i] * bt[:, j], dbs[:, i] * bt[:, j], bs[:, i] * dbt[:, j])
-            for out, value in zip((w, ws, wt), basis, strict=True):
-                if r < 3:
-                    out[:, 5 * k + r] = value
-                else:
-                    out[:, 5 * k + 3], out[:, 5 * k + 4] = value * cp, value * (1 - cp)
-    return w, ws, wt
-
-
-def _bezier(t):
-    """Cubic Bernstein weights and derivatives, each (n, 4)."""
-    u = 1.0 - t
-    w = np.stack([u**3, 3 * t * u**2, 3 * t**2 * u, t**3], -1)
-    dw = np.stack([-3 * u**2, 3 * u**2 - 6 * t * u, 6 * t * u - 3 * t**2, 3 * t**2], -1)
-    return w, dw

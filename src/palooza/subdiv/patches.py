@@ -13,6 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+# Re-exported: palooza.subdiv.evaluate and palooza.viewer.scene import it from here.
+from palooza.subdiv.basis import patch_weights as patch_weights
 from palooza.subdiv.endcaps import end_cap_patches
 from palooza.subdiv.refine import face_regular, grow, refinement, same_structure, subdivide
 from palooza.subdiv.rules import CORNER, SHARPNESS_INFINITE, vertex_rule
@@ -32,7 +34,8 @@ class PatchTable:
     and ``dP/du = dP/ds / size[p]``.
     gregory: optional (n_patches, 20) int32 control vertices of the Gregory patch an
         end-cap patch stands for (-1 rows elsewhere): exact CPU evaluation uses it
-        (:func:`gregory_weights`), the viewer draws the B-spline ``cvs``.
+        (:func:`~palooza.subdiv.basis.gregory_weights`), the viewer draws the B-spline
+        ``cvs``.
     """
 
     stencils: sp.csr_matrix
@@ -48,30 +51,6 @@ class PatchTable:
     def control_vertices(self, points):
         """(n_cv, 3) control vertices for mesh ``points`` (n_points, 3)."""
         return self.stencils @ np.asarray(points, dtype=float)
-
-
-def bspline_basis(t):
-    """Uniform cubic B-spline weights and first derivatives at parameters ``t``.
-
-    Returns ``(w, dw)``, each (len(t), 4): the weights of the four control vertices of
-    a span at ``t`` in [0, 1] and their derivatives with respect to ``t``.
-    """
-    t = np.asarray(t, dtype=float)
-    s = 1.0 - t
-    w = np.stack((s**3, 3 * t**3 - 6 * t**2 + 4, -3 * t**3 + 3 * t**2 + 3 * t + 1, t**3), -1) / 6
-    dw = np.stack((-(s**2), 3 * t**2 - 4 * t, -3 * t**2 + 2 * t + 1, t**2), -1) / 2
-    return w, dw
-
-
-def patch_weights(s, t):
-    """(n, 16) weights of P, dP/ds and dP/dt at local (s, t), in the ``cvs`` order."""
-    ws, dws = bspline_basis(s)
-    wt, dwt = bspline_basis(t)
-
-    def outer(a, b):
-        return (b[:, :, None] * a[:, None, :]).reshape(len(a), 16)
-
-    return outer(ws, wt), outer(dws, wt), outer(ws, dwt)
 
 
 # Slots of the 4x4 grid (4 * j + i) seen from face corner k: the face vertex, the two

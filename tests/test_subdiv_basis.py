@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from palooza.subdiv.patches import bspline_basis, patch_weights
+from palooza.subdiv.basis import bspline_basis, patch_weights
 
 
 def test_basis_is_a_partition_of_unity_with_zero_sum_derivatives():
