@@ -10,6 +10,13 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from palooza.errors import PaloozaError
+from palooza.subdiv.basis import (
+    DERIVATIVES,
+    evaluate_power,
+    power_basis,
+    power_coefficients,
+    power_to_bezier,
+)
 from palooza.subdiv.bvh import (
     BVH,
     inverse_directions,
@@ -17,11 +24,6 @@ from palooza.subdiv.bvh import (
     ray_box_interval,
 )
 
-# Uniform cubic B-spline span in the power basis: P(t) = [1 t t^2 t^3] @ _POWER @ p.
-_POWER = np.array([[1, 4, 1, 0], [-3, 0, 3, 0], [3, -6, 3, 0], [-1, 3, -3, 1]]) / 6.0
-# Bernstein polynomials in the power basis (columns); their inverse gives Bezier points.
-_FROM_POWER = np.linalg.inv(np.array([[1, 0, 0, 0], [-3, 3, 0, 0], [3, -6, 3, 0],
-                                      [-1, 3, -3, 1]], dtype=float))
 _SAMPLES = 5        # samples per patch side, for seeds and distance bounds
 _CELLS = 4          # sub-patches per patch side whose hulls seed the ray solver
 _CHUNK = 1 << 13    # queries per batch: keeps its candidate arrays small (cache-sized)
@@ -93,7 +95,7 @@ class LimitSurface:
             raise PaloozaError("control vertices are not finite (NaN or inf points)")
         self.table = table
         self.flip = flip
-        self.coeffs = _power_coefficients(cv[table.cvs])
+        self.coeffs = power_coefficients(cv[table.cvs])
         self.cell_lo, self.cell_hi = _cell_boxes(self.coeffs)
         self.lo, self.hi = self.cell_lo.min(axis=1), self.cell_hi.max(axis=1)
         self.oriented = _oriented_boxes(self.coeffs)
@@ -224,7 +226,8 @@ class LimitSurface:
                 break
             cs, ct = s[live], t[live]
             if step:
-                P, Ps, Pt, Pss, Pst, Ptt = _evaluate(self.coeffs[patch[live]], cs, ct, order=2)
+                P, Ps, Pt, Pss, Pst, Ptt = evaluate_power(self.coeffs[patch[live]], cs, ct,
+                                                          order=2)
             else:
                 P, (Ps, Pt, Pss, Pst, Ptt) = self.samples[patch, k], np.moveaxis(
                     self.sample_jets[patch, k], 1, 0)
@@ -321,7 +324,7 @@ class LimitSurface:
             if not len(live):
                 break
             cs, ct = s[live], t[live]
-            P, Ps, Pt = _evaluate(coeffs[live], cs, ct)
+            P, Ps, Pt = evaluate_power(coeffs[live], cs, ct)
             r = P - o[live]
             f1, f2 = _dot(n1[live], r), _dot(n2[live], r)
             a, b = _dot(n1[live], Ps), _dot(n1[live], Pt)
@@ -337,7 +340,7 @@ class LimitSurface:
             t[live] = np.clip(ct + dt, -0.5, 1.5)
             moved = np.maximum(np.abs(ds), np.abs(dt)) > _STEP_TOL
             live = live[moved & ~stuck]
-        (P,) = _evaluate(coeffs, s, t, order=0)
+        (P,) = evaluate_power(coeffs, s, t, order=0)
         r = P - o
         off = np.sqrt(_dot(n1, r) ** 2 + _dot(n2, r) ** 2)
         lam = _dot(d, r)
@@ -361,7 +364,7 @@ class LimitSurface:
         distance = np.full(n, np.inf)
         if found.any():
             p = patch[found]
-            P, Ps, Pt = _evaluate(self.coeffs[p], s[found], t[found])
+            P, Ps, Pt = evaluate_power(self.coeffs[p], s[found], t[found])
             cross = np.cross(Pt, Ps) if self.flip else np.cross(Ps, Pt)
             with np.errstate(invalid="ignore", divide="ignore"):
                 normal[found] = cross / np.linalg.norm(cross, axis=1)[:, None]
@@ -386,26 +389,6 @@ def _points(value, name):
     return arr
 
 
-def _power_coefficients(points):
-    """(n, 4, 4, 3) power-basis coefficients [patch, s power, t power, xyz] of bicubic
-    B-spline patches from their (n, 16, 3) control points (row j of t, column i of s,
-    point ``4 j + i``), as one matrix product over all patches."""
-    points = points.reshape(-1, 16, 3)
-    n = len(points)
-    weights = np.einsum("ai,bj->abji", _POWER, _POWER).reshape(16, 16)
-    coeffs = weights @ points.transpose(1, 0, 2).reshape(16, -1)  # [(a, b), (n, xyz)]
-    return np.ascontiguousarray(coeffs.reshape(4, 4, n, 3).transpose(2, 0, 1, 3))
-
-
-def _restriction(x0, h):
-    """(4, 4) map from a span's power coefficients to the Bezier points of its piece
-    ``[x0, x0 + h]``: ``(x0 + h y)^a = sum_b C(a, b) x0^(a - b) h^b y^b``."""
-    a, b = np.meshgrid(np.arange(4), np.arange(4), indexing="ij")
-    binom = np.array([[1, 0, 0, 0], [1, 1, 0, 0], [1, 2, 1, 0], [1, 3, 3, 1]], float)
-    shift = binom * np.where(a >= b, float(x0) ** np.maximum(a - b, 0), 0.0) * h**b
-    return _FROM_POWER @ shift.T
-
-
 def _bezier_nets(coeffs, starts, h):
     """(16, n, k, k, 3) Bezier control points of each patch's pieces
     ``[s0, s0 + h] x [t0, t0 + h]`` for s0 and t0 in ``starts`` (k values): [point,
@@ -413,7 +396,7 @@ def _bezier_nets(coeffs, starts, h):
     (the power index leading), rather than one small product per patch; the points
     lead so that reducing over them (boxes) runs over contiguous blocks."""
     k, n = len(starts), len(coeffs)
-    rs = np.concatenate([_restriction(x0, h) for x0 in starts])  # (4k, 4)
+    rs = np.concatenate([power_to_bezier(x0, h) for x0 in starts])  # (4k, 4)
     along_s = rs @ coeffs.transpose(1, 0, 2, 3).reshape(4, -1)  # [(si, i), (n, b, xyz)]
     along_s = along_s.reshape(4 * k, n, 4, 3).transpose(2, 1, 0, 3).reshape(4, -1)
     nets = (rs @ along_s).reshape(k, 4, n, k, 4, 3)  # [tj, j, n, si, i, xyz]
@@ -439,8 +422,8 @@ def _oriented_boxes(coeffs, k=1):
     """
     n = len(coeffs)
     centre = (np.arange(k) + 0.5) / k
-    _, Ps, Pt = _evaluate(np.repeat(coeffs, k * k, axis=0), np.tile(centre, k * n),
-                          np.tile(np.repeat(centre, k), n))
+    _, Ps, Pt = evaluate_power(np.repeat(coeffs, k * k, axis=0), np.tile(centre, k * n),
+                               np.tile(np.repeat(centre, k), n))
     normal = _unit(np.cross(Ps, Pt))
     e1 = _unit(Ps)
     frame = np.stack((e1, np.cross(normal, e1), normal), axis=1).reshape(n, k * k, 3, 3)
@@ -463,10 +446,9 @@ def _sample_jets(coeffs):
     dP/dt, d2P/ds2, d2P/dsdt, d2P/dt2``, one matrix product for all patches, for
     Newton's first step from a sample."""
     knots = np.linspace(0.0, 1.0, _SAMPLES)
-    basis = _power_basis(knots, 2)  # [knot, derivative, power]
-    pairs = [(0, 0), (1, 0), (0, 1), (2, 0), (1, 1), (0, 2)]  # (s, t) derivative orders
+    basis = power_basis(knots, 2)  # [knot, derivative, power]
     weights = np.stack([np.einsum("ia,jb->jiab", basis[:, i], basis[:, j])
-                        for i, j in pairs], axis=2).reshape(_SAMPLES**2 * 6, 16)
+                        for i, j in DERIVATIVES], axis=2).reshape(_SAMPLES**2 * 6, 16)
     jets = (weights @ coeffs.reshape(len(coeffs), 16, 3)).reshape(len(coeffs), _SAMPLES**2, 6, 3)
     return np.ascontiguousarray(jets[:, :, 0]), np.ascontiguousarray(jets[:, :, 1:])
 
@@ -474,35 +456,6 @@ def _sample_jets(coeffs):
 def _unit(v):
     length = np.linalg.norm(v, axis=1)
     return v / np.where(length > 0.0, length, 1.0)[:, None]
-
-
-def _power_basis(t, order):
-    """(n, order + 1, 4): rows ``[1, t, t^2, t^3]`` and their derivatives up to ``order``."""
-    t = np.asarray(t, dtype=float)
-    t2 = t * t
-    out = np.zeros((len(t), order + 1, 4))
-    out[:, 0, 0], out[:, 0, 1], out[:, 0, 2], out[:, 0, 3] = 1.0, t, t2, t2 * t
-    if order >= 1:
-        out[:, 1, 1], out[:, 1, 2], out[:, 1, 3] = 1.0, 2.0 * t, 3.0 * t2
-    if order >= 2:
-        out[:, 2, 2], out[:, 2, 3] = 2.0, 6.0 * t
-    return out
-
-
-def _evaluate(coeffs, s, t, order=1):
-    """Patch positions and derivatives at (s, t): ``(P,)`` for order 0, ``(P, dP/ds,
-    dP/dt)`` for 1, and also ``d2P/ds2, d2P/dsdt, d2P/dt2`` for 2.
-
-    coeffs: (m, 4, 4, 3) power-basis coefficients ``[patch, s power, t power, xyz]``.
-    """
-    m = len(coeffs)
-    X = (_power_basis(s, order) @ coeffs.reshape(m, 4, 12)).reshape(m, order + 1, 4, 3)
-    Y = _power_basis(t, order)[:, None] @ X  # [patch, s derivative, t derivative, xyz]
-    if order == 0:
-        return (Y[:, 0, 0],)
-    if order == 1:
-        return Y[:, 0, 0], Y[:, 1, 0], Y[:, 0, 1]
-    return Y[:, 0, 0], Y[:, 1, 0], Y[:, 0, 1], Y[:, 2, 0], Y[:, 1, 1], Y[:, 0, 2]
 
 
 def _solve2(a, b, c, ra, rb, hold_s, hold_t):
