@@ -4,12 +4,9 @@ Bounding spheres (convex-hull property), cones of normals from the Bezier normal
 and second-derivative bounds; all vectorised over patches, recomputed per ground frame.
 """
 
-from math import comb
-
 import numpy as np
 
-# Uniform cubic B-spline span to Bezier control points (one axis).
-BSPLINE_TO_BEZIER = np.array([[1, 4, 1, 0], [0, 4, 2, 0], [0, 2, 4, 0], [0, 1, 4, 1]]) / 6.0
+from palooza.subdiv.basis import BSPLINE_TO_BEZIER, bernstein_product_weights
 
 
 def patch_controls(cvs, control_vertices):
@@ -28,15 +25,6 @@ def bounding_spheres(ctrl):
     return np.concatenate([centre, radius[:, None]], axis=1)
 
 
-def _product_weights(deg_a, deg_b):
-    """w[k, a, b]: Bernstein product weights, B^deg_a_a * B^deg_b_b = sum w B^(deg_a+deg_b)_k."""
-    w = np.zeros((deg_a + deg_b + 1, deg_a + 1, deg_b + 1))
-    for a in range(deg_a + 1):
-        for b in range(deg_b + 1):
-            w[a + b, a, b] = comb(deg_a, a) * comb(deg_b, b) / comb(deg_a + deg_b, a + b)
-    return w
-
-
 def normal_cones(ctrl, normal_sign=1.0):
     """(n, 4) unit axis and half-angle (radians) of a cone holding every patch normal.
 
@@ -51,7 +39,7 @@ def normal_cones(ctrl, normal_sign=1.0):
     du = 3.0 * (b[:, :, 1:] - b[:, :, :-1])  # (n, 4 along t, 3 along s, 3): degree (2, 3)
     dv = 3.0 * (b[:, 1:] - b[:, :-1])  # (n, 3 along t, 4 along s, 3): degree (3, 2)
     cross = np.cross(du[:, :, :, None, None], dv[:, None, None])  # (n, j, i, j', i', 3)
-    ws, wt = _product_weights(2, 3), _product_weights(3, 2)
+    ws, wt = bernstein_product_weights(2, 3), bernstein_product_weights(3, 2)
     normals = np.einsum("kiI,ljJ,pjiJIc->plkc", ws, wt, cross, optimize=True)
     normals = normal_sign * normals.reshape(len(ctrl), -1, 3)
     length = np.linalg.norm(normals, axis=-1)
