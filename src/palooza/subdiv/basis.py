@@ -3,8 +3,8 @@
 Cubic B-spline, Bezier (Bernstein) and power bases of one span with their derivatives,
 the bicubic B-spline and Gregory patch weights, and the matrices between the bases, as
 OpenSubdiv keeps them in ``far/patchBasis.h``. patches, evaluate, endcaps and queries
-and the viewer's bounds use them; the viewer's GLSL keeps its own copy, which
-tests/test_subdiv_basis.py checks against this one.
+and the viewer's bounds use them; the viewer's GLSL keeps its own copy of the B-spline
+weights, which tests/test_viewer_glsl_basis.py checks against this one.
 """
 
 from math import comb
