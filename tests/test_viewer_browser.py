@@ -18,7 +18,7 @@ from viewer_support import (
 )
 
 from palooza.apps.viewer.scene import drawing_table
-from palooza.subdiv.patches import patch_weights
+from palooza.subdiv.basis import patch_weights
 from palooza.usd.mesh import subdiv_mesh
 from palooza.usd.stage import open_stage
 

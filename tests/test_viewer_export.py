@@ -17,6 +17,7 @@ from viewer_support import (
 from palooza.apps.viewer.scene import drawing_table, export_scene
 from palooza.apps.viewer.stitching import edge_tables
 from palooza.errors import PaloozaError
+from palooza.subdiv.basis import patch_weights
 from palooza.subdiv.bounds import (
     bounding_spheres,
     curvature_bounds,
@@ -24,7 +25,6 @@ from palooza.subdiv.bounds import (
     patch_controls,
 )
 from palooza.subdiv.mesh import Mesh
-from palooza.subdiv.patches import patch_weights
 
 TERRAINS = {
     "quads-with-extraordinary-vertices": lambda: quad_split(*terrain_with_triangles(8)),

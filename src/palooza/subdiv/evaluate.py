@@ -11,8 +11,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from palooza.errors import PaloozaError
-from palooza.subdiv.endcaps import gregory_weights
-from palooza.subdiv.patches import patch_weights
+from palooza.subdiv.basis import gregory_weights, patch_weights
 
 # Largest M * N * K of one GEMM call of the grid path: OpenBLAS takes products up to
 # this size to its small-matrix kernels (no packing, each output written once; an

@@ -10,13 +10,13 @@ from palooza.apps.viewer.gaps import contact_targets, limit_gaps
 from palooza.apps.viewer.package import ScenePackage
 from palooza.apps.viewer.stitching import edge_tables
 from palooza.errors import PaloozaError
+from palooza.subdiv.basis import patch_weights
 from palooza.subdiv.bounds import (
     bounding_spheres,
     curvature_bounds,
     normal_cones,
     patch_controls,
 )
-from palooza.subdiv.patches import patch_weights
 from palooza.usd.ground import Ground
 from palooza.usd.mesh import polygons, subdiv_mesh
 from palooza.usd.stage import open_stage, require_prim, stage_info, transform_times, world_matrices
