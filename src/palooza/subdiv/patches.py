@@ -9,6 +9,7 @@ exact CPU evaluation.
 """
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
@@ -172,13 +173,14 @@ def build_patch_table(base, max_level, rings=1):
                 _check_exact(level, np.r_[regular_cvs[0], regular_cvs[2].indices], "a regular")
             vertices, ids, mixed = regular_cvs
             rows = sp.vstack([level.stencil[vertices], mixed @ level.stencil]).tocsr()
-            parts.append((rows, ids, None, level.ptex[emit], level.origin[emit],
-                          0.5 ** level.depth[emit]))
+            parts.append(PatchPart(rows, ids, None, level.ptex[emit], level.origin[emit],
+                                   0.5 ** level.depth[emit]))
         if len(faces):
             gregory, cvs = end_cap_patches(level.topo, walls, _sharp_corners(level), faces)
             _check_exact(level, gregory.indices, "an end-cap")
-            parts.append((cvs @ level.stencil, np.arange(cvs.shape[0]), gregory @ level.stencil,
-                          level.ptex[faces], level.origin[faces], 0.5 ** level.depth[faces]))
+            parts.append(PatchPart(cvs @ level.stencil, np.arange(cvs.shape[0]),
+                                   gregory @ level.stencil, level.ptex[faces],
+                                   level.origin[faces], 0.5 ** level.depth[faces]))
         if last:
             break
         if plan is None:
@@ -218,36 +220,51 @@ def _shared_points(idx, w, n_vertices):
     return vertices, out, mixed[np.flatnonzero(~plain_rest)]
 
 
+class PatchPart(NamedTuple):
+    """The patches one refinement level adds to the table: ``rows`` (sparse, over the
+    base points) the stencils of their distinct control vertices, ``ids`` (16 per patch)
+    each control vertex's row, ``gregory`` the 20 Gregory points per patch as stencils
+    (end caps) or None (regular B-spline patches), ``face`` the ptex face, ``origin``
+    (k, 2) and ``size`` (k,) the patch's (u, v) square in it."""
+
+    rows: sp.csr_matrix
+    ids: np.ndarray
+    gregory: sp.csr_matrix | None
+    face: np.ndarray
+    origin: np.ndarray
+    size: np.ndarray
+
+
 def _assemble(parts, n_points):
-    """One :class:`PatchTable` from per-level parts ``(rows, ids, gregory, face, origin,
-    size)``: control vertices that are plain base points are the points themselves
-    (every regular patch of the base mesh reads them directly)."""
+    """One :class:`PatchTable` from the levels' :class:`PatchPart` s: control vertices
+    that are plain base points are the points themselves (every regular patch of the
+    base mesh reads them directly)."""
     if not parts:
         empty = np.zeros(0)
         return PatchTable(sp.csr_matrix((0, n_points)), np.zeros((0, 16), np.int32),
                           empty.astype(np.int32), np.zeros((0, 2)), empty)
-    rows = sp.vstack([p[0] for p in parts]).tocsr()
+    rows = sp.vstack([p.rows for p in parts]).tocsr()
     rows.eliminate_zeros()
-    offsets = np.cumsum([0] + [p[0].shape[0] for p in parts])
+    offsets = np.cumsum([0] + [p.rows.shape[0] for p in parts])
     plain, column = _plain(rows)
     row_id = np.where(plain, column, n_points + np.cumsum(~plain) - 1)
     other = np.flatnonzero(~plain)
-    cv_id = np.concatenate([row_id[off + p[1]] for off, p in zip(offsets, parts, strict=False)])
+    cv_id = np.concatenate([row_id[off + p.ids] for off, p in zip(offsets, parts, strict=False)])
     blocks = [sp.identity(n_points, format="csr"), rows[other]]
-    n_patches = [len(p[1]) // 16 for p in parts]
+    n_patches = [len(p.ids) // 16 for p in parts]
     gregory = np.full((sum(n_patches), 20), -1, dtype=np.int64)
     start, next_cv = 0, n_points + len(other)
     for part, count in zip(parts, n_patches, strict=True):
-        if part[2] is not None:
+        if part.gregory is not None:
             gregory[start:start + count] = next_cv + np.arange(20 * count).reshape(-1, 20)
-            blocks.append(part[2].tocsr())
+            blocks.append(part.gregory.tocsr())
             next_cv += 20 * count
         start += count
     return PatchTable(
         stencils=sp.vstack(blocks).tocsr(),
         cvs=cv_id.reshape(-1, 16).astype(np.int32),
-        face=np.concatenate([p[3] for p in parts]).astype(np.int32),
-        origin=np.concatenate([p[4] for p in parts]).astype(float),
-        size=np.concatenate([p[5] for p in parts]).astype(float),
+        face=np.concatenate([p.face for p in parts]).astype(np.int32),
+        origin=np.concatenate([p.origin for p in parts]).astype(float),
+        size=np.concatenate([p.size for p in parts]).astype(float),
         gregory=gregory.astype(np.int32) if (gregory >= 0).any() else None,
     )

@@ -5,7 +5,6 @@ The stand-in polygons are what the animator sees; the limit surface is what rend
 """
 
 import numpy as np
-from pxr import UsdGeom
 
 from palooza.errors import PaloozaError
 from palooza.subdiv.queries import Hit, LimitSurface
@@ -29,7 +28,7 @@ class Ground:
     """
 
     def __init__(self, shot_stage, path):
-        self.prim = stage.require_prim(shot_stage, path, UsdGeom.Mesh, "a UsdGeom.Mesh")
+        self.prim = stage.require_prim(shot_stage, path, "Mesh", "a UsdGeom.Mesh")
         self.deforming = is_deforming(self.prim)
         self.moving = len(stage.transform_times(self.prim)) > 1
         self._mesh = self._surface = self._key = self._local = None

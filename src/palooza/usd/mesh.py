@@ -12,7 +12,7 @@ from pxr import Usd, UsdGeom, Vt
 
 from palooza.errors import PaloozaError
 from palooza.subdiv.mesh import Mesh
-from palooza.usd.stage import require_prim
+from palooza.usd.stage import require_prim, transform_times, world_matrices
 
 
 @dataclass(frozen=True)
@@ -127,7 +127,7 @@ def find_mesh(shot_stage, prim_path=None, primvar=None):
     """The UsdGeom.Mesh prim at ``prim_path``, else the stage's only mesh (carrying
     ``primvar`` when one is named)."""
     if prim_path is not None:
-        return require_prim(shot_stage, prim_path, UsdGeom.Mesh, "a UsdGeom.Mesh")
+        return require_prim(shot_stage, prim_path, "Mesh", "a UsdGeom.Mesh")
     meshes = [p for p in shot_stage.Traverse() if p.IsA(UsdGeom.Mesh)]
     if primvar is not None:
         meshes = [p for p in meshes
@@ -158,3 +158,15 @@ def author_points(shot_stage, prim_path, times, points):
     for t, X in zip(times, points, strict=True):
         value = Vt.Vec3fArray.FromNumpy(np.asarray(X, dtype=np.float32))
         attr.Set(value) if t is None else attr.Set(value, Usd.TimeCode(t))
+
+
+def world_points(prim, frames):
+    """``(points, animated)``: (F, n, 3) world-space points of the mesh at ``frames``, where
+    F is 1 unless its points or its transform are animated."""
+    attr = mesh_schema(prim).GetPointsAttr()
+    animated = attr.GetNumTimeSamples() > 1 or len(transform_times(prim)) > 1
+    times = frames if animated else frames[:1]
+    matrices = world_matrices(prim, times)
+    points = [np.asarray(attr.Get(Usd.TimeCode(float(t))), dtype=float) @ m[:3, :3] + m[3, :3]
+              for t, m in zip(times, matrices, strict=True)]
+    return np.stack(points), animated

@@ -63,8 +63,9 @@ def stage_info(stage):
     )
 
 
-def require_prim(stage, path, kind=UsdGeom.Xformable, what="an Xformable"):
-    """The prim at ``path``, which must exist and be of schema ``kind``."""
+def require_prim(stage, path, schema="Xformable", what=None):
+    """The prim at ``path``, which must exist and be of the UsdGeom schema named
+    ``schema`` (None: any); ``what`` names it in the error (default "an Xformable")."""
     try:
         sdf_path = Sdf.Path(path)
     except Tf.ErrorException:
@@ -74,7 +75,8 @@ def require_prim(stage, path, kind=UsdGeom.Xformable, what="an Xformable"):
     prim = stage.GetPrimAtPath(sdf_path)
     if not prim or not prim.IsValid():
         raise PaloozaError(f"no prim at {path}")
-    if kind is not None and not prim.IsA(kind):
+    if schema is not None and not prim.IsA(getattr(UsdGeom, schema)):
+        what = what or f"{'an' if schema[0] in 'AEIOU' else 'a'} {schema}"
         raise PaloozaError(f"{path} is a {prim.GetTypeName() or 'typeless prim'}, not {what}")
     return prim
 

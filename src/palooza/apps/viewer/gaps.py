@@ -6,8 +6,8 @@ import re
 from dataclasses import dataclass
 
 import numpy as np
-from pxr import Usd, UsdGeom
 
+from palooza.usd import gprims
 from palooza.usd.stage import require_prim, sphere_radii, world_positions
 
 FOOT_NAME = re.compile(r"foot|feet|toe|paw|hoof|sole", re.IGNORECASE)
@@ -29,49 +29,21 @@ def contact_targets(stage, frames, ball, character, paths, up):
     character's descendants named like feet (foot, toe, paw, ...).
     """
     out = []
-    if ball and ball.IsA(UsdGeom.Sphere):
+    if gprims.is_a(ball, "Sphere"):
         out.append(
             Contact(ball.GetName(), world_positions(ball, frames), sphere_radii(ball, frames))
         )
     if paths:
-        feet = [require_prim(stage, p, UsdGeom.Imageable, "an Imageable") for p in paths]
+        feet = [require_prim(stage, p, "Imageable") for p in paths]
     elif character:
-        feet = [
-            p
-            for p in Usd.PrimRange(character)
-            if p != character
-            and FOOT_NAME.search(p.GetName())
-            and p.IsA(UsdGeom.Imageable)
-            and not any(FOOT_NAME.search(a.GetName()) for a in _ancestors(p, character))
-        ]
+        feet = gprims.named_descendants(character, FOOT_NAME)
     else:
         feet = []
     axis = int(np.argmax(up))
     for foot in feet:
         out.append(
-            Contact(foot.GetName(), _lowest_points(foot, frames, axis), np.zeros(len(frames)))
+            Contact(foot.GetName(), gprims.lowest_points(foot, frames, axis), np.zeros(len(frames)))
         )
-    return out
-
-
-def _ancestors(prim, stop):
-    p = prim.GetParent()
-    while p and p != stop:
-        yield p
-        p = p.GetParent()
-
-
-def _lowest_points(prim, frames, axis):
-    """(F, 3) centre of the bottom of the prim's world bounding box."""
-    out = np.empty((len(frames), 3))
-    for i, t in enumerate(frames):
-        cache = UsdGeom.BBoxCache(
-            Usd.TimeCode(float(t)), [UsdGeom.Tokens.default_, UsdGeom.Tokens.render]
-        )
-        box = cache.ComputeWorldBound(prim).ComputeAlignedRange()
-        lo, hi = np.array(box.GetMin()), np.array(box.GetMax())
-        out[i] = 0.5 * (lo + hi)
-        out[i, axis] = lo[axis]
     return out
 
 

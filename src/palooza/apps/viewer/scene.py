@@ -4,7 +4,6 @@ contact gaps between them and the ground's limit surface.
 """
 
 import numpy as np
-from pxr import Usd, UsdGeom
 
 from palooza.apps.viewer.gaps import contact_targets, limit_gaps
 from palooza.apps.viewer.package import ScenePackage
@@ -17,9 +16,10 @@ from palooza.subdiv.bounds import (
     normal_cones,
     patch_controls,
 )
+from palooza.usd import gprims
 from palooza.usd.ground import Ground
-from palooza.usd.mesh import polygons, subdiv_mesh
-from palooza.usd.stage import open_stage, require_prim, stage_info, transform_times, world_matrices
+from palooza.usd.mesh import find_mesh, polygons, subdiv_mesh, world_points
+from palooza.usd.stage import open_stage, stage_info, transform_times, world_matrices
 
 MIN_LEVEL, MAX_LEVEL = 2, 10
 TOLERANCE = 8e-5  # of the ground's bounding-box diagonal
@@ -71,10 +71,6 @@ def drawing_table(mesh, tolerance=TOLERANCE):
     return table
 
 
-def _transform_points(points, matrix):
-    return np.asarray(points, dtype=float) @ matrix[:3, :3] + matrix[3, :3]
-
-
 def _fan_triangles(counts, indices):
     """(t, 3) fan triangulation of polygons (counts, indices)."""
     counts = np.asarray(counts, dtype=np.int64)
@@ -94,23 +90,10 @@ def _unique_edges(counts, indices):
     return np.unique(np.sort(np.stack([indices, indices[nxt]], axis=1), axis=1), axis=0)
 
 
-def _ground_points(prim, frames):
-    """(F, n, 3) world-space ground points; F is 1 unless points or transform animate."""
-    mesh = UsdGeom.Mesh(prim)
-    animated = mesh.GetPointsAttr().GetNumTimeSamples() > 1 or len(transform_times(prim)) > 1
-    times = frames if animated else frames[:1]
-    matrices = world_matrices(prim, times)
-    points = [
-        _transform_points(mesh.GetPointsAttr().Get(Usd.TimeCode(float(t))), m)
-        for t, m in zip(times, matrices, strict=True)
-    ]
-    return np.stack(points), animated
-
-
 def _export_ground(pkg, prim, frames):
     shape = polygons(prim, float(frames[0]))
     counts, indices = shape.counts, shape.indices
-    points, animated = _ground_points(prim, frames)
+    points, animated = world_points(prim, frames)
     table = drawing_table(subdiv_mesh(prim, float(frames[0])))
     if len(table) == 0:
         raise PaloozaError(f"{prim.GetPath()} has no limit surface to draw")
@@ -139,21 +122,9 @@ def _export_ground(pkg, prim, frames):
     return np.concatenate([points.min(axis=(0, 1)), points.max(axis=(0, 1))])
 
 
-def _display(prim, default):
-    """The gprim's first displayColor (else ``default``) and displayOpacity (else 1)."""
-    gprim = UsdGeom.Gprim(prim)
-    color, opacity = gprim.GetDisplayColorAttr(), gprim.GetDisplayOpacityAttr()
-    color = color.Get() if color and color.HasAuthoredValue() else None
-    opacity = opacity.Get() if opacity and opacity.HasAuthoredValue() else None
-    return (
-        [float(x) for x in color[0]] if color else list(default),
-        float(opacity[0]) if opacity else 1.0,
-    )
-
-
 def _export_shape(pkg, prim, frames, key, default_color):
     kind = GPRIMS[prim.GetTypeName()]
-    color, opacity = _display(prim, default_color)
+    color, opacity = gprims.display(prim, default_color)
     spec = {
         "path": str(prim.GetPath()),
         "kind": kind,
@@ -163,10 +134,9 @@ def _export_shape(pkg, prim, frames, key, default_color):
             f"{key}.matrices", world_matrices(prim, frames).reshape(len(frames), 16)
         ),
     }
-    t = Usd.TimeCode(float(frames[0]))
-    attrs = {name: prim.GetAttribute(name).Get(t) for name in ("radius", "height", "size", "axis")}
+    attrs = gprims.attributes(prim, ("radius", "height", "size", "axis"), frames[0])
     if kind == "mesh":
-        shape = polygons(prim, t)
+        shape = polygons(prim, float(frames[0]))
         spec["points"] = pkg.add(f"{key}.points", shape.points)
         tris = _fan_triangles(shape.counts, shape.indices)
         if shape.left_handed:
@@ -178,15 +148,6 @@ def _export_shape(pkg, prim, frames, key, default_color):
     return spec
 
 
-def _gprims(prim):
-    return [
-        p
-        for p in Usd.PrimRange(prim)
-        if p.GetTypeName() in GPRIMS
-        and UsdGeom.Imageable(p).ComputeVisibility() != UsdGeom.Tokens.invisible
-    ]
-
-
 def export_scene(shot, ground, ball=None, character=None, contacts=None):
     """Everything the viewer draws for SHOT, as a :class:`ScenePackage`.
 
@@ -196,7 +157,7 @@ def export_scene(shot, ground, ball=None, character=None, contacts=None):
     default: the character's prims named like feet.
     """
     stage = open_stage(shot)
-    ground_prim = require_prim(stage, ground, UsdGeom.Mesh, "a UsdGeom.Mesh")
+    ground_prim = find_mesh(stage, ground)
     roles = [(ball, BALL_COLOR), (character, CHARACTER_COLOR)]
     actors = [(stage.GetPrimAtPath(p), color) for p, color in roles if p]
     actors = [(p, color) for p, color in actors if p and p.IsValid()]
@@ -214,7 +175,7 @@ def export_scene(shot, ground, ball=None, character=None, contacts=None):
     box = _export_ground(pkg, ground_prim, frames)
     shapes = []
     for actor, color in actors:
-        for prim in _gprims(actor):
+        for prim in gprims.visible_gprims(actor, GPRIMS):
             shapes.append(_export_shape(pkg, prim, frames, f"shape.{len(shapes)}", color))
     pkg.meta["shapes"] = shapes
     limit = Ground(stage, ground)
