@@ -267,7 +267,8 @@ def test_a_location_in_a_hole_is_named():
 
 
 @pytest.mark.parametrize("change, message", [
-    (dict(face_vertex_indices=[0, 1, 2, 3, 0, 1, 4, 5, 0, 1, 6, 7]), "shared by 3 faces"),
+    (dict(face_vertex_indices=[0, 1, 2, 3, 0, 1, 4, 5, 0, 1, 6, 7]),
+     "shared by more than two faces"),
     (dict(face_vertex_indices=[0, 1, 1, 3, 4, 5, 6, 7, 0, 2, 6, 4]), "uses vertex 1 more"),
     (dict(face_vertex_indices=[0, 1, 2, 3, 4, 5, 6, 9, 0, 2, 6, 4]), "out of range"),
     (dict(face_vertex_counts=[4, 4, 3]), "sum to 11"),
@@ -294,7 +295,7 @@ def test_nan_points_and_bad_locations_are_clear_errors():
     kw = meshes.cube()
     bad = kw["points"].copy()
     bad[3, 1] = np.nan
-    with pytest.raises(PaloozaError, match="point 3 is not finite"):
+    with pytest.raises(PaloozaError, match=r"NaN or infinite coordinates \(first: 3\)"):
         Mesh(**dict(kw, points=bad))
     mesh = Mesh(**kw)
     with pytest.raises(PaloozaError, match="outside"):
