@@ -17,7 +17,7 @@ from palooza.dent.fairing import (
 from palooza.dent.geodesic import dent_directions, total_curvature, trace_length
 from palooza.dent.loft import LoftBase
 from palooza.dent.pull import DentPatch
-from palooza.dent.topology import edge_keys, triangulate
+from palooza.polymesh import edge_table, face_arrays, half_edges, triangulate
 
 FAST = {"geodesic": 5, "laplacian": 20, "taubin": 20, "flow": 3}
 
@@ -317,16 +317,15 @@ def bad_input_cases():
     degenerate = np.concatenate((F, [[0, 0, 1], [2, 3, 4]]))
     collinear = V.copy()
     collinear[[2, 3, 4]] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]]
-    keys, counts = np.unique(edge_keys(F, n), return_counts=True)
-    interior = keys[counts == 2][len(keys) // 4]
-    fin = np.concatenate((F, [[interior // n, interior % n, n]]))
+    edges, _, count = edge_table(half_edges(*face_arrays(F)), n)
+    fin = np.concatenate((F, [[*edges[count == 2][len(edges) // 4], n]]))
     fin_v = np.concatenate((V, [[0.0, 0.0, 5.0]]))
     bowtie_v = np.concatenate((V, [[5.0, 5.0, 0.0], [5.0, 6.0, 0.0], [6.0, 5.0, 0.0],
                                    [6.0, 6.0, 0.0]]))
     bowtie = np.concatenate((F, [[0, n, n + 1], [0, n + 2, n + 3]]))
     return [
         ("nan", nan, F, [10], "NaN or infinite coordinates (first: 7)"),
-        ("repeated corner", V, degenerate, [10], f"triangles {len(F)}, {len(F) + 1}"),
+        ("repeated corner", V, degenerate, [10], f"face {len(F)} uses vertex 0 more than once"),
         ("zero area", collinear, np.concatenate((F, [[2, 3, 4]])), [10], "degenerate faces"),
         ("edge with three faces", fin_v, fin, [10], "shared by more than two faces"),
         ("bowtie vertex", bowtie_v, bowtie, [10], "separate fans of faces (vertices 0)"),

@@ -9,7 +9,7 @@ from scipy.sparse.linalg import splu
 
 from palooza.dent.fairing import polyharmonic_fill
 from palooza.dent.operators import cotangent_laplacian, mass_matrix, uniform_laplacian
-from palooza.dent.topology import adjacency
+from palooza.polymesh import adjacency
 
 
 def laplacian_smooth(V, F, free, iterations=10, step=0.5):

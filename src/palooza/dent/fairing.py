@@ -11,7 +11,7 @@ from scipy.sparse.csgraph import connected_components
 from palooza.dent.loft import LoftBase
 from palooza.dent.operators import vertex_normals
 from palooza.dent.polyharmonic import PolyharmonicFill
-from palooza.dent.topology import adjacency, rings
+from palooza.polymesh import adjacency, rings
 
 
 def polyharmonic_fill(V, F, free, order=None, iterations=1):

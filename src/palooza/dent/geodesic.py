@@ -9,7 +9,7 @@ import potpourri3d as pp3d
 import scipy.sparse as sp
 
 from palooza.dent.operators import mass_matrix, vertex_normals
-from palooza.dent.topology import adjacency, rings
+from palooza.polymesh import adjacency, rings
 
 
 def tangent_frames(N):

@@ -14,7 +14,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
 from palooza.dent.polyharmonic import PolyharmonicFill
-from palooza.dent.topology import adjacency, rings
+from palooza.polymesh import adjacency, rings
 
 # Fourier harmonics of the cross-section's radius around the centreline.
 _HARMONICS = 4

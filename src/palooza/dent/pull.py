@@ -9,8 +9,8 @@ import numpy as np
 from palooza.dent.baselines import biharmonic_fill, curvature_flow, laplacian_smooth, taubin_smooth
 from palooza.dent.fairing import polyharmonic_fill
 from palooza.dent.geodesic import geodesic_pull
-from palooza.dent.topology import adjacency, border_vertices, rings, triangulate, validate
 from palooza.errors import PaloozaError
+from palooza.polymesh import adjacency, border_vertices, rings, triangulate, validate_triangles
 
 METHODS = {
     "fair": polyharmonic_fill,
@@ -54,7 +54,7 @@ def pull(V, F, region, method=DEFAULT, iterations=None, **options):
 class DentPatch:
     """The part of a mesh a pull works on: the region and the rings of fixed surroundings.
 
-    Validates V, F (see :func:`palooza.dent.topology.validate`) and the region; holds
+    Validates V, F (see :func:`palooza.polymesh.validate_triangles`) and the region; holds
     the patch's global vertex indices ``vertices``, its triangles ``faces`` in local
     indices, the local mask ``free`` of the vertices that may move and their weights.
     """
@@ -62,7 +62,7 @@ class DentPatch:
     def __init__(self, V, F, region):
         self.V = np.asarray(V, dtype=np.float64)
         self.triangles = triangulate(F, self.V)
-        validate(self.V, self.triangles)
+        validate_triangles(self.V, self.triangles)
         n = len(self.V)
         weights = region_weights(region, n)
         free = (weights > 0.0) & ~border_vertices(self.triangles, n)

@@ -12,8 +12,8 @@ from pxr import Usd, UsdGeom, Vt
 from palooza.dent import DEFAULT, METHODS, meshio
 from palooza.dent.fairing import ValidatedFill
 from palooza.dent.pull import DentPatch, pull, region_weights
-from palooza.dent.topology import validate
 from palooza.errors import PaloozaError
+from palooza.polymesh import validate_triangles
 from palooza.progress import track
 from palooza.usd import layer, stage
 
@@ -73,7 +73,7 @@ def dent_shot(input_path, output_path, region, prim_path=None, method=DEFAULT, i
         if fill is None:
             results.append(pull(P, faces, weights, method=method, iterations=iterations))
         else:
-            validate(P, patch.triangles)
+            validate_triangles(P, patch.triangles)
             results.append(patch.blend(P, fill(P[patch.vertices])))
     with layer.override_stage(input_path, output_path) as out:
         attr = UsdGeom.Mesh(out.OverridePrim(prim.GetPath())).CreatePointsAttr()
