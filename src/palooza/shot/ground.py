@@ -8,6 +8,7 @@ import numpy as np
 from pxr import UsdGeom
 
 from palooza.errors import PaloozaError
+from palooza.polymesh import fan_faces, fan_triangles
 from palooza.subdiv.mesh import Mesh
 from palooza.subdiv.queries import Hit, LimitSurface
 from palooza.usd import stage
@@ -107,14 +108,10 @@ class Ground:
         heights (n,), face (n,) USD face index, weight (n,) area share)``.
         """
         _, mesh, world = self.surface(frame)
-        topo = mesh.topology
-        faces = np.flatnonzero(~mesh.hole)
-        fan = np.repeat(faces, topo.counts[faces] - 2)
-        k = np.arange(len(fan)) - np.repeat(np.cumsum(topo.counts[faces] - 2)
-                                            - (topo.counts[faces] - 2), topo.counts[faces] - 2)
-        start = topo.offsets[fan]
-        corners = world[np.stack((topo.vert[start], topo.vert[start + k + 1],
-                                  topo.vert[start + k + 2]), axis=1)]
+        fan = fan_faces(mesh.topology.counts)
+        keep = ~mesh.hole[fan]
+        corners = world[fan_triangles(mesh.topology.counts, mesh.topology.vert)[keep]]
+        fan = fan[keep]
         i, j = np.meshgrid(np.arange(density + 1), np.arange(density + 1), indexing="ij")
         keep = (i + j) <= density
         bary = np.stack((density - i[keep] - j[keep], i[keep], j[keep]), 1) / density

@@ -8,6 +8,7 @@ from pxr import Usd, UsdGeom
 
 from palooza.demo import scene as demo
 from palooza.errors import PaloozaError
+from palooza.polymesh import fan_triangles
 from palooza.shot.ground import Ground
 from palooza.subdiv.mesh import Mesh
 from palooza.subdiv.patches import patch_weights
@@ -76,16 +77,6 @@ def _transform_points(points, matrix):
     return np.asarray(points, dtype=float) @ matrix[:3, :3] + matrix[3, :3]
 
 
-def _fan_triangles(counts, indices):
-    """(t, 3) fan triangulation of polygons (counts, indices)."""
-    counts = np.asarray(counts, dtype=np.int64)
-    start = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    fan = np.repeat(start, counts - 2)
-    k = np.arange(len(fan)) - np.repeat(np.cumsum(counts - 2) - (counts - 2), counts - 2)
-    indices = np.asarray(indices, dtype=np.int64)
-    return np.stack([indices[fan], indices[fan + k + 1], indices[fan + k + 2]], axis=1)
-
-
 def _unique_edges(counts, indices):
     counts = np.asarray(counts, dtype=np.int64)
     indices = np.asarray(indices, dtype=np.int64)
@@ -130,7 +121,7 @@ def _export_ground(pkg, prim, frames):
     pkg.add("ground.edgeShift", edge_shift)
     pkg.add("standin.points", points)
     pkg.add("standin.edges", _unique_edges(counts, indices).reshape(-1))
-    pkg.add("standin.triangles", _fan_triangles(counts, indices).reshape(-1))
+    pkg.add("standin.triangles", fan_triangles(counts, indices).reshape(-1))
     pkg.meta["ground"] = {
         "path": str(prim.GetPath()),
         "patchCount": len(table),
@@ -171,7 +162,7 @@ def _export_shape(pkg, prim, frames, key, default_color):
     if kind == "mesh":
         m = UsdGeom.Mesh(prim)
         spec["points"] = pkg.add(f"{key}.points", np.asarray(m.GetPointsAttr().Get(t), dtype=float))
-        tris = _fan_triangles(
+        tris = fan_triangles(
             m.GetFaceVertexCountsAttr().Get(t), m.GetFaceVertexIndicesAttr().Get(t)
         )
         if m.GetOrientationAttr().Get() == UsdGeom.Tokens.leftHanded:
