@@ -311,7 +311,7 @@ def test_nan_ground_points_are_rejected_and_nothing_is_written(tmp_path):
                     ["roll", shot, "--ground", "/World/Ground", "--ball", "/World/Ball"]):
         out = tmp_path / "out.usda"
         result = run_cli(*command, "-o", out)
-        assert result.returncode == 2 and "not finite" in result.stderr
+        assert result.returncode == 2 and "NaN or infinite coordinates" in result.stderr
         assert not out.exists()
-    with pytest.raises(PaloozaError, match="not finite"):
+    with pytest.raises(PaloozaError, match="NaN or infinite coordinates"):
         float_report(shot, "/World/Ground")
