@@ -2,8 +2,11 @@
 
 Faces are USD's ``faceVertexCounts`` / ``faceVertexIndices`` (``counts``, ``indices``);
 corner ``h`` of the flat list is also half-edge ``h``, from ``indices[h]`` to the next
-corner of its face (OpenSubdiv's Vtr numbering). Numeric layer: numpy and scipy only.
-subdiv builds its half-edge tables on it, dent and the viewer triangulate with it.
+corner of its face (OpenSubdiv's Vtr numbering). Manifold means what Botsch et al.,
+*Polygon Mesh Processing* (2010), section 1.3, call a 2-manifold with boundary: every
+edge in one or two faces, the faces around every vertex one fan. Numeric layer (numpy
+and scipy only): subdiv builds its half-edge tables on it, dent and the viewer triangulate
+with it.
 """
 
 import itertools
@@ -70,11 +73,8 @@ def edge_table(half, n):
 
 
 def twins(edge, count):
-    """(H,) the other half-edge of each edge that has exactly two, else -1 (a border).
-
-    edge, count: from :func:`edge_table`. Of the two half-edges of an edge, the one
-    earlier in the flat list is the edge's first.
-    """
+    """(H,) the other half-edge of each edge that has exactly two (Vtr's edge-face
+    relation), else -1 (a border edge). edge, count: from :func:`edge_table`."""
     order = np.argsort(edge, kind="stable")
     starts = np.concatenate(([0], np.cumsum(count)))[:-1]
     first, second = order[starts], order[np.minimum(starts + 1, len(order) - 1)]
@@ -151,8 +151,8 @@ def check_manifold(counts, indices, n):
 
 
 def check_edges(edges, count):
-    """Raise :class:`PaloozaError` at edges shared by more than two faces
-    (``edges``, ``count`` from :func:`edge_table`)."""
+    """Raise :class:`PaloozaError` at edges shared by more than two faces, the edge
+    condition of a manifold (``edges``, ``count`` from :func:`edge_table`)."""
     over = np.flatnonzero(count > 2)
     if len(over):
         pairs = ", ".join(f"{a}-{b}" for a, b in edges[over[:5]].tolist())
@@ -162,8 +162,9 @@ def check_edges(edges, count):
 
 def check_orientation(indices, nxt, face, twin):
     """Raise :class:`PaloozaError` where two faces run a shared edge the same way, so
-    their orientations disagree (``nxt``, ``face`` from :func:`corners`, ``twin`` from
-    :func:`twins`)."""
+    their orientations disagree: OpenSubdiv (and subdiv) need every edge's two
+    half-edges opposite. ``nxt``, ``face`` from :func:`corners`, ``twin`` from
+    :func:`twins`."""
     same = np.flatnonzero((twin >= 0) & (indices == indices[np.maximum(twin, 0)]))
     if len(same):
         h = same[0]
@@ -174,10 +175,12 @@ def check_orientation(indices, nxt, face, twin):
 
 def check_fans(indices, nxt, twin, n):
     """Raise :class:`PaloozaError` at vertices whose faces form more than one fan (two
-    cones meeting at their tips, a "bowtie"), open or closed.
+    cones meeting at their tips, a "bowtie"), open or closed: the vertex condition of a
+    manifold.
 
     The corners at a vertex join where their faces share an edge there (both ends of
-    each twin pair, either orientation); a manifold vertex has one connected set.
+    each twin pair, either orientation); a manifold vertex has one connected set of
+    corners (connected components of that corner graph).
     """
     h = np.flatnonzero(twin > np.arange(len(twin)))
     t = twin[h]
@@ -217,9 +220,10 @@ def fan_faces(counts):
 
 def best_fan_corners(points, counts, indices):
     """(m,) the corner to fan each polygon from: the one whose fan's smallest triangle is
-    largest, so collinear corners (a quad split in two along an edge, a straight middle
-    corner) never make a zero-area triangle. Triangles start at corner 0, and so does
-    every face when points are not (n, 3), not finite or not indexed by the faces.
+    largest (a max-min area choice among the polygon's fans), so collinear corners (a
+    quad split in two along an edge, a straight middle corner) never make a zero-area
+    triangle. Triangles start at corner 0, and so does every face when points are not
+    (n, 3), not finite or not indexed by the faces.
     """
     counts = np.asarray(counts, dtype=np.int64)
     indices = np.asarray(indices, dtype=np.int64)
