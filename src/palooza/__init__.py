@@ -16,7 +16,8 @@ import-linter contracts in ``pyproject.toml``):
    web server: :mod:`palooza.rolling`, :mod:`palooza.rig` (the hamster ball),
    :mod:`palooza.orient`, :mod:`palooza.cycle`, :mod:`palooza.walkcycle` (path tools),
    :mod:`palooza.subdiv` (limit surfaces and queries), :mod:`palooza.dent` (dent
-   pulling), over :mod:`palooza.geometry` (quaternions, frames, paths) and
+   pulling), over :mod:`palooza.polymesh` (polygon-mesh checks, triangulation),
+   :mod:`palooza.geometry` (quaternions, frames, paths) and
    :mod:`palooza.errors` (:class:`PaloozaError`, the one error type for bad input).
 """
 

@@ -12,9 +12,9 @@ import numpy as np
 from palooza.dent import DEFAULT, METHODS, meshio
 from palooza.dent.fairing import ValidatedFill
 from palooza.dent.pull import DentPatch, pull, region_weights
-from palooza.dent.topology import validate
 from palooza.errors import PaloozaError
 from palooza.io import progress
+from palooza.polymesh import validate_triangles
 from palooza.usd import layer, mesh
 
 USD_SUFFIXES = (".usd", ".usda", ".usdc")
@@ -74,7 +74,7 @@ def dent_stage(shot_stage, region, prim_path=None, method=DEFAULT, iterations=No
         if fill is None:
             results.append(pull(P, faces, weights, method=method, iterations=iterations))
         else:
-            validate(P, patch.triangles)
+            validate_triangles(P, patch.triangles)
             results.append(patch.blend(P, fill(P[patch.vertices])))
     mesh.author_points(shot_stage, prim.GetPath(), times, results)
     return n, int(np.count_nonzero(patch.weights)), len(times)

@@ -11,12 +11,13 @@ import numpy as np
 import scipy.sparse as sp
 
 from palooza.errors import PaloozaError
+from palooza.polymesh import validate as validate_mesh
 from palooza.subdiv.evaluate import Evaluator, evaluate_patches, locate
 from palooza.subdiv.patches import PatchTable, build_patch_table
 from palooza.subdiv.queries import LimitSurface
 from palooza.subdiv.refine import base_level
 from palooza.subdiv.rules import SHARPNESS_INFINITE
-from palooza.subdiv.topology import build_topology, check_manifold_vertices, validate_mesh
+from palooza.subdiv.topology import build_topology, check_manifold_vertices
 
 EXACT_LEVEL = 10  # isolation level of exact evaluation, as OpenSubdiv's reference
 BOUNDARY_RULES = ("none", "edgeOnly", "edgeAndCorner")

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 from pxr import Usd, UsdGeom, Vt
 
+from palooza import polymesh
 from palooza.errors import PaloozaError
 from palooza.subdiv.mesh import Mesh
 from palooza.usd.stage import require_prim, transform_times, world_matrices
@@ -46,18 +47,20 @@ def _read(attr, code, dtype):
 
 def polygons(prim, time=None):
     """The :class:`Polygons` of a UsdGeomMesh ``prim`` at ``time`` (a time code or
-    number; None: the default time). Bad input when it has no points or its counts
-    and indices disagree."""
+    number; None: the default time). Bad input when it has no points or its polygons
+    fail :func:`palooza.polymesh.validate`."""
     mesh, code = mesh_schema(prim), _code(time)
     points = _read(mesh.GetPointsAttr(), code, np.float64)
     if points.size == 0:
         raise PaloozaError(f"{prim.GetPath()}: mesh has no points")
     counts = _read(mesh.GetFaceVertexCountsAttr(), code, np.int64)
     indices = _read(mesh.GetFaceVertexIndicesAttr(), code, np.int64)
-    if len(counts) == 0 or counts.sum() != len(indices):
-        raise PaloozaError(f"{prim.GetPath()}: faceVertexCounts and faceVertexIndices disagree")
+    try:
+        points, counts, indices = polymesh.validate(points.reshape(-1, 3), counts, indices)
+    except PaloozaError as exc:
+        raise PaloozaError(f"{prim.GetPath()}: {exc}") from None
     left = mesh.GetOrientationAttr().Get(code) == UsdGeom.Tokens.leftHanded
-    return Polygons(points.reshape(-1, 3), counts, indices, bool(left))
+    return Polygons(points, counts, indices, bool(left))
 
 
 def mesh_arguments(prim, time=None):
