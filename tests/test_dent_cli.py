@@ -8,7 +8,7 @@ from pxr import Sdf, Usd, UsdGeom, Vt
 from palooza.cli import main
 from palooza.dent import pull
 from palooza.dent.cases import plane_trough
-from palooza.dent.meshio import read_mesh
+from palooza.io.meshio import read_mesh
 
 
 @pytest.fixture(scope="module")

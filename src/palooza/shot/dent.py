@@ -9,11 +9,12 @@ from pathlib import Path
 import numpy as np
 from pxr import Usd, UsdGeom, Vt
 
-from palooza.dent import DEFAULT, METHODS, meshio
+from palooza.dent import DEFAULT, METHODS
 from palooza.dent.fairing import ValidatedFill
 from palooza.dent.pull import DentPatch, pull, region_weights
 from palooza.dent.topology import validate
 from palooza.errors import PaloozaError
+from palooza.io import meshio
 from palooza.progress import track
 from palooza.usd import layer, stage
 
@@ -23,7 +24,7 @@ USD_SUFFIXES = (".usd", ".usda", ".usdc")
 def dent_file(input_path, output_path, region, prim_path=None, method=DEFAULT, iterations=None):
     """Pull the dents of a mesh file; returns (vertex count, region size, frame count).
 
-    region: a path to a vertex-index file (see :func:`palooza.dent.meshio.read_region`),
+    region: a path to a vertex-index file (see :func:`palooza.io.meshio.read_region`),
     or for USD the name of a per-vertex primvar of weights such as
     ``primvars:palooza:dentMask``. prim_path: the UsdGeom.Mesh to pull (USD only;
     default: the only mesh, or the only one carrying the primvar).
