@@ -1,6 +1,6 @@
 """Dent pulling against ground truth: every method at its best iteration count, and speed.
 
-Accuracy: on each case of :mod:`palooza.dent.cases`, the RMS and max distance of the
+Accuracy: on each case of ``dent_cases.py``, the RMS and max distance of the
 region to the undented surface after pulling, relative to the dent's own, and how wide
 the dent is after (area deviating by more than 10% of the initial depth, relative to
 before). Speed: a 2,000-vertex region on a ~50,000-vertex mesh. ``--quick`` for a
@@ -12,9 +12,9 @@ import argparse
 import time
 
 import numpy as np
+from dent_cases import all_cases, belly
 
 from palooza.dent import DEFAULT, METHODS, pull
-from palooza.dent.cases import all_cases, belly
 from palooza.dent.geodesic import dent_directions, trace_length
 
 LADDERS = {

@@ -13,9 +13,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from bench_dent import LADDERS, best_run  # noqa: E402
+from dent_cases import belly, elbow, neck, plane_trough  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
-
-from palooza.dent.cases import belly, elbow, neck, plane_trough  # noqa: E402
 
 OUT = Path(__file__).resolve().parent.parent / "docs" / "images"
 SHOWN = ["laplacian", "taubin", "geodesic", "biharmonic", "fair"]

@@ -7,9 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from dent_cases import grid_faces
 from pxr import Gf, Usd, UsdGeom
-
-from palooza.dent.cases import grid_faces
 
 
 def write_ball_shot(path, up_axis="Y", frames=range(1, 25), radius=0.5, parent_xform=True,

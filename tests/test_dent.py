@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 from conftest import squeezed_limb
+from dent_cases import belly, elbow, grid_faces, neck, plane_trough
 
 from palooza import PaloozaError
 from palooza.dent import DEFAULT, METHODS, pull
-from palooza.dent.cases import belly, elbow, grid_faces, neck, plane_trough
 from palooza.dent.fairing import (
     BASES,
     PolyharmonicFill,

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 from conftest import squeezed_limb
+from dent_cases import plane_trough
 from pxr import Sdf, Usd, UsdGeom, Vt
 
 from palooza.cli import main
 from palooza.dent import pull
-from palooza.dent.cases import plane_trough
 from palooza.io.meshio import read_mesh
 
 

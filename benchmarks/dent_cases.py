@@ -1,4 +1,5 @@
-"""Dented meshes whose undented surface is known exactly, for benchmarks, tests and demos.
+"""Dented meshes whose undented surface is known exactly: benchmark fixtures (also used
+by the tests; not part of the installed package).
 
 Each case is a smooth surface sampled on a jittered grid (the truth), the same mesh with
 dents pressed in (or bent by linear blend skinning), a painted region, and a distance to
