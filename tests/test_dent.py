@@ -6,7 +6,7 @@ from conftest import squeezed_limb
 from dent_cases import belly, elbow, grid_faces, neck, plane_trough
 
 from palooza import PaloozaError
-from palooza.dent import DEFAULT, METHODS, pull
+from palooza.dent import DEFAULT, METHODS, Puller, pull
 from palooza.dent.fairing import (
     BASES,
     PolyharmonicFill,
@@ -346,3 +346,29 @@ def test_bad_input_is_a_clear_one_line_error(name, V, F, region, message):
         pull(V, F, region, method=method)
     assert message in str(info.value)
     assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("method", ["fair", "biharmonic", "laplacian", "taubin"])
+def test_a_puller_set_up_once_gives_pull_on_each_frame(trough, method):
+    frames = [trough.dented + 0.05 * t * np.sin(3.0 * trough.dented[:, [1, 2, 0]])
+              for t in range(3)]
+    puller = Puller(frames[0], trough.F, trough.region, method=method, iterations=FAST.get(method))
+    for t, P in enumerate(frames):
+        expected = pull(P, trough.F, trough.region, method=method, iterations=FAST.get(method))
+        if method == "fair" and t > 0:
+            # The default is validated and factored once, on the first frame.
+            patch = DentPatch(P, trough.F, trough.region)
+            fill = ValidatedFill(frames[0][patch.vertices], patch.faces, patch.free)
+            expected = patch.blend(P, fill(P[patch.vertices]))
+            assert np.abs(expected - pull(P, trough.F, trough.region)).max() > 1e-6
+        np.testing.assert_array_equal(puller(P), expected)
+
+
+def test_a_puller_refans_polygons_as_each_frame_needs():
+    V, quads, region = quad_grid()
+    frames = [V, V + np.c_[0.3 * V[:, 1] ** 2, np.zeros((len(V), 2))]]
+    puller = Puller(frames[0], quads, region, method="laplacian", iterations=5)
+    assert not np.array_equal(triangulate(quads, frames[0]), triangulate(quads, frames[1]))
+    for P in frames:
+        np.testing.assert_array_equal(puller(P), pull(P, quads, region, method="laplacian",
+                                                      iterations=5))

@@ -32,9 +32,14 @@ def polyharmonic_fill(V, F, free, order=None, iterations=1):
     """
     X = V.copy()
     for _ in range(iterations):
-        fill = ValidatedFill(X, F, free) if order is None else PolyharmonicFill(X, F, free, order)
-        X = fill(X)
+        X = fill_operator(X, F, free, order)(X)
     return X
+
+
+def fill_operator(V, F, free, order=None):
+    """The fill of :func:`polyharmonic_fill` factored on V, F for any positions of the mesh:
+    a :class:`ValidatedFill` (order None) or a :class:`PolyharmonicFill` of that order."""
+    return ValidatedFill(V, F, free) if order is None else PolyharmonicFill(V, F, free, order)
 
 
 def validated_fill(V, F, free, orders=(2, 3), band=3):

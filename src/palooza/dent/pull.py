@@ -1,13 +1,15 @@
-"""``pull``: one call for every dent-pulling method, on any polygon mesh.
+"""``pull`` and ``Puller``: one call for every dent-pulling method, on any polygon mesh.
 
-It validates the mesh, triangulates it, cuts out the dent region with the rings of
-surroundings the method needs, runs the method there and blends by the region weights.
+A :class:`Puller` validates the mesh, triangulates it, cuts out the dent region with the
+rings of surroundings the method needs and, where the method allows, factors it once;
+each frame then runs the method there and blends by the region weights. ``pull`` is a
+Puller used on one frame.
 """
 
 import numpy as np
 
 from palooza.dent.baselines import biharmonic_fill, curvature_flow, laplacian_smooth, taubin_smooth
-from palooza.dent.fairing import polyharmonic_fill
+from palooza.dent.fairing import fill_operator, polyharmonic_fill
 from palooza.dent.geodesic import geodesic_pull
 from palooza.dent.topology import adjacency, border_vertices, rings, triangulate, validate
 from palooza.errors import PaloozaError
@@ -40,23 +42,65 @@ def pull(V, F, region, method=DEFAULT, iterations=None, **options):
     an open border of the mesh. method: one of :data:`METHODS` ("fair", the default,
     measured best on ``benchmarks/bench_dent.py``; "geodesic", the talk's method; and
     the baselines). iterations: the method's own count (None: its default); options go
-    to the method (see each function's docstring).
+    to the method (see each function's docstring). The same as
+    ``Puller(V, F, region, method, iterations, **options)(V)``.
     """
-    if method not in METHODS:
-        raise PaloozaError(f"unknown dent method {method!r}; choose from {', '.join(METHODS)}")
-    patch = DentPatch(V, F, region)
-    if iterations is not None:
-        options["iterations"] = int(iterations)
-    local = patch.V[patch.vertices]
-    return patch.blend(patch.V, METHODS[method](local, patch.faces, patch.free, **options))
+    return Puller(V, F, region, method, iterations, **options)(V)
+
+
+class Puller:
+    """Dent pulling set up once on a first frame and applied to any number of frames.
+
+    Takes the arguments of :func:`pull`. Construction validates and triangulates the
+    mesh, cuts out the region's patch and, for the default "fair" with one iteration
+    (a fill linear in the positions), validates and factors the fill on V; calling
+    ``puller(V_frame)`` with positions of the same mesh (an animated frame) then costs a
+    back-substitution (and the refit of the fill's bases), so the result changes only as
+    much as the surroundings do. The other methods run on each frame's patch (polygons
+    fanned again where a frame needs another fan, as :func:`pull` would). ``patch`` is
+    the :class:`DentPatch` worked on.
+    """
+
+    def __init__(self, V, F, region, method=DEFAULT, iterations=None, **options):
+        if method not in METHODS:
+            raise PaloozaError(f"unknown dent method {method!r}; choose from {', '.join(METHODS)}")
+        self.patch = DentPatch(V, F, region)
+        self.method, self.options = method, dict(options)
+        if iterations is not None:
+            self.options["iterations"] = int(iterations)
+        self._fill = None
+        if method == "fair" and self.options.get("iterations", 1) == 1:
+            patch = self.patch
+            self._fill = fill_operator(patch.V[patch.vertices], patch.faces, patch.free,
+                                       self.options.get("order"))
+        # Polygons are fanned from corners chosen on the positions, so a frame may fan
+        # them differently; triangles fan one way only.
+        self._faces = F
+        self._fanned = not (isinstance(F, np.ndarray) and F.ndim == 2 and F.shape[1] == 3)
+
+    def __call__(self, V):
+        """(n, 3) positions of the frame ``V`` (same mesh) with its dents pulled."""
+        V = np.asarray(V, dtype=np.float64)
+        patch = self.patch
+        if self._fill is None and self._fanned \
+                and not np.array_equal(triangulate(self._faces, V), patch.triangles):
+            patch = DentPatch(V, self._faces, patch.region)
+        elif V is not patch.V:
+            validate(V, patch.triangles)
+        local = V[patch.vertices]
+        if self._fill is not None:
+            return patch.blend(V, self._fill(local))
+        return patch.blend(V, METHODS[self.method](local, patch.faces, patch.free,
+                                                   **self.options))
 
 
 class DentPatch:
     """The part of a mesh a pull works on: the region and the rings of fixed surroundings.
 
     Validates V, F (see :func:`palooza.dent.topology.validate`) and the region; holds
-    the patch's global vertex indices ``vertices``, its triangles ``faces`` in local
-    indices, the local mask ``free`` of the vertices that may move and their weights.
+    the mesh's triangles, the (n,) ``region`` weights, the patch's global vertex indices
+    ``vertices``, its triangles ``faces`` in local indices, the local mask ``free`` of
+    the vertices that may move and their ``weights``.
     """
 
     def __init__(self, V, F, region):
@@ -64,7 +108,7 @@ class DentPatch:
         self.triangles = triangulate(F, self.V)
         validate(self.V, self.triangles)
         n = len(self.V)
-        weights = region_weights(region, n)
+        self.region = weights = region_weights(region, n)
         free = (weights > 0.0) & ~border_vertices(self.triangles, n)
         if not free.any():
             raise PaloozaError("the region has no vertex that may move (all on the mesh border)")

@@ -9,10 +9,8 @@ from pathlib import Path
 import numpy as np
 from pxr import Usd, UsdGeom, Vt
 
-from palooza.dent import DEFAULT, METHODS
-from palooza.dent.fairing import ValidatedFill
-from palooza.dent.pull import DentPatch, pull, region_weights
-from palooza.dent.topology import validate
+from palooza.dent import DEFAULT, Puller, pull
+from palooza.dent.pull import region_weights
 from palooza.errors import PaloozaError
 from palooza.io import meshio
 from palooza.progress import track
@@ -29,8 +27,6 @@ def dent_file(input_path, output_path, region, prim_path=None, method=DEFAULT, i
     ``primvars:palooza:dentMask``. prim_path: the UsdGeom.Mesh to pull (USD only;
     default: the only mesh, or the only one carrying the primvar).
     """
-    if method not in METHODS:
-        raise PaloozaError(f"unknown dent method {method!r}; choose from {', '.join(METHODS)}")
     if Path(input_path).suffix.lower() in USD_SUFFIXES:
         return dent_shot(input_path, output_path, region, prim_path, method, iterations)
     if not Path(region).is_file():
@@ -45,9 +41,10 @@ def dent_file(input_path, output_path, region, prim_path=None, method=DEFAULT, i
 def dent_shot(input_path, output_path, region, prim_path=None, method=DEFAULT, iterations=None):
     """Pull every time sample of a USD mesh's points and write them as a layer over the input.
 
-    With the default method the fill is validated and factored on the first frame and
-    applied to all (linear in the points, over bases refitted smoothly per frame, so the
-    result changes only as much as the surroundings do); other methods run frame by frame.
+    One :class:`palooza.dent.Puller` set up on the first frame pulls every frame: with
+    the default method the fill is validated and factored there and applied to all
+    (linear in the points, over bases refitted smoothly per frame, so the result changes
+    only as much as the surroundings do); other methods run frame by frame.
     """
     shot = stage.open_stage(input_path)
     prim = _find_mesh(shot, prim_path, None if Path(region).is_file() else region)
@@ -64,24 +61,14 @@ def dent_shot(input_path, output_path, region, prim_path=None, method=DEFAULT, i
     if any(len(p) != n for p in frames):
         raise PaloozaError(f"{prim.GetPath()}: the point count changes over time")
     weights = _region(prim, region, n, times[0])
-    patch = DentPatch(frames[0], faces, weights)
-    fill = None
-    if method == DEFAULT and iterations in (None, 1):
-        rest = frames[0][patch.vertices]
-        fill = ValidatedFill(rest, patch.faces, patch.free)
-    results = []
-    for P in track(frames, "pulling dents"):
-        if fill is None:
-            results.append(pull(P, faces, weights, method=method, iterations=iterations))
-        else:
-            validate(P, patch.triangles)
-            results.append(patch.blend(P, fill(P[patch.vertices])))
+    puller = Puller(frames[0], faces, weights, method=method, iterations=iterations)
+    results = [puller(P) for P in track(frames, "pulling dents")]
     with layer.override_stage(input_path, output_path) as out:
         attr = UsdGeom.Mesh(out.OverridePrim(prim.GetPath())).CreatePointsAttr()
         for t, X in zip(times, results, strict=True):
             value = Vt.Vec3fArray.FromNumpy(X.astype(np.float32))
             attr.Set(value) if t is None else attr.Set(value, Usd.TimeCode(t))
-    return n, int(np.count_nonzero(patch.weights)), len(times)
+    return n, int(np.count_nonzero(puller.patch.weights)), len(times)
 
 
 def _points(attr, t, prim):
