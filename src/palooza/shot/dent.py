@@ -9,40 +9,32 @@ from pathlib import Path
 
 import numpy as np
 
-from palooza.dent import DEFAULT, METHODS, meshio
-from palooza.dent.fairing import ValidatedFill
-from palooza.dent.pull import DentPatch, pull, region_weights
+from palooza.dent import DEFAULT, Puller, pull
+from palooza.dent.pull import region_weights
 from palooza.errors import PaloozaError
-from palooza.io import progress
-from palooza.polymesh import validate_triangles
+from palooza.io import meshio, progress
 from palooza.usd import layer, mesh
 
 USD_SUFFIXES = (".usd", ".usda", ".usdc")
 
 
-def _check_method(method):
-    if method not in METHODS:
-        raise PaloozaError(f"unknown dent method {method!r}; choose from {', '.join(METHODS)}")
-
-
 def dent_file(input_path, output_path, region, prim_path=None, method=DEFAULT, iterations=None):
     """Pull the dents of a mesh file; returns (vertex count, region size, frame count).
 
-    region: a path to a vertex-index file (see :func:`palooza.dent.meshio.read_region`),
+    region: a path to a vertex-index file (see :func:`palooza.io.meshio.read_region`),
     or for USD the name of a per-vertex primvar of weights such as
     ``primvars:palooza:dentMask``. prim_path: the UsdGeom.Mesh to pull (USD only;
     default: the only mesh, or the only one carrying the primvar).
     """
-    _check_method(method)
     if Path(input_path).suffix.lower() in USD_SUFFIXES:
         return dent_shot(input_path, output_path, region, prim_path, method, iterations)
     if not Path(region).is_file():
         raise PaloozaError(f"{region}: no such region file (primvars need a USD mesh)")
-    polygon_mesh = meshio.read_mesh(input_path)
-    n = len(polygon_mesh.V)
+    polygons = meshio.read_mesh(input_path)
+    n = len(polygons.V)
     weights = region_weights(meshio.read_region(region, n), n)
-    V = pull(polygon_mesh.V, polygon_mesh.faces, weights, method=method, iterations=iterations)
-    meshio.write_mesh(polygon_mesh, V, output_path)
+    V = pull(polygons.V, polygons.faces, weights, method=method, iterations=iterations)
+    meshio.write_mesh(polygons, V, output_path)
     return len(V), int(np.count_nonzero(weights)), 1
 
 
@@ -50,12 +42,12 @@ def dent_stage(shot_stage, region, prim_path=None, method=DEFAULT, iterations=No
     """Pull every time sample of a USD mesh's points; author them into the edit target.
 
     region: a vertex-index file or a per-vertex primvar name (see :func:`dent_file`).
-    With the default method the fill is validated and factored on the first frame and
-    applied to all (linear in the points, over bases refitted smoothly per frame, so the
-    result changes only as much as the surroundings do); other methods run frame by frame.
+    One :class:`palooza.dent.Puller` set up on the first frame pulls every frame: with
+    the default method the fill is validated and factored there and applied to all
+    (linear in the points, over bases refitted smoothly per frame, so the result changes
+    only as much as the surroundings do); other methods run frame by frame.
     Returns (vertex count, region size, frame count).
     """
-    _check_method(method)
     region_file = Path(region).is_file()
     prim = mesh.find_mesh(shot_stage, prim_path, None if region_file else region)
     times, frames = mesh.point_samples(prim)
@@ -64,20 +56,10 @@ def dent_stage(shot_stage, region, prim_path=None, method=DEFAULT, iterations=No
     n = len(frames[0])
     weights = (meshio.read_region(region, n) if region_file
                else mesh.vertex_weights(prim, region, n, times[0]))
-    patch = DentPatch(frames[0], faces, weights)
-    fill = None
-    if method == DEFAULT and iterations in (None, 1):
-        rest = frames[0][patch.vertices]
-        fill = ValidatedFill(rest, patch.faces, patch.free)
-    results = []
-    for P in progress.bar(frames, "pulling dents"):
-        if fill is None:
-            results.append(pull(P, faces, weights, method=method, iterations=iterations))
-        else:
-            validate_triangles(P, patch.triangles)
-            results.append(patch.blend(P, fill(P[patch.vertices])))
+    puller = Puller(frames[0], faces, weights, method=method, iterations=iterations)
+    results = [puller(P) for P in progress.bar(frames, "pulling dents")]
     mesh.author_points(shot_stage, prim.GetPath(), times, results)
-    return n, int(np.count_nonzero(patch.weights)), len(times)
+    return n, int(np.count_nonzero(puller.patch.weights)), len(times)
 
 
 def dent_shot(input_path, output_path, region, prim_path=None, method=DEFAULT, iterations=None):
