@@ -55,6 +55,17 @@ def run_cli(*args, cwd=None):
                           capture_output=True, text=True, cwd=cwd, timeout=300)
 
 
+def error_line(stderr):
+    """The one ``error: ...`` line of a failed command's stderr; a usage error may add
+    click's ``Try 'palooza X --help' for help.`` under it, and nothing else is allowed."""
+    lines = stderr.strip().splitlines()
+    if len(lines) == 2 and lines[1].startswith("Try 'palooza ") and \
+            lines[1].endswith(" --help' for help."):
+        lines = lines[:1]
+    assert len(lines) == 1 and lines[0].startswith("error: "), stderr
+    return lines[0]
+
+
 def squeezed_limb(nu=40, nv=60, seed=0):
     """An elliptic cylinder (semi-axes 0.3, 0.2), turned and moved off the axes, whose
     band |z| < 0.35 is squeezed toward the axis by up to 30%; the region |z| < 0.45."""

@@ -231,7 +231,7 @@ def test_retime_writes_the_path_at_the_cycle_speed(tmp_path):
         (["cycle", "{shot}", "--prim", "/World/Character", "--stride", "-1", "--cycle-length",
           "24"], "stride"),
         (["retime", "{shot}", "--prim", "/World/Character", "--stride", "1", "--cycle-length",
-          "0"], "cycle_length"),
+          "0"], "cycle-length"),
         (["retime", "{missing}", "--prim", "/World/Character", "--stride", "1",
           "--cycle-length", "24"], "no such file"),
     ],

@@ -6,7 +6,7 @@ tessellation of the limit surface (``Mesh.tessellate``), and the vertex limit ma
 
 import numpy as np
 import pytest
-from conftest import run_cli
+from conftest import error_line, run_cli
 from pxr import Gf, Usd, UsdGeom
 from scipy.spatial import cKDTree
 
@@ -296,7 +296,7 @@ def test_contact_bad_input_is_a_one_line_error_and_writes_nothing(tmp_path, cont
     out = tmp_path / "out.usda"
     result = run_cli("contact", shot, *args, "-o", out)
     assert result.returncode == 2
-    assert message in result.stderr and len(result.stderr.strip().splitlines()) == 1
+    assert message in error_line(result.stderr)
     assert not out.exists() and not list(tmp_path.glob(".out.*"))
 
 
@@ -312,7 +312,7 @@ def test_nan_ground_points_are_rejected_and_nothing_is_written(tmp_path):
                     ["roll", shot, "--ground", "/World/Ground", "--ball", "/World/Ball"]):
         out = tmp_path / "out.usda"
         result = run_cli(*command, "-o", out)
-        assert result.returncode == 2 and "not finite" in result.stderr
+        assert result.returncode == 2 and "non-finite" in result.stderr
         assert not out.exists()
-    with pytest.raises(PaloozaError, match="not finite"):
+    with pytest.raises(PaloozaError, match="non-finite"):
         float_report(shot, "/World/Ground")

@@ -1,7 +1,7 @@
 """``palooza rig`` and ``palooza demo`` on real USD stages."""
 
 import numpy as np
-from conftest import run_cli, write_ball_shot
+from conftest import error_line, run_cli, write_ball_shot
 from pxr import Usd
 
 from palooza.usd import stage as usd_stage
@@ -64,7 +64,7 @@ def test_rig_bad_input_is_one_line_and_writes_nothing(tmp_path):
         result = run_cli("rig", rolled, "--ball", "/World/Ball", "--character", "/World/Rhino",
                          *extra, "-o", tmp_path / "rigged.usda")
         assert result.returncode != 0, name
-        assert result.stderr.count("\n") == 1 and message in result.stderr, (name, result.stderr)
+        assert message in error_line(result.stderr), (name, result.stderr)
         assert sorted(p.name for p in tmp_path.iterdir()) == before, name
 
 

@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from conftest import run_cli, write_ball_shot
+from conftest import error_line, run_cli, write_ball_shot
 from pxr import Gf, Sdf, Usd, UsdGeom
 
 from palooza.geometry import quaternion as quat
@@ -102,9 +102,7 @@ def test_every_bad_input_gets_one_line_error_and_writes_nothing(tmp_path):
         before = sorted(p.name for p in tmp_path.iterdir())
         result = run_cli("roll", *args, "-o", tmp_path / "out.usda")
         assert result.returncode != 0, name
-        lines = result.stderr.strip().splitlines()
-        assert len(lines) == 1 and lines[0].startswith("error:"), (name, result.stderr)
-        assert message in lines[0], (name, lines[0])
+        assert message in error_line(result.stderr), (name, result.stderr)
         assert sorted(p.name for p in tmp_path.iterdir()) == before, name
 
 

@@ -8,6 +8,7 @@ distance travelled; :func:`retime` is the converse, moving a keyed path at that 
 
 import numpy as np
 
+from palooza import limits
 from palooza.errors import PaloozaError
 from palooza.geometry.path import (
     ArcLength,
@@ -51,6 +52,8 @@ def cycle_frames(positions, stride, cycle_length, normals=None, facing=None, sta
     if facing is not None:
         f = check_directions(facing, n, "facing")
         distance = np.where(np.einsum("ij,ij->i", t, f) < 0.0, -distance, distance)
+    if not np.isfinite(start):
+        raise PaloozaError(f"start must be a finite cycle frame (got {start!r})")
     phase = float(start) + np.cumsum(distance) * (cycle_length / stride)
     return np.mod(phase, cycle_length) if wrap else phase
 
@@ -131,6 +134,9 @@ def retime(positions, stride, cycle_length, ease=0.0, min_speed=None):
                for start, stop, hold in zip(starts, stops, holds, strict=True)]
     durations = np.array([t[0] for t in timings])
     begin = np.concatenate(([0.0], np.cumsum(durations)))
+    limits.require(begin[-1] * limits.BYTES_PER_FRAME,
+                   f"stride {stride:g} over cycle_length {cycle_length:g} "
+                   f"({begin[-1]:.3g} retimed frames)")
     frames = np.arange(int(np.ceil(begin[-1] - 1e-9)) + 1, dtype=float)
     piece = np.clip(np.searchsorted(begin, frames, side="right") - 1, 0, len(durations) - 1)
     source = np.empty_like(frames)

@@ -8,6 +8,7 @@ where it goes.
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
+from palooza import limits
 from palooza.errors import PaloozaError
 from palooza.geometry import frames
 from palooza.geometry import quaternion as quat
@@ -73,6 +74,11 @@ def aim(positions, normals=None, forward=(0, 0, 1), up=(0, 1, 0), min_speed=None
     if n > 1:
         d[0] = d[1]
     if smoothing > 0.0:
+        # scipy's kernel spans 4 standard deviations each side and each line is padded
+        # by it: float64 weights plus a padded line buffer, besides the (n, 3) arrays.
+        width = 8.0 * smoothing + 1.0
+        limits.require((2 * width + 12 * n) * 8,
+                       f"smoothing {smoothing:g} (a {width:.3g}-frame Gaussian kernel)")
         d = gaussian_filter1d(d, smoothing, axis=0, mode="nearest")
     if nrm is not None:
         d -= np.einsum("ij,ij->i", d, nrm)[:, None] * nrm

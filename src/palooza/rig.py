@@ -26,6 +26,8 @@ def follow(centres, offset=(0.0, 0.0, 0.0)):
 
 def inner_radius(radius, thickness):
     """Radius of the shell's inner surface; must stay positive."""
+    if not (np.isfinite(thickness) and thickness >= 0.0):
+        raise PaloozaError(f"shell thickness must be a finite number >= 0 (got {thickness!r})")
     r = np.asarray(radius, dtype=float) - float(thickness)
     if np.any(~np.isfinite(r) | (r <= 0.0)):
         raise PaloozaError(f"shell thickness {thickness:g} leaves no room inside the ball")

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from palooza import limits
 from palooza.errors import PaloozaError
 from palooza.io.atomic import atomic_path
 
@@ -42,15 +43,15 @@ def read_mesh(path):
     raise PaloozaError(f"{path}: unsupported mesh format (use .obj, .ply or a USD file)")
 
 
-def write_mesh(mesh, V, path):
-    """Write ``mesh`` with new positions ``V`` to ``path`` (same format), atomically."""
+def write_mesh(mesh, V, path, inputs=()):
+    """Write ``mesh`` with new positions ``V`` to ``path`` (same format), atomically;
+    ``path`` may be neither the mesh's own file nor one of ``inputs``."""
     path = Path(path)
-    if path.resolve() == mesh.path.resolve():
-        raise PaloozaError(f"{path}: output would overwrite the input")
     if path.suffix.lower() != mesh.path.suffix.lower():
         raise PaloozaError(f"{path}: output must have the input's format ({mesh.path.suffix})")
     writer = _write_obj if path.suffix.lower() == ".obj" else _write_ply
-    with atomic_path(path) as tmp:
+    limits.check_coordinates(V, path, "new position")
+    with atomic_path(path, [mesh.path, *inputs]) as tmp:
         writer(mesh, np.asarray(V, dtype=np.float64), tmp)
 
 
@@ -70,11 +71,24 @@ def _read_obj(path):
                 faces.append([i - 1 if i > 0 else len(V) + i for i in ids])
         except ValueError:
             raise PaloozaError(f"{path}:{number + 1}: cannot parse {line.strip()!r}") from None
-    if not V or not faces:
-        raise PaloozaError(f"{path}: no vertices or no faces")
     if any(len(v) != 3 for v in V):
         raise PaloozaError(f"{path}: a vertex line has fewer than three coordinates")
-    return Mesh(np.array(V, dtype=np.float64), faces, path, {"lines": lines, "text": text})
+    return _checked(Mesh(np.array(V, dtype=np.float64).reshape(-1, 3), faces, path,
+                         {"lines": lines, "text": text}))
+
+
+def _checked(mesh):
+    """``mesh``, once its positions are finite and in range and its faces name its
+    vertices; bad input otherwise."""
+    n = len(mesh.V)
+    if not n or not mesh.faces:
+        raise PaloozaError(f"{mesh.path}: no vertices or no faces")
+    limits.check_coordinates(mesh.V, mesh.path, "vertex coordinate")
+    for number, face in enumerate(mesh.faces):
+        if len(face) < 3 or min(face) < 0 or max(face) >= n:
+            raise PaloozaError(f"{mesh.path}: face {number} ({len(face)} vertices) must name "
+                               f"at least three of the {n} vertices")
+    return mesh
 
 
 def _write_obj(mesh, V, tmp):
@@ -86,6 +100,17 @@ def _write_obj(mesh, V, tmp):
 
 
 def _read_ply(path):
+    try:
+        return _checked(_parse_ply(path))
+    except PaloozaError:
+        raise
+    except (ValueError, IndexError, KeyError, TypeError):
+        # Every way a header or body can disagree with itself (counts past the end of
+        # the data, short rows, words that are not numbers) is one kind of bad input.
+        raise PaloozaError(f"{path}: malformed PLY (its header and data disagree)") from None
+
+
+def _parse_ply(path):
     data = path.read_bytes()
     end = data.find(b"end_header")
     if not data.startswith(b"ply") or end < 0:
@@ -99,6 +124,8 @@ def _read_ply(path):
             fmt = words[1]
         elif words[:1] == ["element"]:
             elements.append({"name": words[1], "count": int(words[2]), "props": []})
+            if elements[-1]["count"] < 0:
+                raise PaloozaError(f"{path}: element {words[1]} has a negative count")
         elif words[:1] == ["property"]:
             elements[-1]["props"].append(words[1:])
     if fmt not in ("ascii", "binary_little_endian"):
@@ -119,9 +146,12 @@ def _read_ply(path):
     if fmt == "ascii":
         rows = data[body_start:].decode("ascii", errors="replace").splitlines()
         verts = np.array([r.split() for r in rows[:vertex["count"]]], dtype=np.float64)
-        faces = [[int(x) for x in r.split()[1:int(r.split()[0]) + 1]]
-                 for r in rows[vertex["count"]:vertex["count"] + face["count"]]]
-        V = verts[:, [names.index(a) for a in "xyz"]]
+        face_rows = [r.split() for r in rows[vertex["count"]:vertex["count"] + face["count"]]]
+        if len(verts) != vertex["count"] or len(face_rows) != face["count"] or \
+                any(len(r) != int(r[0]) + 1 for r in face_rows):
+            raise PaloozaError(f"{path}: the PLY data is shorter than its header says")
+        faces = [[int(x) for x in r[1:]] for r in face_rows]
+        V = verts.reshape(vertex["count"], len(names))[:, [names.index(a) for a in "xyz"]]
         layout["rows"] = rows
     else:
         table = np.frombuffer(data, dtype=dtype, count=vertex["count"], offset=body_start)
@@ -131,13 +161,13 @@ def _read_ply(path):
         count_t, index_t = np.dtype("<" + list_count), np.dtype("<" + list_index)
         for _ in range(face["count"]):
             k = int(np.frombuffer(data, count_t, 1, offset)[0])
+            if k < 0:
+                raise PaloozaError(f"{path}: a face has a negative vertex count")
             offset += count_t.itemsize
             faces.append(np.frombuffer(data, index_t, k, offset).astype(np.int64).tolist())
             offset += k * index_t.itemsize
         layout["table"] = table
         layout["rest"] = data[body_start + table.nbytes:]
-    if not len(V) or not faces:
-        raise PaloozaError(f"{path}: no vertices or no faces")
     return Mesh(V, faces, path, layout)
 
 
@@ -167,19 +197,23 @@ def read_region(path, n):
     is given.
     """
     path = Path(path)
-    lines = [re.sub(r"#.*", "", line).strip() for line in path.read_text().splitlines()]
-    lines = [line for line in lines if line]
-    pairs = [line.replace(",", " ").split() for line in lines]
+    text = path.read_text(errors="replace")
+    lines = [re.sub(r"#.*", "", line).strip() for line in text.splitlines()]
+    pairs = [line.replace(",", " ").split() for line in lines if line]
+    weighted = bool(pairs) and all(len(p) == 2 for p in pairs)
     try:
-        if pairs and all(len(p) == 2 for p in pairs):
-            idx = np.array([int(p[0]) for p in pairs])
-            w = np.array([float(p[1]) for p in pairs])
-            if idx.min() < 0 or idx.max() >= n:
-                raise PaloozaError(f"{path}: region indices out of range 0..{n - 1}")
-            weights = np.zeros(n)
-            weights[idx] = w
-            return weights
-        return np.array([int(x) for p in pairs for x in p], dtype=np.int64)
-    except ValueError:
+        idx = np.array([int(p[0]) for p in pairs] if weighted else
+                       [int(x) for p in pairs for x in p], dtype=np.int64)
+        w = np.array([float(p[1]) for p in pairs]) if weighted else None
+    except (ValueError, OverflowError):
         raise PaloozaError(f"{path}: region file must hold vertex indices "
                            "(optionally 'index weight' per line)") from None
+    if len(idx) and (idx.min() < 0 or idx.max() >= n):
+        raise PaloozaError(f"{path}: region indices out of range 0..{n - 1}")
+    if w is None:
+        return idx
+    if not np.isfinite(w).all():
+        raise PaloozaError(f"{path}: region weights must be finite")
+    weights = np.zeros(n)
+    weights[idx] = w
+    return weights

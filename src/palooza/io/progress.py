@@ -1,11 +1,12 @@
 """Progress bars for long per-frame loops, on stderr and only when it is a terminal.
 
 Library loops (reading or authoring every frame of a shot) call :func:`bar`; in
-scripts and CI, where stderr is not a terminal, it is a plain pass-through.
+scripts and CI, where stderr is not a terminal, it is a plain pass-through. The
+description (it names prims) is shown as it is, never read as rich markup.
 """
 
 from rich.console import Console
-from rich.progress import track as rich_track
+from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeRemainingColumn
 
 _console = Console(stderr=True)
 MIN_ITEMS = 200
@@ -13,6 +14,13 @@ MIN_ITEMS = 200
 
 def bar(sequence, description):
     """Iterate ``sequence`` with a transient progress bar for long loops."""
-    quiet = not _console.is_terminal or len(sequence) < MIN_ITEMS
-    return rich_track(sequence, description=description, console=_console, transient=True,
-                      disable=quiet)
+    if not _console.is_terminal or len(sequence) < MIN_ITEMS:
+        return sequence
+    return _shown(sequence, description)
+
+
+def _shown(sequence, description):
+    columns = (TextColumn("{task.description}", markup=False), BarColumn(),
+               TaskProgressColumn(), TimeRemainingColumn())
+    with Progress(*columns, console=_console, transient=True) as progress:
+        yield from progress.track(sequence, description=description)

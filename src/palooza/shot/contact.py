@@ -11,7 +11,7 @@ import numpy as np
 
 from palooza.errors import PaloozaError
 from palooza.usd import layer, stage
-from palooza.usd.ground import Ground, rest_ball, signed_distance
+from palooza.usd.ground import Ground, check_tolerance, rest_ball, signed_distance
 from palooza.usd.track import author_track, read_ball, read_track
 
 
@@ -65,10 +65,8 @@ def contact_stage(shot_stage, ground_path, ball_path=None, feet=(), radius=None,
                    else (None, None))
     tracks = [read_track(shot_stage, path, _frames(shot_stage, path, ball)) for path in feet]
     first = ball.frames[0] if ball is not None else tracks[0].frames[0]
-    if tolerance is None:
+    if check_tolerance(tolerance) is None:
         tolerance = ground.air_tolerance(first)
-    elif not np.isfinite(tolerance) or tolerance < 0:
-        raise PaloozaError(f"tolerance must be finite and non-negative (got {tolerance})")
     corrections, poses = [], []
     if ball is not None:
         placed, gap, moved = rest_ball(ground, ball.frames, ball.positions, radii, tolerance)

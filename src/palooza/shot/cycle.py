@@ -44,9 +44,9 @@ def _animated(layer_handle):
 
 def cycle_asset(path, prim_path=None):
     """The cycle in the USD file at ``path``: its ``prim_path``, else its defaultPrim."""
-    asset = Sdf.Layer.FindOrOpen(str(path)) if Path(path).is_file() else None
-    if asset is None:
+    if not Path(path).is_file():
         raise PaloozaError(f"{path}: no such cycle asset")
+    asset = stage.open_layer(path)
     if not _animated(asset):
         raise PaloozaError(f"{path}: no time samples, so it is not a cycle")
     if prim_path is None or prim_path.isEmpty:
@@ -65,7 +65,7 @@ def referenced_cycle(prim):
         for spec in holder.GetPrimStack():
             for ref in spec.referenceList.GetAddedOrExplicitItems():
                 path = ref.assetPath and spec.layer.ComputeAbsolutePath(ref.assetPath)
-                asset = Sdf.Layer.FindOrOpen(path) if path and Path(path).is_file() else None
+                asset = stage.open_layer(path) if path and Path(path).is_file() else None
                 if asset is not None and _animated(asset):
                     found[holder.GetPath(), path] = cycle_asset(path, ref.primPath)
     if len(found) > 1:
@@ -137,8 +137,7 @@ def cycle_stage(shot_stage, prim_path, stride, cycle_length, forward=(0, 0, 1), 
     prim = shot_stage.OverridePrim(prim_path)
     if found is None:
         attr = prim.CreateAttribute(CYCLE_FRAME, Sdf.ValueTypeNames.Double)
-        for t, c in zip(track.frames, np.mod(phase, cycle_length), strict=True):
-            attr.Set(float(c), Usd.TimeCode(float(t)))
+        layer.set_samples(attr, track.frames, np.mod(phase, cycle_length))
     else:
         holder, clip = found
         relative = layer.asset_path(shot_stage, clip.path)
@@ -152,7 +151,7 @@ def cycle_stage(shot_stage, prim_path, stride, cycle_length, forward=(0, 0, 1), 
 def cycle_shot(input_path, prim_path, output_path, stride, cycle_length, **options):
     """:func:`cycle_stage` on the shot at ``input_path``, written as a layer over it."""
     return layer.write_over(input_path, output_path, cycle_stage, prim_path, stride,
-                            cycle_length, **options)
+                            cycle_length, inputs=[options.get("asset")], **options)
 
 
 def retime_stage(shot_stage, prim_path, stride, cycle_length, ease=0.0, min_speed=None):
@@ -178,8 +177,7 @@ def retime_stage(shot_stage, prim_path, stride, cycle_length, ease=0.0, min_spee
     author_track(shot_stage, prim_path, retimed, positions, rotations)
     attr = shot_stage.GetPrimAtPath(prim_path).CreateAttribute(SOURCE_TIME,
                                                                Sdf.ValueTypeNames.Double)
-    for t, src in zip(frames, first + source, strict=True):
-        attr.Set(float(src), Usd.TimeCode(float(t)))
+    layer.set_samples(attr, frames, first + source)
     layer.extend_end_time(shot_stage, frames[-1])
     return frames, first + source
 

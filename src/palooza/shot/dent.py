@@ -42,7 +42,7 @@ def dent_file(input_path, output_path, region, prim_path=None, method=DEFAULT, i
     n = len(polygon_mesh.V)
     weights = region_weights(meshio.read_region(region, n), n)
     V = pull(polygon_mesh.V, polygon_mesh.faces, weights, method=method, iterations=iterations)
-    meshio.write_mesh(polygon_mesh, V, output_path)
+    meshio.write_mesh(polygon_mesh, V, output_path, inputs=[region])
     return len(V), int(np.count_nonzero(weights)), 1
 
 
@@ -83,4 +83,4 @@ def dent_stage(shot_stage, region, prim_path=None, method=DEFAULT, iterations=No
 def dent_shot(input_path, output_path, region, prim_path=None, method=DEFAULT, iterations=None):
     """:func:`dent_stage` on the shot at ``input_path``, written as a layer over it."""
     return layer.write_over(input_path, output_path, dent_stage, region, prim_path, method,
-                            iterations)
+                            iterations, inputs=[region] if Path(region).is_file() else [])

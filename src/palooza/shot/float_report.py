@@ -9,8 +9,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from palooza.errors import PaloozaError
-from palooza.io.atomic import atomic_path
-from palooza.usd import stage
+from palooza.io.atomic import atomic_path, refuse_inputs
+from palooza.usd import layer, stage
 from palooza.usd.ground import Ground
 
 
@@ -64,13 +64,21 @@ def float_report_stage(shot_stage, ground_path, frame=None, density=3):
                        stage.stage_info(shot_stage).up)
 
 
-def float_report(input_path, ground_path, **options):
-    """:func:`float_report_stage` on the shot at ``input_path``."""
-    return float_report_stage(stage.open_stage(input_path), ground_path, **options)
+def float_report(input_path, ground_path, png=None, **options):
+    """:func:`float_report_stage` on the shot at ``input_path``; with ``png``, its height
+    map written there too (refused before any work if that would overwrite an input)."""
+    inputs = layer.input_files(input_path)
+    if png is not None:
+        refuse_inputs(png, inputs)
+    report = float_report_stage(stage.open_stage(input_path), ground_path, **options)
+    if png is not None:
+        write_height_map(report, png, inputs)
+    return report
 
 
-def write_height_map(report, path):
-    """A PNG, seen from above, of the stand-in's height over the limit surface."""
+def write_height_map(report, path, inputs=()):
+    """A PNG, seen from above, of the stand-in's height over the limit surface, at
+    ``path``, which may be none of ``inputs``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -92,6 +100,6 @@ def write_height_map(report, path):
     ax.set_title(f"{report.ground}: stand-in height above the limit surface "
                  f"(frame {report.frame:g})", fontsize=9)
     fig.colorbar(art, ax=ax, label="height (stage units)")
-    with atomic_path(path) as tmp:
+    with atomic_path(path, inputs) as tmp:
         fig.savefig(tmp, format="png")
     plt.close(fig)

@@ -8,7 +8,7 @@ shell, then authors all of it into the stage's edit target.
 from dataclasses import dataclass, field
 
 import numpy as np
-from pxr import Sdf, Usd
+from pxr import Sdf
 
 from palooza import rig
 from palooza.geometry import quaternion as quat
@@ -86,6 +86,4 @@ def _author_guide(out, path, frames, track):
         "palooza:guide:rolls": (Sdf.ValueTypeNames.Bool, track.rolls),
     }
     for name, (type_name, values) in attrs.items():
-        attr = prim.CreateAttribute(name, type_name, custom=True)
-        for t, v in zip(frames, values.tolist(), strict=True):
-            attr.Set(v, Usd.TimeCode(float(t)))
+        layer.set_samples(prim.CreateAttribute(name, type_name, custom=True), frames, values)

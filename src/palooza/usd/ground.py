@@ -7,12 +7,15 @@ The stand-in polygons are what the animator sees; the limit surface is what rend
 import numpy as np
 from pxr import UsdGeom
 
+from palooza import limits
 from palooza.errors import PaloozaError
 from palooza.subdiv.queries import Hit, LimitSurface
 from palooza.usd import stage
 from palooza.usd.mesh import is_deforming, subdiv_mesh
 
 _REST_ITERATIONS = 16
+# Peak memory of one closest-point query, per point (measured on the demo ground).
+BYTES_PER_SAMPLE = 4096
 
 
 class Ground:
@@ -107,6 +110,9 @@ class Ground:
         topo = mesh.topology
         faces = np.flatnonzero(~mesh.hole)
         fan = np.repeat(faces, topo.counts[faces] - 2)
+        samples = len(fan) * (density + 1) * (density + 2) // 2
+        limits.require(samples * BYTES_PER_SAMPLE,
+                       f"density {density} ({samples:,} samples on {len(fan):,} triangles)")
         k = np.arange(len(fan)) - np.repeat(np.cumsum(topo.counts[faces] - 2)
                                             - (topo.counts[faces] - 2), topo.counts[faces] - 2)
         start = topo.offsets[fan]
@@ -173,6 +179,13 @@ def signed_distance(hit, points):
     return np.where(side < 0.0, -hit.distance, hit.distance)
 
 
+def check_tolerance(tolerance):
+    """``tolerance`` as a float; bad input unless finite and non-negative (None stays)."""
+    if tolerance is not None and not (np.isfinite(tolerance) and tolerance >= 0):
+        raise PaloozaError(f"tolerance must be finite and non-negative (got {tolerance})")
+    return tolerance
+
+
 def rest_ball(ground, frames, centres, radii, tolerance=None):
     """Ball centres moved along the limit normal until each touches the ground.
 
@@ -183,6 +196,7 @@ def rest_ball(ground, frames, centres, radii, tolerance=None):
     and keep their centre (None: every frame is placed). Returns ``(centres, gap,
     contact)``.
     """
+    check_tolerance(tolerance)
     centres = np.asarray(centres, dtype=float)
     radii = np.broadcast_to(np.asarray(radii, dtype=float), (len(centres),))
     placed, gap = centres.copy(), np.empty(len(centres))
@@ -217,7 +231,7 @@ def ball_contact(ground, frames, centres, radii, tolerance=None):
     default :meth:`Ground.air_tolerance` (a ball resting on the polygons is that close).
     Returns ``(normals (N, 3), contact (N,), gap (N,))``.
     """
-    if tolerance is None:
+    if check_tolerance(tolerance) is None:
         tolerance = ground.air_tolerance(frames[0])
     hit = ground.closest_point(frames, centres)
     gap = signed_distance(hit, centres) - radii

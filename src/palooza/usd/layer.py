@@ -2,7 +2,9 @@
 
 The output layer holds only palooza's opinions (overs); opening it shows the shot with
 the results applied, and the input file stays byte-for-byte the same. The file is
-written to a temporary path and renamed, so a failure leaves nothing behind.
+written to a temporary path and renamed, so a failure leaves nothing behind. No output
+may overwrite a file the input depends on (its layer stack, references, payloads, value
+clips and asset paths), and no non-finite value is ever authored.
 """
 
 import contextlib
@@ -10,48 +12,66 @@ import os
 from pathlib import Path
 
 import numpy as np
-from pxr import Gf, Sdf, Usd, UsdGeom
+from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdUtils
 
 from palooza.errors import PaloozaError
 from palooza.geometry.quaternion import to_matrix
 from palooza.io import progress
 from palooza.io.atomic import atomic_path
-from palooza.usd.stage import open_stage
+from palooza.usd.stage import first_line, open_stage
+
+
+def input_files(input_path):
+    """Every file the USD file at ``input_path`` depends on, itself first: its layer
+    stack, references, payloads, value clips and asset-valued attributes, resolved."""
+    try:
+        layers, assets, _ = UsdUtils.ComputeAllDependencies(str(input_path))
+    except Tf.ErrorException:
+        return [Path(input_path)]
+    found = [Path(input_path)]
+    found += [Path(lay.realPath) for lay in layers if lay.realPath]
+    return found + [Path(a) for a in assets]
 
 
 @contextlib.contextmanager
-def override_stage(input_path, output_path):
+def override_stage(input_path, output_path, inputs=()):
     """Yield a stage whose root layer sublayers ``input_path``; save it to ``output_path``.
 
     The stage's edit target is that new root layer, so a stage-form job run on it
     authors only there. The sublayer is referenced relative to the output's folder so
     the pair can move together. The layer is composed and saved at a temporary path
-    beside the output, then renamed; nothing is written if the body raises.
+    beside the output, then renamed; nothing is written if the body raises. The output
+    may be none of the files the input depends on (:func:`input_files`) nor of
+    ``inputs``, the other files the job reads.
     """
     source = open_stage(input_path).GetRootLayer()
-    input_path = Path(input_path).resolve()
     output_path = Path(output_path)
-    if output_path.resolve() == input_path:
-        raise PaloozaError(f"{output_path}: output would overwrite the input")
     if output_path.suffix not in (".usd", ".usda", ".usdc"):
         raise PaloozaError(f"{output_path}: output must end in .usda, .usdc or .usd")
-    with atomic_path(output_path) as tmp:
+    protected = [*input_files(input_path), *inputs]
+    input_path = Path(input_path).resolve()
+    with atomic_path(output_path, protected) as tmp:
         layer = Sdf.Layer.CreateNew(str(tmp))
         layer.subLayerPaths.append(os.path.relpath(input_path, tmp.resolve().parent))
         _copy_stage_metadata(source, layer)
         yield Usd.Stage.Open(layer)
-        if not layer.Save():
+        try:
+            saved = layer.Save()
+        except Tf.ErrorException as exc:
+            raise PaloozaError(f"{output_path}: could not write the layer "
+                               f"({first_line(exc)})") from None
+        if not saved:
             raise PaloozaError(f"{output_path}: could not write the layer")
 
 
-def write_over(input_path, output_path, job, *args, **options):
+def write_over(input_path, output_path, job, *args, inputs=(), **options):
     """Run the stage-form ``job(stage, *args, **options)`` on a new layer over
     ``input_path`` and save it atomically to ``output_path``; returns the job's result.
 
     This is every job's path form: open, edit a new layer that sublayers the input,
-    save (see :func:`override_stage`).
+    save (see :func:`override_stage`; ``inputs``: other files the job reads).
     """
-    with override_stage(input_path, output_path) as out:
+    with override_stage(input_path, output_path, inputs) as out:
         return job(out, *args, **options)
 
 
@@ -86,6 +106,24 @@ def _copy_stage_metadata(source, layer):
             layer.pseudoRoot.SetInfo(key, source.pseudoRoot.GetInfo(key))
 
 
+def require_finite(values, prim, what, times):
+    """Bad input, before anything is authored, if ``values`` (one row per time) holds a
+    NaN or infinity: palooza never writes a non-finite value."""
+    rows = np.asarray(values, dtype=float).reshape(len(times), -1)
+    bad = ~np.isfinite(rows).all(axis=1)
+    if bad.any():
+        t = times[int(np.argmax(bad))]
+        raise PaloozaError(f"{prim.GetPath()}: the {what} computed at time {t:g} is not "
+                           f"finite (is the input out of range?); nothing was written")
+
+
+def set_samples(attr, times, values):
+    """Author ``values[i]`` on ``attr`` at ``times[i]``, all finite or none at all."""
+    require_finite(values, attr.GetPrim(), attr.GetName(), times)
+    for t, v in zip(times, np.asarray(values).tolist(), strict=True):
+        attr.Set(v, Usd.TimeCode(float(t)))
+
+
 def author_world_pose(prim, times, positions, orientations=None, parents=None, scale=None,
                       keep=()):
     """Override ``prim``'s transform so its world pose follows the given samples.
@@ -97,6 +135,9 @@ def author_world_pose(prim, times, positions, orientations=None, parents=None, s
     replaces the prim's xformOpOrder with them, followed by the ops in ``keep`` (the
     names of the animator's custom ops, which then compose inside the new pose).
     """
+    require_finite(positions, prim, "position", times)
+    if orientations is not None:
+        require_finite(orientations, prim, "orientation", times)
     xf = UsdGeom.Xformable(prim)
     n = len(times)
     world = np.broadcast_to(np.eye(4), (n, 4, 4)).copy()

@@ -8,8 +8,9 @@ values, as UsdImaging hands them to OpenSubdiv.
 from dataclasses import dataclass
 
 import numpy as np
-from pxr import Usd, UsdGeom, Vt
+from pxr import Sdf, Usd, UsdGeom, Vt
 
+from palooza import limits
 from palooza.errors import PaloozaError
 from palooza.subdiv.mesh import Mesh
 from palooza.usd.stage import require_prim
@@ -44,31 +45,35 @@ def _read(attr, code, dtype):
     return np.zeros(0, dtype) if value is None else np.asarray(value, dtype=dtype)
 
 
+def _points(mesh, code):
+    """(n, 3) float64 points of ``mesh`` at ``code``; bad input when there are none or
+    a coordinate is not finite or out of range."""
+    points = _read(mesh.GetPointsAttr(), code, np.float64)
+    if points.size == 0:
+        raise PaloozaError(f"{mesh.GetPath()}: mesh has no points")
+    return limits.check_coordinates(points.reshape(-1, 3), mesh.GetPath(), "point")
+
+
 def polygons(prim, time=None):
     """The :class:`Polygons` of a UsdGeomMesh ``prim`` at ``time`` (a time code or
     number; None: the default time). Bad input when it has no points or its counts
     and indices disagree."""
     mesh, code = mesh_schema(prim), _code(time)
-    points = _read(mesh.GetPointsAttr(), code, np.float64)
-    if points.size == 0:
-        raise PaloozaError(f"{prim.GetPath()}: mesh has no points")
+    points = _points(mesh, code)
     counts = _read(mesh.GetFaceVertexCountsAttr(), code, np.int64)
     indices = _read(mesh.GetFaceVertexIndicesAttr(), code, np.int64)
     if len(counts) == 0 or counts.sum() != len(indices):
         raise PaloozaError(f"{prim.GetPath()}: faceVertexCounts and faceVertexIndices disagree")
     left = mesh.GetOrientationAttr().Get(code) == UsdGeom.Tokens.leftHanded
-    return Polygons(points.reshape(-1, 3), counts, indices, bool(left))
+    return Polygons(points, counts, indices, bool(left))
 
 
 def mesh_arguments(prim, time=None):
     """Keyword arguments of :class:`palooza.subdiv.Mesh` for a UsdGeomMesh ``prim`` at
     ``time``: its points, topology, creases, corners, holes and subdivision tags."""
     mesh, code = mesh_schema(prim), _code(time)
-    points = _read(mesh.GetPointsAttr(), code, float)
-    if points.size == 0:
-        raise PaloozaError(f"{prim.GetPath()}: mesh has no points")
     return dict(
-        points=points.reshape(-1, 3),
+        points=_points(mesh, code),
         face_vertex_counts=_read(mesh.GetFaceVertexCountsAttr(), code, np.int64),
         face_vertex_indices=_read(mesh.GetFaceVertexIndicesAttr(), code, np.int64),
         crease_indices=_read(mesh.GetCreaseIndicesAttr(), code, np.int64),
@@ -113,10 +118,17 @@ def point_samples(prim):
         value = attr.Get(_code(t))
         if value is None:
             raise PaloozaError(f"{prim.GetPath()} has no points")
-        points.append(np.asarray(value, dtype=np.float64))
+        points.append(limits.check_coordinates(np.asarray(value, dtype=np.float64),
+                                               prim.GetPath(), f"point at time {t}"))
     if any(len(p) != len(points[0]) for p in points):
         raise PaloozaError(f"{prim.GetPath()}: the point count changes over time")
     return times, points
+
+
+_NUMBER_TYPES = {getattr(Sdf.ValueTypeNames, name).scalarType for name in (
+    "Float", "Double", "Half", "Int", "UInt", "Int64", "UInt64", "UChar", "Bool",
+    "Float2", "Float3", "Float4", "Double2", "Double3", "Double4", "Half2", "Half3", "Half4",
+    "Int2", "Int3", "Int4")}
 
 
 def _primvar_name(name):
@@ -144,17 +156,28 @@ def vertex_weights(prim, primvar, n, time=None):
     found = UsdGeom.PrimvarsAPI(prim).GetPrimvar(_primvar_name(primvar))
     if not found:
         raise PaloozaError(f"{prim.GetPath()} has no primvar {primvar} and no such file exists")
+    kind = found.GetTypeName().scalarType
+    if kind not in _NUMBER_TYPES:
+        raise PaloozaError(f"primvar {primvar} holds {kind}, not numbers: it must hold one "
+                           "weight per point")
     values = found.ComputeFlattened(_code(time))
     if values is None or len(values) != n:
         raise PaloozaError(f"primvar {primvar} must hold one weight per point ({n} values, "
                            f"vertex interpolation; got {0 if values is None else len(values)})")
-    return np.asarray(values, dtype=np.float64).reshape(n, -1)[:, 0]
+    weights = np.asarray(values, dtype=np.float64).reshape(n, -1)[:, 0]
+    if not np.isfinite(weights).all():
+        raise PaloozaError(f"primvar {primvar} holds a weight that is not finite")
+    return weights
 
 
 def author_points(shot_stage, prim_path, times, points):
     """Author the mesh's points, one (n, 3) array per time code (None: the default
-    time), into the stage's edit target, as float32 like UsdGeom's points."""
-    attr = UsdGeom.Mesh(shot_stage.OverridePrim(prim_path)).CreatePointsAttr()
+    time), into the stage's edit target, as float32 like UsdGeom's points; all finite
+    or nothing at all."""
+    prim = shot_stage.OverridePrim(prim_path)
+    for t, X in zip(times, points, strict=True):
+        limits.check_coordinates(X, prim_path, f"new point at time {t}")
+    attr = UsdGeom.Mesh(prim).CreatePointsAttr()
     for t, X in zip(times, points, strict=True):
         value = Vt.Vec3fArray.FromNumpy(np.asarray(X, dtype=np.float32))
         attr.Set(value) if t is None else attr.Set(value, Usd.TimeCode(t))

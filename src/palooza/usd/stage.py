@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 from pxr import Sdf, Tf, Usd, UsdGeom
 
+from palooza import limits
 from palooza.errors import PaloozaError
 from palooza.geometry import quaternion
 from palooza.io import progress
@@ -26,25 +27,31 @@ class StageInfo:
     meters_per_unit: float
 
 
-def open_stage(path):
-    """Open a USD file read-only in spirit (nothing is ever saved back to it)."""
+def open_layer(path):
+    """The USD layer in the file at ``path``; bad input if it is missing or unreadable."""
     path = Path(path)
     if not path.is_file():
         raise PaloozaError(f"{path}: no such file")
     try:
         layer = Sdf.Layer.FindOrOpen(str(path))
     except Tf.ErrorException as exc:
-        raise PaloozaError(f"{path}: not a readable USD file ({_first_line(exc)})") from None
+        raise PaloozaError(f"{path}: not a readable USD file ({first_line(exc)})") from None
     if layer is None:
         raise PaloozaError(f"{path}: not a readable USD file")
+    return layer
+
+
+def open_stage(path):
+    """Open a USD file read-only in spirit (nothing is ever saved back to it)."""
+    layer = open_layer(path)
     try:
         stage = Usd.Stage.Open(layer)
     except Tf.ErrorException as exc:
-        raise PaloozaError(f"{path}: cannot open stage ({_first_line(exc)})") from None
+        raise PaloozaError(f"{path}: cannot open stage ({first_line(exc)})") from None
     return stage
 
 
-def _first_line(exc):
+def first_line(exc):
     """The message inside a Tf error: the quoted part after the C++ location."""
     text = " ".join(str(exc).split())
     _, sep, message = text.rpartition(" : ")
@@ -65,10 +72,9 @@ def stage_info(stage):
 
 def require_prim(stage, path, kind=UsdGeom.Xformable, what="an Xformable"):
     """The prim at ``path``, which must exist and be of schema ``kind``."""
-    try:
-        sdf_path = Sdf.Path(path)
-    except Tf.ErrorException:
-        sdf_path = Sdf.Path()
+    # Checked first: Sdf.Path() of an ill-formed string prints a warning of its own.
+    valid = isinstance(path, Sdf.Path) or Sdf.Path.IsValidPathString(str(path))
+    sdf_path = Sdf.Path(str(path)) if valid else Sdf.Path()
     if sdf_path.isEmpty or not sdf_path.IsAbsolutePath():
         raise PaloozaError(f"{path!r} is not an absolute prim path")
     prim = stage.GetPrimAtPath(sdf_path)
@@ -101,17 +107,31 @@ def frame_range(prim):
     if not times:
         raise PaloozaError(f"{prim.GetPath()} has no time samples on its transform")
     first, last = math.floor(times[0]), math.ceil(times[-1])
+    limits.require((last - first + 1) * limits.BYTES_PER_FRAME,
+                   f"{prim.GetPath()}'s animation from time {first:g} to {last:g} "
+                   f"({last - first + 1:g} frames)")
     return np.arange(first, last + 1, dtype=float)
 
 
 def world_matrices(prim, times):
-    """(N, 4, 4) local-to-world matrices, USD row-vector convention (``p @ M``)."""
+    """(N, 4, 4) local-to-world matrices, USD row-vector convention (``p @ M``).
+
+    Bad input where one is not finite or is degenerate (a zero scale flattens the prim,
+    so no rotation, normal or inverse exists).
+    """
     xf = UsdGeom.Xformable(prim)
     cache = UsdGeom.XformCache()
     out = np.empty((len(times), 4, 4))
     for i, t in enumerate(progress.bar(times, f"reading {prim.GetPath()}")):
         cache.SetTime(Usd.TimeCode(float(t)))
         out[i] = np.array(cache.GetLocalToWorldTransform(xf.GetPrim()))
+    limits.check_coordinates(out[:, 3, :3], prim.GetPath(), "position", times)
+    limits.check_coordinates(out[:, :3, :3], prim.GetPath(), "transform", times)
+    scale = np.abs(out[:, :3, :3]).max(axis=(1, 2))
+    flat = ~(np.abs(np.linalg.det(out[:, :3, :3])) > (1e-12 * scale) ** 3)
+    if flat.any():
+        raise PaloozaError(f"{prim.GetPath()} has a degenerate transform (zero scale) at "
+                           f"time {times[int(np.argmax(flat))]:g}")
     return out
 
 

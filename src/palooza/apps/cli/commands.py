@@ -10,31 +10,37 @@ import webbrowser
 from pathlib import Path
 
 import click
-from rich.console import Console
 from rich.table import Table
 
 from palooza.apps.cli.options import (
     AIR_TOLERANCE,
     BALL_RADIUS,
+    COUNT,
     CYCLE_LENGTH,
+    FINITE,
+    MIN_SPEED,
+    NON_NEGATIVE,
     OUTPUT_LAYER,
     PRIM,
     SHOT,
     STRIDE,
     parse_axis,
+    parse_numbers,
     parse_ranges,
     parse_vector,
 )
+from palooza.apps.cli.output import say
 from palooza.apps.demo import scene as demo
 from palooza.apps.demo.run import run as run_demo
 from palooza.apps.viewer.scene import export_scene
 from palooza.apps.viewer.server import ViewerServer, bundle_files
 from palooza.dent import DEFAULT, METHODS
 from palooza.errors import PaloozaError
+from palooza.io.atomic import Interrupted
 from palooza.shot.contact import contact_shot
 from palooza.shot.cycle import cycle_shot, retime_shot
 from palooza.shot.dent import dent_file
-from palooza.shot.float_report import float_report, write_height_map
+from palooza.shot.float_report import float_report
 from palooza.shot.orient import orient_shot
 from palooza.shot.rig import GuideSpec, rig_shot
 from palooza.shot.roll import roll_shot
@@ -54,7 +60,7 @@ def roll_command(shot, ball, radius, disable, ground, tolerance, output):
     track, _ = roll_shot(shot, ball, output, radius=radius,
                          disabled=lambda frames: parse_ranges(disable, frames),
                          ground=ground, tolerance=tolerance)
-    Console().print(f"rolled {ball} over {len(track.frames)} frames "
+    say(f"rolled {ball} over {len(track.frames)} frames "
                     f"({track.frames[0]:g}-{track.frames[-1]:g}) -> {output}")
 
 
@@ -63,10 +69,7 @@ def parse_guide(text, rolls):
     prim, _, angles = text.partition("@")
     placement = None
     if angles:
-        try:
-            az, el = (float(a) for a in angles.split(","))
-        except ValueError:
-            raise PaloozaError(f"bad guide {text!r}: expected PRIM@AZIMUTH,ELEVATION") from None
+        az, el = parse_numbers(angles, f"guide {text!r}: PRIM@AZIMUTH,ELEVATION", 2)
         placement = (math.radians(az), math.radians(el))
     ranges = rolls.get(prim, "")
     return GuideSpec(prim, placement, lambda frames: parse_ranges(ranges, frames))
@@ -92,7 +95,7 @@ def parse_rolls(items):
 @click.option("--roll", "rolls", multiple=True,
               help="PRIM=RANGES: frames on which that guide rolls with the ball (else slides).")
 @click.option("--offset", default=None, help="Character root minus ball centre, x,y,z.")
-@click.option("--thickness", type=float, default=None,
+@click.option("--thickness", type=NON_NEGATIVE, default=None,
               help="Shell thickness in stage units (default 2 cm).")
 @BALL_RADIUS
 @OUTPUT_LAYER
@@ -106,7 +109,7 @@ def rig_command(shot, ball, character, guides, rolls, offset, thickness, radius,
     offset = None if offset is None else parse_vector(offset, "--offset")
     tracks = rig_shot(shot, ball, character, output, specs, offset=offset,
                       thickness=thickness, radius=radius)
-    Console().print(f"rigged {character} in {ball} with {len(tracks)} guides -> {output}")
+    say(f"rigged {character} in {ball} with {len(tracks)} guides -> {output}")
 
 
 @click.command("orient")
@@ -115,16 +118,15 @@ def rig_command(shot, ball, character, guides, rolls, offset, thickness, radius,
 @click.option("--forward", default="+Z", show_default=True,
               help="The character's forward axis at rest: +X, -Z, ... or x,y,z.")
 @click.option("--ball", default=None, help="Aim along this ball's motion instead.")
-@click.option("--min-speed", type=float, default=None,
-              help="Hold the heading below this speed (units per frame).")
-@click.option("--smoothing", type=float, default=0.0, show_default=True,
+@MIN_SPEED
+@click.option("--smoothing", type=NON_NEGATIVE, default=0.0, show_default=True,
               help="Centred Gaussian smoothing of the velocity, in frames.")
 @OUTPUT_LAYER
 def orient_command(shot, prim, forward, ball, min_speed, smoothing, output):
     """Orient the character in SHOT along its motion and write OUTPUT over SHOT."""
     track, _ = orient_shot(shot, prim, output, forward=parse_axis(forward, "--forward"),
                            ball=ball, min_speed=min_speed, smoothing=smoothing)
-    Console().print(f"oriented {prim} over {len(track.frames)} frames "
+    say(f"oriented {prim} over {len(track.frames)} frames "
                     f"({track.frames[0]:g}-{track.frames[-1]:g}) -> {output}")
 
 
@@ -135,7 +137,7 @@ def orient_command(shot, prim, forward, ball, min_speed, smoothing, output):
 @CYCLE_LENGTH
 @click.option("--forward", default="+Z", show_default=True,
               help="The character's forward axis at rest (moving against it runs backwards).")
-@click.option("--start", type=float, default=0.0, show_default=True,
+@click.option("--start", type=FINITE, default=0.0, show_default=True,
               help="Cycle frame shown on the first frame.")
 @click.option("--asset", default=None, type=click.Path(dir_okay=False),
               help="Cycle asset (USD) to attach as PRIM/Cycle; default: the animated asset "
@@ -152,7 +154,7 @@ def cycle_command(shot, prim, stride, cycle_length, forward, start, asset, outpu
                                       asset=asset)
     how = f"value clips of {found[1].path.name} on {found[0]}" if found else \
         "palooza:cycleFrame"
-    Console().print(f"linked {prim} over {len(frames)} frames, {phase[-1] - phase[0]:.1f} "
+    say(f"linked {prim} over {len(frames)} frames, {phase[-1] - phase[0]:.1f} "
                     f"cycle frames, as {how} -> {output}")
 
 
@@ -161,16 +163,15 @@ def cycle_command(shot, prim, stride, cycle_length, forward, start, asset, outpu
 @PRIM
 @STRIDE
 @CYCLE_LENGTH
-@click.option("--ease", type=float, default=0.0, show_default=True,
+@click.option("--ease", type=NON_NEGATIVE, default=0.0, show_default=True,
               help="Frames of ease in and out at each start and stop.")
-@click.option("--min-speed", type=float, default=None,
-              help="Source frames moving less than this are holds (units per frame).")
+@MIN_SPEED
 @OUTPUT_LAYER
 def retime_command(shot, prim, stride, cycle_length, ease, min_speed, output):
     """Retime the character's blocking to the cycle's natural speed; write OUTPUT over SHOT."""
     frames, source = retime_shot(shot, prim, output, stride, cycle_length, ease=ease,
                                  min_speed=min_speed)
-    Console().print(f"retimed {prim}: {source[-1] - source[0] + 1:g} source frames -> "
+    say(f"retimed {prim}: {source[-1] - source[0] + 1:g} source frames -> "
                     f"{len(frames)} frames ({frames[0]:g}-{frames[-1]:g}) -> {output}")
 
 
@@ -187,28 +188,27 @@ def contact_command(shot, ground, ball, radius, feet, tolerance, output):
     feet = [p.strip() for p in feet.split(",") if p.strip()]
     corrections = contact_shot(shot, ground, output, ball_path=ball, feet=feet, radius=radius,
                                tolerance=tolerance)
-    console = Console(highlight=False, soft_wrap=True)
     for c in corrections:
         (up, up_at), (down, down_at) = c.largest_float, c.largest_sink
-        console.print(f"{c.path}: {int(c.moved.sum())} of {len(c.frames)} frames put on the "
+        say(f"{c.path}: {int(c.moved.sum())} of {len(c.frames)} frames put on the "
                       f"limit surface ({int((~c.moved).sum())} in the air); largest float "
                       f"corrected {up:.6g} (frame {up_at:g}), deepest sink {down:.6g} "
                       f"(frame {down_at:g})")
-    console.print(f"-> {output}")
+    say(f"-> {output}")
 
 
 @click.command("float-report")
 @SHOT
 @click.option("--ground", required=True, help="Prim path of the ground (a UsdGeom.Mesh).")
-@click.option("--frame", type=float, default=None,
+@click.option("--frame", type=FINITE, default=None,
               help="Time code to measure at; default: the stage's start.")
-@click.option("--density", type=int, default=3, show_default=True,
+@click.option("--density", type=COUNT, default=3, show_default=True,
               help="Samples per triangle side on the stand-in polygons.")
 @click.option("--png", type=click.Path(dir_okay=False), default=None,
               help="Write a height-map PNG here.")
 def float_report_command(shot, ground, frame, density, png):
     """Print the stand-in's height above GROUND's limit surface in SHOT (max, mean, where)."""
-    report = float_report(shot, ground, frame=frame, density=density)
+    report = float_report(shot, ground, png=png, frame=frame, density=density)
     table = Table(title=f"{ground}: stand-in above the limit surface at frame {report.frame:g}")
     for name in ("", "height", "face", "where"):
         table.add_column(name, justify="left" if not name else "right")
@@ -216,12 +216,10 @@ def float_report_command(shot, ground, frame, density, png):
         where = ", ".join(f"{x:.4g}" for x in report.points[i])
         table.add_row(label, f"{report.heights[i]:.6g}", str(int(report.face[i])), where)
     table.add_row("mean (area-weighted)", f"{report.mean:.6g}", "", "")
-    console = Console(highlight=False, soft_wrap=True)
-    console.print(table)
-    console.print(f"{len(report.heights)} samples on {len(set(report.face.tolist()))} faces")
+    say(table)
+    say(f"{len(report.heights)} samples on {len(set(report.face.tolist()))} faces")
     if png:
-        write_height_map(report, png)
-        console.print(f"height map -> {png}")
+        say(f"height map -> {png}")
 
 
 @click.command("dent")
@@ -234,27 +232,31 @@ def float_report_command(shot, ground, frame, density, png):
 @click.option("--prim", default=None, help="USD: prim path of the mesh (default: the only one).")
 @click.option("--method", type=click.Choice(list(METHODS)), default=DEFAULT, show_default=True,
               help="Pulling method; the default measures best on benchmarks/bench_dent.py.")
-@click.option("--iterations", type=click.IntRange(min=1), default=None,
+@click.option("--iterations", type=COUNT, default=None,
               help="The method's iteration count (default: its own).")
 def dent_command(mesh, output, region, prim, method, iterations):
     """Pull the dents out of REGION of MESH and write OUTPUT; MESH is never modified."""
     n, k, frames = dent_file(mesh, output, region, prim_path=prim, method=method,
                              iterations=iterations)
-    Console().print(f"pulled {k} of {n} vertices with {method} over {frames} "
-                    f"frame{'s' if frames != 1 else ''} -> {output}")
+    say(f"pulled {k} of {n} vertices with {method} over {frames} "
+        f"frame{'s' if frames != 1 else ''} -> {output}")
 
 
 @click.command("demo")
 @click.option("--out", "out_dir", default="demo-output", show_default=True,
               type=click.Path(file_okay=False), help="Folder for the files written.")
-def demo_command(out_dir):
+@click.option("--force", is_flag=True, help="Write into OUT even if it holds files already.")
+def demo_command(out_dir, force):
     """Build the demo shot, roll the ball, aim, rig and walk the character, draw a picture."""
-    files = run_demo(out_dir)
-    console = Console()
-    console.print("[bold]palooza demo[/] wrote:")
+    out = Path(out_dir)
+    if not force and out.is_dir() and any(out.iterdir()):
+        raise PaloozaError(f"{out}: the folder is not empty; its files would be replaced "
+                           "(pass --force to write there anyway)")
+    files = run_demo(out)
+    say("palooza demo wrote:")
     for what, path in files.items():
-        console.print(f"  {what:8s} {path}")
-    console.print(f"open [bold]{files['walking']}[/] in usdview (or any USD app) to play it")
+        say(f"  {what:8s} {path}")
+    say(f"open {files['walking']} in usdview (or any USD app) to play it")
 
 
 def _demo_shot(directory):
@@ -285,7 +287,6 @@ def _prim_option(name, default, what):
 @click.option("--no-browser", is_flag=True, help="Print the URL instead of opening a browser.")
 def view_command(shot, ground, ball, character, contacts, port, no_browser):
     """Show SHOT's ground as its Catmull-Clark limit surface (default: the demo scene)."""
-    out = Console(highlight=False)
     bundle = bundle_files()
     with tempfile.TemporaryDirectory(prefix="palooza-view-") as tmp:
         path = shot if shot else _demo_shot(tmp)
@@ -295,12 +296,12 @@ def view_command(shot, ground, ball, character, contacts, port, no_browser):
     server = ViewerServer(bundle, scene, port=port)
     try:
         where = path if shot else "the demo scene"
-        out.print(f"palooza view: serving {where} at {server.url} (Ctrl-C to stop)", soft_wrap=True)
+        say(f"palooza view: serving {where} at {server.url} (Ctrl-C to stop)")
         if not no_browser:
             webbrowser.open(server.url)
         server.serve_forever()
-    except KeyboardInterrupt:
-        out.print("palooza view: stopped")
+    except (KeyboardInterrupt, Interrupted):
+        say("palooza view: stopped")
     finally:
         server.close()
 

@@ -90,7 +90,10 @@ class ViewerServer:
         files = dict(bundle)
         files.update({f"/scene/{name}": data for name, data in scene.items()})
         routes = {path: (data, _content_type(path)) for path, data in files.items()}
-        self._httpd = ThreadingHTTPServer((HOST, port), _handler(routes, self._hosts))
+        try:
+            self._httpd = ThreadingHTTPServer((HOST, port), _handler(routes, self._hosts))
+        except OSError as exc:
+            raise PaloozaError(f"cannot serve on {HOST}:{port}: {exc.strerror or exc}") from None
         self._httpd.daemon_threads = True
         self.port = self._httpd.server_address[1]
         self.url = f"http://{HOST}:{self.port}/"

@@ -1,0 +1,27 @@
+"""What the command line prints: results on stdout, errors on stderr.
+
+User text (paths, prim names, file contents quoted in messages) is never read as rich
+markup or emoji codes: both consoles print text as it is, which is the one way every
+message reaches the terminal.
+"""
+
+from rich.console import Console
+from rich.text import Text
+
+_PLAIN = dict(markup=False, emoji=False, highlight=False, soft_wrap=True)
+stdout = Console(**_PLAIN)
+stderr = Console(stderr=True, **_PLAIN)
+
+
+def say(*items):
+    """Print ``items`` (strings, tables) on stdout, as they are."""
+    stdout.print(*items)
+
+
+def error(message, hint=None):
+    """Print ``error: message`` on stderr as one line (a message's own line breaks become
+    spaces), then ``hint`` on a line of its own where given."""
+    one_line = " ".join(line.strip() for line in str(message).splitlines())
+    stderr.print(Text.assemble(("error:", "bold red"), " ", one_line))
+    if hint:
+        stderr.print(hint)
