@@ -19,7 +19,8 @@ def _rest_axes(forward, up):
     f = check_directions(forward, 1, "forward")[0]
     u = check_directions(up, 1, "up")[0]
     if abs(np.dot(f, u)) > 1e-6:
-        raise PaloozaError(f"forward {tuple(f)} and up {tuple(u)} must be perpendicular")
+        shown = [f"({', '.join(f'{x:.6g}' for x in v)})" for v in (f, u)]
+        raise PaloozaError(f"forward {shown[0]} and up {shown[1]} must be perpendicular")
     return f, u
 
 

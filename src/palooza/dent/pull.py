@@ -111,5 +111,8 @@ def region_weights(region, n):
         raise PaloozaError(f"region must be vertex indices or weights (got {region.dtype})")
     if not np.any(weights > 0.0):
         raise PaloozaError("the region is empty: no vertex has a weight above 0")
+    if np.all(weights > 0.0):
+        raise PaloozaError("the region covers every vertex: a dent is pulled toward the "
+                           "surface around it, and none is left")
     return weights
 

@@ -108,6 +108,7 @@ def _run(argv):
 def main(argv=None):
     """Entry point: run the command line, map every failure to one line and a status."""
     _register()
+    limits.set_budget(None)  # --max-memory applies to this run only
     # A RuntimeWarning (overflow, invalid value) means a result would be silently wrong:
     # it stops the command instead of printing a warning before a bad result.
     with atomic.handle_signals(), warnings.catch_warnings():

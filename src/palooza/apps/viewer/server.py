@@ -1,12 +1,17 @@
 """The viewer's local HTTP server: the built bundle and one shot's scene data, from
 memory, on 127.0.0.1 only. Nothing else is reachable: no directory listing, no
 file-system paths (requests are looked up in a fixed table), no other interfaces.
+Each connection has an idle timeout and requests run on a fixed pool of worker
+threads, so slow or abandoned clients cannot pile up; a connection that fails costs one
+line on stderr.
 """
 
 import mimetypes
+import sys
 import threading
+from concurrent.futures import ThreadPoolExecutor
 from http import HTTPStatus
-from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from http.server import BaseHTTPRequestHandler, HTTPServer
 from pathlib import Path
 from urllib.parse import urlsplit
 
@@ -14,6 +19,9 @@ from palooza.errors import PaloozaError
 
 STATIC = Path(__file__).parent / "static"
 HOST = "127.0.0.1"
+TIMEOUT = 10.0  # seconds a connection may stay silent
+WORKERS = 8  # requests served at once
+BACKLOG = 64  # accepted connections waiting for a worker; more are closed at once
 
 
 def bundle_files(static=STATIC):
@@ -32,10 +40,13 @@ def bundle_files(static=STATIC):
     return files
 
 
-def _handler(routes, allowed_hosts):
+def _handler(routes, allowed_hosts, connection_timeout):
     class Handler(BaseHTTPRequestHandler):
         server_version = "palooza-view"
         sys_version = ""
+        # The socket's timeout: a request line, header or write that stalls this long
+        # ends the connection (BaseHTTPRequestHandler closes it quietly).
+        timeout = connection_timeout
 
         def _send(self, body):
             path = urlsplit(self.path).path
@@ -67,6 +78,42 @@ def _handler(routes, allowed_hosts):
     return Handler
 
 
+class _PooledServer(HTTPServer):
+    """An HTTPServer whose connections are served by ``workers`` threads, with at most
+    ``backlog`` more waiting; beyond that a new connection is closed at once."""
+
+    def __init__(self, address, handler, workers, backlog):
+        self._pool = ThreadPoolExecutor(workers, thread_name_prefix="palooza-view")
+        self._slots = threading.BoundedSemaphore(workers + backlog)
+        super().__init__(address, handler)  # binds: closes the pool too if that fails
+
+    def process_request(self, request, client_address):
+        if not self._slots.acquire(blocking=False):
+            self.shutdown_request(request)
+            return
+        self._pool.submit(self._serve, request, client_address)
+
+    def _serve(self, request, client_address):
+        try:
+            self.finish_request(request, client_address)
+        except Exception:
+            self.handle_error(request, client_address)
+        finally:
+            self.shutdown_request(request)
+            self._slots.release()
+
+    def handle_error(self, request, client_address):
+        """One line per failed connection (a client that hung up mid-response, say)."""
+        exc = sys.exc_info()[1]
+        host, port = client_address[:2]
+        sys.stderr.write(f"palooza view: connection from {host}:{port} ended early "
+                         f"({type(exc).__name__}: {exc})\n")
+
+    def server_close(self):
+        super().server_close()
+        self._pool.shutdown(wait=False, cancel_futures=True)
+
+
 def _content_type(path):
     if path == "/":
         return "text/html; charset=utf-8"
@@ -84,17 +131,19 @@ class ViewerServer:
     ``port=0`` picks a free port; ``url`` is the page. Use as a context manager, or call
     ``serve_forever()`` and ``close()``. Requests whose Host header is not this address
     are refused, so a web page cannot reach the server through DNS rebinding.
+    timeout, workers, backlog: see :data:`TIMEOUT`, :data:`WORKERS`, :data:`BACKLOG`.
     """
 
-    def __init__(self, bundle, scene, port=0):
+    def __init__(self, bundle, scene, port=0, timeout=TIMEOUT, workers=WORKERS,
+                 backlog=BACKLOG):
         files = dict(bundle)
         files.update({f"/scene/{name}": data for name, data in scene.items()})
         routes = {path: (data, _content_type(path)) for path, data in files.items()}
         try:
-            self._httpd = ThreadingHTTPServer((HOST, port), _handler(routes, self._hosts))
+            self._httpd = _PooledServer((HOST, port), _handler(routes, self._hosts, timeout),
+                                        workers, backlog)
         except OSError as exc:
             raise PaloozaError(f"cannot serve on {HOST}:{port}: {exc.strerror or exc}") from None
-        self._httpd.daemon_threads = True
         self.port = self._httpd.server_address[1]
         self.url = f"http://{HOST}:{self.port}/"
         self._thread = None
