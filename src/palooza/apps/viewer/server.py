@@ -82,6 +82,8 @@ class _PooledServer(HTTPServer):
     """An HTTPServer whose connections are served by ``workers`` threads, with at most
     ``backlog`` more waiting; beyond that a new connection is closed at once."""
 
+    request_queue_size = 128  # the kernel's accept queue: accepted, then closed if full
+
     def __init__(self, address, handler, workers, backlog):
         self._pool = ThreadPoolExecutor(workers, thread_name_prefix="palooza-view")
         self._slots = threading.BoundedSemaphore(workers + backlog)
