@@ -79,7 +79,7 @@ def _move_timing(length, speed, ease):
     ramp = duration - length / speed
     if length >= speed * ramp:
         return duration, ramp, speed
-    duration = np.ceil(2.0 * length / speed - 1e-9)
+    duration = max(np.ceil(2.0 * length / speed - 1e-9), 1.0)  # a whole frame at least
     return duration, 0.5 * duration, length / (0.5 * duration)
 
 

@@ -14,6 +14,9 @@ from palooza.geometry import frames
 from palooza.geometry import quaternion as quat
 from palooza.geometry.path import check_directions, check_positions, ground_steps, still_threshold
 
+# Narrower Gaussians weigh the centre frame alone (and underflow scipy's kernel).
+MIN_SMOOTHING = 1e-3
+
 
 def _rest_axes(forward, up):
     f = check_directions(forward, 1, "forward")[0]
@@ -74,7 +77,7 @@ def aim(positions, normals=None, forward=(0, 0, 1), up=(0, 1, 0), min_speed=None
     d = ground_steps(p, None)
     if n > 1:
         d[0] = d[1]
-    if smoothing > 0.0:
+    if smoothing >= MIN_SMOOTHING:
         # scipy's kernel spans 4 standard deviations each side and each line is padded
         # by it: float64 weights plus a padded line buffer, besides the (n, 3) arrays.
         width = 8.0 * smoothing + 1.0

@@ -17,6 +17,7 @@ import numpy as np
 
 from palooza.errors import PaloozaError
 from palooza.geometry import quaternion as quat
+from palooza.geometry.path import check_positions
 
 
 def _per_frame(value, n, width, name):
@@ -81,12 +82,7 @@ def steps_from(positions, radius, normals, active, k=0):
 
 
 def _check_inputs(positions, radius, normals, enabled, contact, up, start):
-    p = np.asarray(positions, dtype=float)
-    if p.ndim != 2 or p.shape[1] != 3 or len(p) == 0:
-        raise PaloozaError(f"positions has shape {p.shape}, expected (N, 3) with N >= 1")
-    if not np.all(np.isfinite(p)):
-        frame = int(np.argmax(~np.isfinite(p).all(axis=1)))
-        raise PaloozaError(f"positions are not finite at frame index {frame}")
+    p = check_positions(positions)
     n = len(p)
     r = np.array(_per_frame(radius, n, 0, "radius"))
     if not np.all(np.isfinite(r) & (r > 0.0)):

@@ -12,6 +12,7 @@ from palooza.dent.loft import LoftBase
 from palooza.dent.operators import vertex_normals
 from palooza.dent.polyharmonic import PolyharmonicFill
 from palooza.dent.topology import adjacency, rings
+from palooza.errors import PaloozaError
 
 
 def polyharmonic_fill(V, F, free, order=None, iterations=1):
@@ -130,6 +131,9 @@ class CubicBase:
     def __init__(self, V, F, free, band):
         self.ring = np.any(rings(adjacency(F, len(V)), free, band), axis=0)
         P = V[self.ring]
+        if len(P) < 3:
+            raise PaloozaError(f"the region leaves {len(P)} vertices around it: at least 3 "
+                               "are needed to fit the surface it is pulled toward")
         self.origin = P.mean(axis=0)
         self.frame = np.linalg.svd(P - self.origin, full_matrices=False)[2]
         up = vertex_normals(V, F)[self.ring] @ self.frame[2]

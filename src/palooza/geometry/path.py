@@ -7,6 +7,7 @@ samples at frames 0..N-1.
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
+from palooza import limits
 from palooza.errors import PaloozaError
 
 # Gauss-Legendre rule on [0, 1]: exact for polynomials of degree 15 on each sub-interval.
@@ -16,14 +17,15 @@ _GL_W = 0.5 * _GL_W
 
 
 def check_positions(positions):
-    """(N, 3) float array of finite positions, N >= 1, or a PaloozaError."""
+    """(N, 3) float array of finite positions within palooza's coordinate range
+    (:data:`palooza.limits.MAX_COORDINATE`), N >= 1, or a PaloozaError."""
     p = np.asarray(positions, dtype=float)
     if p.ndim != 2 or p.shape[1] != 3 or len(p) == 0:
         raise PaloozaError(f"positions has shape {p.shape}, expected (N, 3) with N >= 1")
     bad = ~np.isfinite(p).all(axis=1)
     if bad.any():
         raise PaloozaError(f"positions are not finite at frame index {int(np.argmax(bad))}")
-    return p
+    return limits.check_coordinates(p, "positions", "position", np.arange(len(p)))
 
 
 def check_directions(value, n, name):

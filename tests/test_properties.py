@@ -1,0 +1,150 @@
+"""Properties of the numeric APIs over random input (Hypothesis): rolling gives unit
+quaternions and never NaN for finite input within palooza's limits, aiming and cycles
+likewise, dent pulling moves only the region, limit points lie on the limit surface,
+and invalid input raises PaloozaError, never another exception."""
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
+
+from palooza import cycle, orient, rolling
+from palooza.dent import pull
+from palooza.errors import PaloozaError
+from palooza.limits import MAX_COORDINATE
+from palooza.subdiv.mesh import Mesh
+
+SETTINGS = settings(max_examples=60, deadline=None,
+                    suppress_health_check=[HealthCheck.too_slow])
+
+coordinate = st.floats(-MAX_COORDINATE, MAX_COORDINATE, allow_nan=False)
+length = st.floats(1e-6, 1e6)
+
+
+@st.composite
+def paths(draw, min_frames=1, max_frames=40, scales=(1e-3, 1.0, 1e3)):
+    n = draw(st.integers(min_frames, max_frames))
+    start = draw(hnp.arrays(float, 3, elements=st.floats(-1e6, 1e6)))
+    # A step is still or moves at least 1e-6 units: smaller moves are round-off.
+    step = st.one_of(st.just(0.0), st.floats(1e-3, 100), st.floats(-100, -1e-3))
+    steps = draw(hnp.arrays(float, (n, 3), elements=step))
+    return start + np.cumsum(steps, axis=0) * draw(st.sampled_from(scales))
+
+
+@st.composite
+def unit_vectors(draw):
+    v = draw(hnp.arrays(float, 3, elements=st.floats(-1, 1)))
+    if np.linalg.norm(v) < 1e-3:
+        v = np.array([0.0, 1.0, 0.0])
+    return v / np.linalg.norm(v)
+
+
+def is_unit(q):
+    return np.all(np.isfinite(q)) and np.allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-9)
+
+
+@SETTINGS
+@given(p=paths(), radius=length, normal=unit_vectors(), data=st.data())
+def test_rolling_gives_unit_quaternions_for_any_finite_path(p, radius, normal, data):
+    n = len(p)
+    enabled = data.draw(hnp.arrays(bool, n))
+    contact = data.draw(hnp.arrays(bool, n))
+    q = rolling.roll(p, radius, normals=normal, enabled=enabled, contact=contact)
+    assert q.shape == (n, 4) and is_unit(q)
+    held = ~(enabled & contact)
+    held[0] = False
+    # A step that is off holds the orientation exactly.
+    assert np.array_equal(q[1:][held[1:]], q[:-1][held[1:]])
+
+
+@SETTINGS
+@given(p=paths(min_frames=2), radius=length, k=st.integers(0, 39))
+def test_the_cached_roller_matches_roll_after_an_edit(p, radius, k):
+    k = k % len(p)
+    solver = rolling.Roller(p, radius)
+    moved = p[k:] + 1.0
+    solver.edit(k, moved)
+    edited = np.concatenate([p[:k], moved])
+    assert np.array_equal(solver.orientations(), rolling.roll(edited, radius))
+
+
+@SETTINGS
+@given(p=hnp.arrays(float, st.tuples(st.integers(0, 5), st.integers(0, 4)),
+                    elements=st.floats(allow_nan=True, allow_infinity=True)),
+       radius=st.one_of(st.floats(), hnp.arrays(float, st.integers(0, 6))),
+       normals=st.one_of(st.none(), hnp.arrays(float, st.integers(0, 4))))
+def test_rolling_rejects_bad_input_with_palooza_error_only(p, radius, normals):
+    try:
+        q = rolling.roll(p, radius, normals=normals)
+    except PaloozaError:
+        return
+    assert is_unit(q)
+
+
+@SETTINGS
+@given(p=paths(), smoothing=st.floats(0, 50), forward=st.sampled_from(
+    [(0, 0, 1), (1, 0, 0), (0, 0, -1)]), min_speed=st.one_of(st.none(), st.floats(0, 10)))
+def test_aiming_gives_unit_quaternions_for_any_finite_path(p, smoothing, forward, min_speed):
+    q = orient.aim(p, normals=(0, 1, 0), forward=forward, smoothing=smoothing,
+                   min_speed=min_speed)
+    assert q.shape == (len(p), 4) and is_unit(q)
+
+
+@SETTINGS
+@given(p=paths(), stride=length, cycle_length=st.floats(1, 100), start=st.floats(-1e3, 1e3))
+def test_cycle_frames_stay_in_the_cycle(p, stride, cycle_length, start):
+    c = cycle.cycle_frames(p, stride, cycle_length, normals=(0, 1, 0), start=start)
+    assert np.all(np.isfinite(c)) and np.all((c >= 0) & (c <= cycle_length))
+
+
+@SETTINGS
+@given(p=paths(min_frames=2, max_frames=12, scales=(1e-3, 1.0)), stride=st.floats(1, 10),
+       cycle_length=st.floats(4, 24), ease=st.floats(0, 5))
+def test_retimed_source_frames_run_forward_within_the_blocking(p, stride, cycle_length, ease):
+    try:
+        source = cycle.retime(p, stride, cycle_length, ease=ease)
+    except PaloozaError as exc:
+        assert "memory budget" in str(exc)
+        return
+    assert np.all(np.isfinite(source))
+    assert source[0] == 0 and np.all(np.diff(source) >= -1e-9)
+    assert source[-1] <= len(p) - 1 + 1e-9
+
+
+def _grid(n):
+    i, j = np.meshgrid(np.arange(n + 1), np.arange(n + 1), indexing="ij")
+    V = np.c_[i.ravel(), j.ravel(), np.zeros(i.size)].astype(float) / n
+    k = (np.arange(n)[:, None] * (n + 1) + np.arange(n)).ravel()
+    return V, np.c_[k, k + n + 1, k + n + 2, k + 1]
+
+
+GRID_V, GRID_F = _grid(8)
+
+
+@settings(max_examples=25, deadline=None)
+@given(dents=hnp.arrays(float, len(GRID_V), elements=st.floats(-0.2, 0.2)),
+       region=hnp.arrays(bool, len(GRID_V)))
+def test_dent_pulling_moves_the_region_only(dents, region):
+    V = GRID_V.copy()
+    V[:, 2] = dents
+    try:
+        out = pull(V, GRID_F, region)
+    except PaloozaError:
+        return  # an empty region, or one that covers everything
+    assert np.all(np.isfinite(out))
+    assert np.array_equal(out[~region], V[~region])
+
+
+SURFACE = Mesh(GRID_V + np.c_[np.zeros((len(GRID_V), 2)),
+                              0.1 * np.sin(6 * GRID_V[:, 0]) * np.cos(5 * GRID_V[:, 1])],
+               np.full(len(GRID_F), 4), GRID_F.ravel())
+
+
+@settings(max_examples=30, deadline=None)
+@given(face=hnp.arrays(np.int64, 16, elements=st.integers(0, len(GRID_F) - 1)),
+       u=hnp.arrays(float, 16, elements=st.floats(0, 1)),
+       v=hnp.arrays(float, 16, elements=st.floats(0, 1)))
+def test_limit_points_lie_on_the_limit_surface(face, u, v):
+    P = SURFACE.evaluate(face, u, v)[0]
+    hit = SURFACE.closest_point(P)
+    assert np.all(hit.distance < 1e-7), hit.distance.max()
