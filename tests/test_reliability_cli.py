@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import error_line, run_cli, write_ball_shot
+from conftest import error_line, write_ball_shot
 from pxr import Gf, Sdf, Usd, UsdGeom
 
 from palooza.apps.cli import main
@@ -202,7 +202,8 @@ def long_shot(tmp_path_factory):
     return _long_shot(tmp_path_factory.mktemp("long") / "long.usdc")
 
 
-@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP, signal.SIGINT])
+# SIGINT, and every stage of a write, are in test_atomic_writer.py.
+@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGHUP])
 def test_a_signal_mid_write_leaves_no_temporary_and_exits_128_plus_n(long_shot, tmp_path,
                                                                       signum):
     out = tmp_path / "big"
@@ -386,7 +387,7 @@ def test_a_prim_path_with_brackets_is_reported_as_typed(ball_shot, tmp_path, cap
 # 10. Clean messages, and the demo keeps a folder's files
 
 
-def test_no_warning_precedes_an_error_or_a_result(tmp_path, shots):
+def test_no_warning_precedes_an_error_or_a_result(tmp_path, shots, capfd):
     flat_ball = edited_demo(tmp_path / "flat.usda", lambda s: UsdGeom.Xformable(
         s.GetPrimAtPath(demo.BALL)).AddScaleOp().Set(Gf.Vec3f(0, 0, 0)))
     obj = tmp_path / "far.obj"
@@ -406,12 +407,13 @@ def test_no_warning_precedes_an_error_or_a_result(tmp_path, shots):
     }
     for name, (argv, status, message) in cases.items():
         out = tmp_path / ("o.obj" if "dent" in argv else "o.usda")
-        result = run_cli(*argv, "-o", out)
-        assert result.returncode == status, (name, result.stderr)
+        returned = run(*argv, "-o", out)
+        err = capfd.readouterr().err  # the file descriptor: USD's C++ warnings too
+        assert returned == status, (name, err)
         if status:
-            assert message in error_line(result.stderr), name
+            assert message in error_line(err), name
         else:
-            assert result.stderr == "", (name, result.stderr)
+            assert err == "", (name, err)
 
 
 def test_demo_refuses_a_folder_with_files_unless_forced(tmp_path, capsys):

@@ -13,7 +13,7 @@ from pxr import Sdf, Usd, UsdGeom, Vt
 from palooza import limits
 from palooza.errors import PaloozaError
 from palooza.subdiv.mesh import Mesh
-from palooza.usd.stage import require_prim
+from palooza.usd.stage import require_prim, usd_reader
 
 
 @dataclass(frozen=True)
@@ -54,6 +54,7 @@ def _points(mesh, code):
     return limits.check_coordinates(points.reshape(-1, 3), mesh.GetPath(), "point")
 
 
+@usd_reader
 def polygons(prim, time=None):
     """The :class:`Polygons` of a UsdGeomMesh ``prim`` at ``time`` (a time code or
     number; None: the default time). Bad input when it has no points or its counts
@@ -68,6 +69,7 @@ def polygons(prim, time=None):
     return Polygons(points, counts, indices, bool(left))
 
 
+@usd_reader
 def mesh_arguments(prim, time=None):
     """Keyword arguments of :class:`palooza.subdiv.Mesh` for a UsdGeomMesh ``prim`` at
     ``time``: its points, topology, creases, corners, holes and subdivision tags."""
@@ -94,6 +96,7 @@ def subdiv_mesh(prim, time=None):
     return Mesh(**mesh_arguments(prim, time))
 
 
+@usd_reader
 def is_deforming(prim):
     """Whether the mesh's points or topology may change over time."""
     mesh = mesh_schema(prim)
@@ -107,6 +110,7 @@ def point_times(prim):
     return mesh_schema(prim).GetPointsAttr().GetTimeSamples() or [None]
 
 
+@usd_reader
 def point_samples(prim):
     """``(times, points)``: the time codes of the mesh's points samples (``[None]``, the
     default time, when they are not animated) and the (n, 3) float64 points at each.
@@ -150,6 +154,7 @@ def find_mesh(shot_stage, prim_path=None, primvar=None):
     return meshes[0]
 
 
+@usd_reader
 def vertex_weights(prim, primvar, n, time=None):
     """(n,) float64 per-vertex weights from the primvar ``primvar`` (``primvars:`` prefix
     optional) at ``time``; its first component where it has several."""

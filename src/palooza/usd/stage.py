@@ -4,6 +4,7 @@ Time is measured in the stage's time codes; up axis and units come from the stag
 own metadata (``upAxis``, ``timeCodesPerSecond``, ``metersPerUnit``).
 """
 
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -53,9 +54,26 @@ def open_stage(path):
 
 def first_line(exc):
     """The message inside a Tf error: the quoted part after the C++ location."""
-    text = " ".join(str(exc).split())
+    try:
+        text = " ".join(str(exc).split())
+    except UnicodeDecodeError:  # USD quotes the file's bytes, which need not be UTF-8
+        return "its bytes are not text USD can parse"
     _, sep, message = text.rpartition(" : ")
     return (message if sep else text).strip(" '") or type(exc).__name__
+
+
+def usd_reader(read):
+    """Decorate a reader of a prim (its first argument): an error USD raises while
+    reading it (an unknown xformOp type, say) is bad input naming the prim."""
+
+    @functools.wraps(read)
+    def reading(prim, *args, **kwargs):
+        try:
+            return read(prim, *args, **kwargs)
+        except Tf.ErrorException as exc:
+            raise PaloozaError(f"{prim.GetPath()}: {first_line(exc)}") from None
+
+    return reading
 
 
 def stage_info(stage):
@@ -85,6 +103,7 @@ def require_prim(stage, path, kind=UsdGeom.Xformable, what="an Xformable"):
     return prim
 
 
+@usd_reader
 def transform_times(prim):
     """Sorted time codes at which the prim's world transform is authored.
 
@@ -113,6 +132,7 @@ def frame_range(prim):
     return np.arange(first, last + 1, dtype=float)
 
 
+@usd_reader
 def world_matrices(prim, times):
     """(N, 4, 4) local-to-world matrices, USD row-vector convention (``p @ M``).
 
@@ -138,6 +158,7 @@ def world_matrices(prim, times):
 CUSTOM_SUFFIX = "custom"
 
 
+@usd_reader
 def custom_ops(prim):
     """Names of the prim's downstream animator ops: ``xformOp:<type>:custom``.
 
@@ -148,6 +169,7 @@ def custom_ops(prim):
             if op.GetOpName().rsplit(":", 1)[-1] == CUSTOM_SUFFIX]
 
 
+@usd_reader
 def procedural_matrices(prim, times):
     """(N, 4, 4) local-to-world matrices of ``prim`` without its custom ops."""
     ops = [op for op in UsdGeom.Xformable(prim).GetOrderedXformOps()
@@ -189,6 +211,7 @@ def world_positions(prim, times, matrices=None):
     return pos
 
 
+@usd_reader
 def sphere_radii(prim, times):
     """(N,) world-space radius of a ``UsdGeom.Sphere``: its radius times its world scale."""
     sphere = UsdGeom.Sphere(prim)

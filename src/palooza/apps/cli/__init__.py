@@ -13,10 +13,10 @@ import sys
 import warnings
 
 import click
-from pxr import Tf
+from pxr import Tf, UsdUtils
 
 from palooza import limits
-from palooza.apps.cli.output import error
+from palooza.apps.cli.output import error, warning
 from palooza.errors import PaloozaError
 from palooza.io import atomic
 
@@ -111,7 +111,15 @@ def main(argv=None):
     limits.set_budget(None)  # --max-memory applies to this run only
     # A RuntimeWarning (overflow, invalid value) means a result would be silently wrong:
     # it stops the command instead of printing a warning before a bad result.
+    # USD's own diagnostics are collected rather than printed as they happen: after a
+    # failure the error line says what matters; after a success each is one line.
+    usd_diagnostics = UsdUtils.CoalescingDiagnosticDelegate()
     with atomic.handle_signals(), warnings.catch_warnings():
         warnings.simplefilter("error", RuntimeWarning)
         status = _run(argv)
+    if status == 0:
+        for text in dict.fromkeys(d.commentary for d in
+                                  usd_diagnostics.TakeUncoalescedDiagnostics()):
+            warning(f"USD: {text}")
+    del usd_diagnostics
     sys.exit(status)

@@ -18,10 +18,18 @@ def say(*items):
     stdout.print(*items)
 
 
+def _one_line(message):
+    return " ".join(line.strip() for line in str(message).splitlines())
+
+
+def warning(message):
+    """Print ``warning: message`` on stderr as one line."""
+    stderr.print(Text.assemble(("warning:", "yellow"), " ", _one_line(message)))
+
+
 def error(message, hint=None):
     """Print ``error: message`` on stderr as one line (a message's own line breaks become
     spaces), then ``hint`` on a line of its own where given."""
-    one_line = " ".join(line.strip() for line in str(message).splitlines())
-    stderr.print(Text.assemble(("error:", "bold red"), " ", one_line))
+    stderr.print(Text.assemble(("error:", "bold red"), " ", _one_line(message)))
     if hint:
         stderr.print(hint)

@@ -44,6 +44,9 @@ def _handler(routes, allowed_hosts, connection_timeout):
     class Handler(BaseHTTPRequestHandler):
         server_version = "palooza-view"
         sys_version = ""
+        # A request line too broken to name its version still gets a status line and
+        # headers in the error reply, not a bare HTTP/0.9 body.
+        default_request_version = "HTTP/1.0"
         # The socket's timeout: a request line, header or write that stalls this long
         # ends the connection (BaseHTTPRequestHandler closes it quietly).
         timeout = connection_timeout
