@@ -110,8 +110,12 @@ def test_a_full_disk_is_one_line_and_exit_2_and_leaves_nothing(ball_shot, tmp_pa
     assert listing(out) == []
 
 
-@pytest.mark.skipif(not (Path(demo.__file__).parents[1] / "viewer/static/index.html").is_file(),
-                    reason="the viewer bundle is not built")
+NEEDS_BUNDLE = pytest.mark.skipif(
+    not (Path(demo.__file__).parents[1] / "viewer/static/index.html").is_file(),
+    reason="the viewer bundle is not built")
+
+
+@NEEDS_BUNDLE
 def test_a_port_in_use_is_one_line_and_exit_2(capsys):
     import socket
 
@@ -414,6 +418,18 @@ def test_no_warning_precedes_an_error_or_a_result(tmp_path, shots, capfd):
             assert message in error_line(err), name
         else:
             assert err == "", (name, err)
+
+
+@NEEDS_BUNDLE
+def test_view_of_a_ground_with_an_infinite_point_is_one_line(tmp_path, capfd):
+    def infinite(stage):
+        attr = UsdGeom.Mesh(stage.GetPrimAtPath(demo.GROUND)).GetPointsAttr()
+        points = np.array(attr.Get())
+        points[5, 1] = np.inf
+        attr.Set(points)
+    shot = edited_demo(tmp_path / "inf.usda", infinite)
+    assert run("view", shot, "--no-browser") == 2
+    assert "non-finite point (inf)" in error_line(capfd.readouterr().err)
 
 
 def test_demo_refuses_a_folder_with_files_unless_forced(tmp_path, capsys):
