@@ -53,8 +53,8 @@ def test_rolling_gives_unit_quaternions_for_any_finite_path(p, radius, normal, d
     assert q.shape == (n, 4) and is_unit(q)
     held = ~(enabled & contact)
     held[0] = False
-    # A step that is off holds the orientation exactly.
-    assert np.array_equal(q[1:][held[1:]], q[:-1][held[1:]])
+    # A step that is off holds the orientation (to round-off: the chain renormalises).
+    assert np.allclose(q[1:][held[1:]], q[:-1][held[1:]], rtol=0, atol=1e-12)
 
 
 @SETTINGS

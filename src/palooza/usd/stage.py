@@ -218,6 +218,10 @@ def sphere_radii(prim, times):
     if not sphere:
         raise PaloozaError(f"{prim.GetPath()} is not a UsdGeom.Sphere: pass --radius")
     attr = sphere.GetRadiusAttr()
-    r = np.array([attr.Get(Usd.TimeCode(float(t))) for t in times], dtype=float)
+    values = [attr.Get(Usd.TimeCode(float(t))) for t in times]
+    if not all(isinstance(v, float | int) for v in values):
+        raise PaloozaError(f"{prim.GetPath()}: its radius is not a number "
+                           f"({attr.GetTypeName() or 'untyped'})")
+    r = np.array(values, dtype=float)
     scale = np.linalg.norm(world_matrices(prim, times)[:, :3, :3], axis=2).mean(axis=1)
     return r * scale
