@@ -11,6 +11,7 @@ from scipy.sparse.csgraph import connected_components
 from palooza.dent.loft import LoftBase
 from palooza.dent.operators import vertex_normals
 from palooza.dent.polyharmonic import PolyharmonicFill
+from palooza.errors import PaloozaError
 from palooza.polymesh import adjacency, rings
 
 
@@ -135,6 +136,9 @@ class CubicBase:
     def __init__(self, V, F, free, band):
         self.ring = np.any(rings(adjacency(F, len(V)), free, band), axis=0)
         P = V[self.ring]
+        if len(P) < 3:
+            raise PaloozaError(f"the region leaves {len(P)} vertices around it: at least 3 "
+                               "are needed to fit the surface it is pulled toward")
         self.origin = P.mean(axis=0)
         self.frame = np.linalg.svd(P - self.origin, full_matrices=False)[2]
         up = vertex_normals(V, F)[self.ring] @ self.frame[2]

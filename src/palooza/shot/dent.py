@@ -34,7 +34,7 @@ def dent_file(input_path, output_path, region, prim_path=None, method=DEFAULT, i
     n = len(polygons.V)
     weights = region_weights(meshio.read_region(region, n), n)
     V = pull(polygons.V, polygons.faces, weights, method=method, iterations=iterations)
-    meshio.write_mesh(polygons, V, output_path)
+    meshio.write_mesh(polygons, V, output_path, inputs=[region])
     return len(V), int(np.count_nonzero(weights)), 1
 
 
@@ -65,4 +65,4 @@ def dent_stage(shot_stage, region, prim_path=None, method=DEFAULT, iterations=No
 def dent_shot(input_path, output_path, region, prim_path=None, method=DEFAULT, iterations=None):
     """:func:`dent_stage` on the shot at ``input_path``, written as a layer over it."""
     return layer.write_over(input_path, output_path, dent_stage, region, prim_path, method,
-                            iterations)
+                            iterations, inputs=[region] if Path(region).is_file() else [])

@@ -8,12 +8,12 @@ values, as UsdImaging hands them to OpenSubdiv.
 from dataclasses import dataclass
 
 import numpy as np
-from pxr import Usd, UsdGeom, Vt
+from pxr import Sdf, Usd, UsdGeom, Vt
 
-from palooza import polymesh
+from palooza import limits, polymesh
 from palooza.errors import PaloozaError
 from palooza.subdiv.mesh import Mesh
-from palooza.usd.stage import require_prim, transform_times, world_matrices
+from palooza.usd.stage import require_prim, transform_times, usd_reader, world_matrices
 
 
 @dataclass(frozen=True)
@@ -45,14 +45,22 @@ def _read(attr, code, dtype):
     return np.zeros(0, dtype) if value is None else np.asarray(value, dtype=dtype)
 
 
+def _points(mesh, code):
+    """(n, 3) float64 points of ``mesh`` at ``code``; bad input when there are none or
+    a coordinate is not finite or out of range."""
+    points = _read(mesh.GetPointsAttr(), code, np.float64)
+    if points.size == 0:
+        raise PaloozaError(f"{mesh.GetPath()}: mesh has no points")
+    return limits.check_coordinates(points.reshape(-1, 3), mesh.GetPath(), "point")
+
+
+@usd_reader
 def polygons(prim, time=None):
     """The :class:`Polygons` of a UsdGeomMesh ``prim`` at ``time`` (a time code or
     number; None: the default time). Bad input when it has no points or its polygons
     fail :func:`palooza.polymesh.validate`."""
     mesh, code = mesh_schema(prim), _code(time)
-    points = _read(mesh.GetPointsAttr(), code, np.float64)
-    if points.size == 0:
-        raise PaloozaError(f"{prim.GetPath()}: mesh has no points")
+    points = _points(mesh, code)
     counts = _read(mesh.GetFaceVertexCountsAttr(), code, np.int64)
     indices = _read(mesh.GetFaceVertexIndicesAttr(), code, np.int64)
     try:
@@ -63,15 +71,13 @@ def polygons(prim, time=None):
     return Polygons(points, counts, indices, bool(left))
 
 
+@usd_reader
 def mesh_arguments(prim, time=None):
     """Keyword arguments of :class:`palooza.subdiv.Mesh` for a UsdGeomMesh ``prim`` at
     ``time``: its points, topology, creases, corners, holes and subdivision tags."""
     mesh, code = mesh_schema(prim), _code(time)
-    points = _read(mesh.GetPointsAttr(), code, float)
-    if points.size == 0:
-        raise PaloozaError(f"{prim.GetPath()}: mesh has no points")
     return dict(
-        points=points.reshape(-1, 3),
+        points=_points(mesh, code),
         face_vertex_counts=_read(mesh.GetFaceVertexCountsAttr(), code, np.int64),
         face_vertex_indices=_read(mesh.GetFaceVertexIndicesAttr(), code, np.int64),
         crease_indices=_read(mesh.GetCreaseIndicesAttr(), code, np.int64),
@@ -92,6 +98,7 @@ def subdiv_mesh(prim, time=None):
     return Mesh(**mesh_arguments(prim, time))
 
 
+@usd_reader
 def is_deforming(prim):
     """Whether the mesh's points or topology may change over time."""
     mesh = mesh_schema(prim)
@@ -105,6 +112,7 @@ def point_times(prim):
     return mesh_schema(prim).GetPointsAttr().GetTimeSamples() or [None]
 
 
+@usd_reader
 def point_samples(prim):
     """``(times, points)``: the time codes of the mesh's points samples (``[None]``, the
     default time, when they are not animated) and the (n, 3) float64 points at each.
@@ -116,10 +124,17 @@ def point_samples(prim):
         value = attr.Get(_code(t))
         if value is None:
             raise PaloozaError(f"{prim.GetPath()} has no points")
-        points.append(np.asarray(value, dtype=np.float64))
+        points.append(limits.check_coordinates(np.asarray(value, dtype=np.float64),
+                                               prim.GetPath(), f"point at time {t}"))
     if any(len(p) != len(points[0]) for p in points):
         raise PaloozaError(f"{prim.GetPath()}: the point count changes over time")
     return times, points
+
+
+_NUMBER_TYPES = {getattr(Sdf.ValueTypeNames, name).scalarType for name in (
+    "Float", "Double", "Half", "Int", "UInt", "Int64", "UInt64", "UChar", "Bool",
+    "Float2", "Float3", "Float4", "Double2", "Double3", "Double4", "Half2", "Half3", "Half4",
+    "Int2", "Int3", "Int4")}
 
 
 def _primvar_name(name):
@@ -141,23 +156,35 @@ def find_mesh(shot_stage, prim_path=None, primvar=None):
     return meshes[0]
 
 
+@usd_reader
 def vertex_weights(prim, primvar, n, time=None):
     """(n,) float64 per-vertex weights from the primvar ``primvar`` (``primvars:`` prefix
     optional) at ``time``; its first component where it has several."""
     found = UsdGeom.PrimvarsAPI(prim).GetPrimvar(_primvar_name(primvar))
     if not found:
         raise PaloozaError(f"{prim.GetPath()} has no primvar {primvar} and no such file exists")
+    kind = found.GetTypeName().scalarType
+    if kind not in _NUMBER_TYPES:
+        raise PaloozaError(f"primvar {primvar} holds {kind}, not numbers: it must hold one "
+                           "weight per point")
     values = found.ComputeFlattened(_code(time))
     if values is None or len(values) != n:
         raise PaloozaError(f"primvar {primvar} must hold one weight per point ({n} values, "
                            f"vertex interpolation; got {0 if values is None else len(values)})")
-    return np.asarray(values, dtype=np.float64).reshape(n, -1)[:, 0]
+    weights = np.asarray(values, dtype=np.float64).reshape(n, -1)[:, 0]
+    if not np.isfinite(weights).all():
+        raise PaloozaError(f"primvar {primvar} holds a weight that is not finite")
+    return weights
 
 
 def author_points(shot_stage, prim_path, times, points):
     """Author the mesh's points, one (n, 3) array per time code (None: the default
-    time), into the stage's edit target, as float32 like UsdGeom's points."""
-    attr = UsdGeom.Mesh(shot_stage.OverridePrim(prim_path)).CreatePointsAttr()
+    time), into the stage's edit target, as float32 like UsdGeom's points; all finite
+    or nothing at all."""
+    prim = shot_stage.OverridePrim(prim_path)
+    for t, X in zip(times, points, strict=True):
+        limits.check_coordinates(X, prim_path, f"new point at time {t}")
+    attr = UsdGeom.Mesh(prim).CreatePointsAttr()
     for t, X in zip(times, points, strict=True):
         value = Vt.Vec3fArray.FromNumpy(np.asarray(X, dtype=np.float32))
         attr.Set(value) if t is None else attr.Set(value, Usd.TimeCode(t))

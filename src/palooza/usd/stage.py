@@ -4,6 +4,7 @@ Time is measured in the stage's time codes; up axis and units come from the stag
 own metadata (``upAxis``, ``timeCodesPerSecond``, ``metersPerUnit``).
 """
 
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -11,6 +12,7 @@ from pathlib import Path
 import numpy as np
 from pxr import Sdf, Tf, Usd, UsdGeom
 
+from palooza import limits
 from palooza.errors import PaloozaError
 from palooza.geometry import quaternion
 from palooza.io import progress
@@ -26,29 +28,52 @@ class StageInfo:
     meters_per_unit: float
 
 
-def open_stage(path):
-    """Open a USD file read-only in spirit (nothing is ever saved back to it)."""
+def open_layer(path):
+    """The USD layer in the file at ``path``; bad input if it is missing or unreadable."""
     path = Path(path)
     if not path.is_file():
         raise PaloozaError(f"{path}: no such file")
     try:
         layer = Sdf.Layer.FindOrOpen(str(path))
     except Tf.ErrorException as exc:
-        raise PaloozaError(f"{path}: not a readable USD file ({_first_line(exc)})") from None
+        raise PaloozaError(f"{path}: not a readable USD file ({first_line(exc)})") from None
     if layer is None:
         raise PaloozaError(f"{path}: not a readable USD file")
+    return layer
+
+
+def open_stage(path):
+    """Open a USD file read-only in spirit (nothing is ever saved back to it)."""
+    layer = open_layer(path)
     try:
         stage = Usd.Stage.Open(layer)
     except Tf.ErrorException as exc:
-        raise PaloozaError(f"{path}: cannot open stage ({_first_line(exc)})") from None
+        raise PaloozaError(f"{path}: cannot open stage ({first_line(exc)})") from None
     return stage
 
 
-def _first_line(exc):
+def first_line(exc):
     """The message inside a Tf error: the quoted part after the C++ location."""
-    text = " ".join(str(exc).split())
+    try:
+        text = " ".join(str(exc).split())
+    except UnicodeDecodeError:  # USD quotes the file's bytes, which need not be UTF-8
+        return "its bytes are not text USD can parse"
     _, sep, message = text.rpartition(" : ")
     return (message if sep else text).strip(" '") or type(exc).__name__
+
+
+def usd_reader(read):
+    """Decorate a reader of a prim (its first argument): an error USD raises while
+    reading it (an unknown xformOp type, say) is bad input naming the prim."""
+
+    @functools.wraps(read)
+    def reading(prim, *args, **kwargs):
+        try:
+            return read(prim, *args, **kwargs)
+        except Tf.ErrorException as exc:
+            raise PaloozaError(f"{prim.GetPath()}: {first_line(exc)}") from None
+
+    return reading
 
 
 def stage_info(stage):
@@ -66,10 +91,9 @@ def stage_info(stage):
 def require_prim(stage, path, schema="Xformable", what=None):
     """The prim at ``path``, which must exist and be of the UsdGeom schema named
     ``schema`` (None: any); ``what`` names it in the error (default "an Xformable")."""
-    try:
-        sdf_path = Sdf.Path(path)
-    except Tf.ErrorException:
-        sdf_path = Sdf.Path()
+    # Checked first: Sdf.Path() of an ill-formed string prints a warning of its own.
+    valid = isinstance(path, Sdf.Path) or Sdf.Path.IsValidPathString(str(path))
+    sdf_path = Sdf.Path(str(path)) if valid else Sdf.Path()
     if sdf_path.isEmpty or not sdf_path.IsAbsolutePath():
         raise PaloozaError(f"{path!r} is not an absolute prim path")
     prim = stage.GetPrimAtPath(sdf_path)
@@ -81,6 +105,7 @@ def require_prim(stage, path, schema="Xformable", what=None):
     return prim
 
 
+@usd_reader
 def transform_times(prim):
     """Sorted time codes at which the prim's world transform is authored.
 
@@ -103,23 +128,39 @@ def frame_range(prim):
     if not times:
         raise PaloozaError(f"{prim.GetPath()} has no time samples on its transform")
     first, last = math.floor(times[0]), math.ceil(times[-1])
+    limits.require((last - first + 1) * limits.BYTES_PER_FRAME,
+                   f"{prim.GetPath()}'s animation from time {first:g} to {last:g} "
+                   f"({last - first + 1:g} frames)")
     return np.arange(first, last + 1, dtype=float)
 
 
+@usd_reader
 def world_matrices(prim, times):
-    """(N, 4, 4) local-to-world matrices, USD row-vector convention (``p @ M``)."""
+    """(N, 4, 4) local-to-world matrices, USD row-vector convention (``p @ M``).
+
+    Bad input where one is not finite or is degenerate (a zero scale flattens the prim,
+    so no rotation, normal or inverse exists).
+    """
     xf = UsdGeom.Xformable(prim)
     cache = UsdGeom.XformCache()
     out = np.empty((len(times), 4, 4))
     for i, t in enumerate(progress.bar(times, f"reading {prim.GetPath()}")):
         cache.SetTime(Usd.TimeCode(float(t)))
         out[i] = np.array(cache.GetLocalToWorldTransform(xf.GetPrim()))
+    limits.check_coordinates(out[:, 3, :3], prim.GetPath(), "position", times)
+    limits.check_coordinates(out[:, :3, :3], prim.GetPath(), "transform", times)
+    scale = np.abs(out[:, :3, :3]).max(axis=(1, 2))
+    flat = ~(np.abs(np.linalg.det(out[:, :3, :3])) > (1e-12 * scale) ** 3)
+    if flat.any():
+        raise PaloozaError(f"{prim.GetPath()} has a degenerate transform (zero scale) at "
+                           f"time {times[int(np.argmax(flat))]:g}")
     return out
 
 
 CUSTOM_SUFFIX = "custom"
 
 
+@usd_reader
 def custom_ops(prim):
     """Names of the prim's downstream animator ops: ``xformOp:<type>:custom``.
 
@@ -130,6 +171,7 @@ def custom_ops(prim):
             if op.GetOpName().rsplit(":", 1)[-1] == CUSTOM_SUFFIX]
 
 
+@usd_reader
 def procedural_matrices(prim, times):
     """(N, 4, 4) local-to-world matrices of ``prim`` without its custom ops."""
     ops = [op for op in UsdGeom.Xformable(prim).GetOrderedXformOps()
@@ -171,12 +213,17 @@ def world_positions(prim, times, matrices=None):
     return pos
 
 
+@usd_reader
 def sphere_radii(prim, times):
     """(N,) world-space radius of a ``UsdGeom.Sphere``: its radius times its world scale."""
     sphere = UsdGeom.Sphere(prim)
     if not sphere:
         raise PaloozaError(f"{prim.GetPath()} is not a UsdGeom.Sphere: pass --radius")
     attr = sphere.GetRadiusAttr()
-    r = np.array([attr.Get(Usd.TimeCode(float(t))) for t in times], dtype=float)
+    values = [attr.Get(Usd.TimeCode(float(t))) for t in times]
+    if not all(isinstance(v, float | int) for v in values):
+        raise PaloozaError(f"{prim.GetPath()}: its radius is not a number "
+                           f"({attr.GetTypeName() or 'untyped'})")
+    r = np.array(values, dtype=float)
     scale = np.linalg.norm(world_matrices(prim, times)[:, :3, :3], axis=2).mean(axis=1)
     return r * scale
