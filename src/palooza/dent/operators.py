@@ -29,11 +29,37 @@ def cotangent_laplacian(V, F):
     return W - sp.diags(np.asarray(W.sum(axis=1)).ravel())
 
 
-def mass_matrix(V, F):
-    """(n, n) diagonal lumped mass: a third of the area of each vertex's triangles."""
-    area = 0.5 * np.linalg.norm(np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]]),
-                                axis=1)
-    return sp.diags(np.bincount(F.ravel(), weights=np.repeat(area / 3.0, 3), minlength=len(V)))
+def mass_matrix(V, F, kind="barycentric"):
+    """(n, n) diagonal lumped mass: each vertex's share of the area of its triangles.
+
+    kind: ``"barycentric"``, a third of each triangle; or ``"voronoi"``, the mixed
+    Voronoi area of Meyer et al. 2003 ("Discrete differential-geometry operators for
+    triangulated 2-manifolds"): the circumcentric share of a non-obtuse triangle, and of
+    an obtuse one half the area to its obtuse corner and a quarter to the others
+    (libigl's default mass matrix for triangles, ``igl.massmatrix(V, F)``).
+    """
+    P = V[F]
+    area = 0.5 * np.linalg.norm(np.cross(P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]), axis=1)
+    if kind == "barycentric":
+        share = np.repeat(area[:, None] / 3.0, 3, axis=1)
+    elif kind == "voronoi":
+        # Edge k runs between the corners other than k; dot[:, k] is the dot product of
+        # corner k's two edges, |a| |b| cos, so its cotangent is dot / (2 area).
+        edge = P[:, [2, 0, 1]] - P[:, [1, 2, 0]]
+        length2 = np.sum(edge * edge, axis=2)
+        dot = -np.stack([np.sum(edge[:, (k + 1) % 3] * edge[:, (k + 2) % 3], axis=1)
+                         for k in range(3)], axis=1)
+        cot = dot / (2.0 * area[:, None])
+        # Corner k's circumcentric share: each of its edges squared times the cotangent
+        # of the corner opposite it, over 8.
+        share = (length2[:, [2, 0, 1]] * cot[:, [2, 0, 1]]
+                 + length2[:, [1, 2, 0]] * cot[:, [1, 2, 0]]) / 8.0
+        obtuse = dot < 0.0
+        any_obtuse = obtuse.any(axis=1)
+        share[any_obtuse] = np.where(obtuse[any_obtuse], 0.5, 0.25) * area[any_obtuse, None]
+    else:
+        raise ValueError(f"unknown mass matrix kind {kind!r}")
+    return sp.diags(np.bincount(F.ravel(), weights=share.ravel(), minlength=len(V)))
 
 
 def uniform_laplacian(A):

@@ -7,25 +7,34 @@ from scipy.sparse.linalg import splu
 from palooza.dent.operators import cotangent_laplacian, mass_matrix
 
 
+def fill_operators(V, F):
+    """(L, M^-1): the cotangent Laplacian and the inverse mixed Voronoi mass of V, F (as
+    libigl's ``igl.harmonic``: the fill of a region and a few rings is the whole mesh's)."""
+    return (cotangent_laplacian(V, F).tocsr(),
+            sp.diags(1.0 / mass_matrix(V, F, "voronoi").diagonal()))
+
+
 class PolyharmonicFill:
     """A k-harmonic fill of one region, factored once and applied to any number of frames.
 
-    Built from the surface V, F (its cotangent L and lumped M) and the boolean mask
-    ``free``; calling it with new positions (an animated frame of the same mesh) solves
-    only a back-substitution. The result is linear in the positions, so it moves exactly
-    as smoothly as the surroundings do from frame to frame.
+    Built from the surface V, F (its :func:`fill_operators`, or ``operators`` given
+    already) and the boolean mask ``free``; calling it with new positions (an animated
+    frame of the same mesh) solves only a back-substitution. The result is linear in
+    the positions, so it moves exactly as smoothly as the surroundings do from frame to
+    frame. (L M^-1)^(k-1) L is symmetric and definite on the free vertices, so it is
+    factored with a symmetric ordering and diagonal pivots.
     """
 
-    def __init__(self, V, F, free, order):
-        L = cotangent_laplacian(V, F).tocsr()
-        inv_mass = sp.diags(1.0 / mass_matrix(V, F).diagonal())
+    def __init__(self, V, F, free, order, operators=None):
+        L, inv_mass = operators or fill_operators(V, F)
         Q = L
         for _ in range(order - 1):
             Q = L @ (inv_mass @ Q)
         rows = Q.tocsr()[free]
         self.free, self.fixed = free, ~free
         self.coupling = rows[:, self.fixed]
-        self.lu = splu(rows[:, free].tocsc())
+        self.lu = splu(rows[:, free].tocsc(), permc_spec="MMD_AT_PLUS_A",
+                       diag_pivot_thresh=0.0, options={"SymmetricMode": True})
 
     def __call__(self, V):
         """(n, 3) positions with the free vertices filled from the others in ``V``."""
