@@ -9,10 +9,13 @@ from palooza import PaloozaError
 from palooza.dent import DEFAULT, METHODS, Puller, pull
 from palooza.dent.fairing import (
     BASES,
+    CANDIDATES,
+    MARGIN,
     PolyharmonicFill,
     ValidatedFill,
     region_parts,
     validated_fill,
+    validation_scores,
 )
 from palooza.dent.geodesic import dent_directions, total_curvature, trace_length
 from palooza.dent.loft import LoftBase
@@ -42,8 +45,9 @@ def width(case, X):
 
 @pytest.mark.parametrize("method", list(METHODS))
 def test_only_region_vertices_move(trough, method):
+    rest = trough.truth if method == "deltamush" else None
     X = pull(trough.dented, trough.F, np.flatnonzero(trough.region), method=method,
-             iterations=FAST.get(method))
+             iterations=FAST.get(method), rest=rest)
     np.testing.assert_array_equal(X[~trough.region], trough.dented[~trough.region])
     assert np.abs(X[trough.region] - trough.dented[trough.region]).max() > 1e-3
 
@@ -125,24 +129,37 @@ def best_rms(case, method, ladder):
     return best
 
 
-@pytest.mark.parametrize("orientation", ["across", "along"])
-def test_default_beats_every_baseline_on_a_bent_neck(orientation):
-    case = neck(orientation, scale=0.6)
-    ladders = {"biharmonic": [1, 2], "laplacian": [1, 5, 20, 100], "taubin": [1, 5, 20, 100],
-               "flow": [1, 3, 10]}
-    default = rms(case, pull(case.dented, case.F, case.region))
-    baselines = {m: best_rms(case, m, ladder) for m, ladder in ladders.items()}
-    assert default < 0.5 * rms(case, case.dented)
-    assert all(default < value for value in baselines.values()), (default, baselines)
-    assert default < 0.5 * baselines["biharmonic"]
+def test_default_falls_back_to_the_biharmonic_fill_on_a_bent_neck():
+    # No base applies at two left-out hole sizes, so validation cannot tell: the safe fill.
+    case = neck("along", scale=0.6)
+    default = pull(case.dented, case.F, case.region)
+    np.testing.assert_array_equal(default, pull(case.dented, case.F, case.region,
+                                                method="biharmonic"))
+    assert rms(case, default) < 0.5 * rms(case, case.dented)
 
 
-def test_default_halves_the_best_baseline_error_on_a_dented_belly():
+def test_default_beats_the_smoothing_baselines_tenfold_on_a_dented_belly():
     case = belly(scale=0.5)
-    default = best_rms(case, "fair", [1, 2])
-    ladders = {"biharmonic": [1, 2], "taubin": [1, 5, 20, 100], "flow": [1, 3]}
+    default = rms(case, pull(case.dented, case.F, case.region))
+    ladders = {"laplacian": [1, 5, 20, 100], "taubin": [1, 5, 20, 100], "flow": [1, 3]}
     baselines = {m: best_rms(case, m, ladder) for m, ladder in ladders.items()}
-    assert all(default < 0.5 * value for value in baselines.values()), (default, baselines)
+    assert all(default < 0.1 * value for value in baselines.values()), (default, baselines)
+
+
+def test_the_safe_fill_is_kept_where_a_candidate_validates_better_but_not_by_the_margin():
+    case = belly(scale=0.5)
+    patch = DentPatch(case.dented, case.F, case.region)
+    V = patch.V[patch.vertices]
+    for part in region_parts(patch.faces, patch.free):
+        ratios = [min(s.values()) / s[None, 2]
+                  for s in (validation_scores(V, patch.faces, part, b) for b in (2, 3, 4))]
+        # Better than the safe fill at every left-out hole size, not by the margin at all.
+        assert MARGIN < max(ratios) < 1.0
+        assert validated_fill(V, patch.faces, part) == (None, 2)
+    # Its three parts are filled one after another, the biharmonic method's all at once.
+    np.testing.assert_allclose(pull(case.dented, case.F, case.region),
+                               pull(case.dented, case.F, case.region, method="biharmonic"),
+                               rtol=0, atol=1e-13)
 
 
 def candidate_fill(V, F, part, base, order):
@@ -164,21 +181,20 @@ def candidate_errors(case, base_names):
         errors = {}
         for base in (None,) + base_names:
             for order in (2, 3):
+                if base and not BASES[base](V, patch.faces, part, 3).applies:
+                    continue
                 X = patch.V.copy()
                 X[patch.vertices] = candidate_fill(V, patch.faces, part, base, order)
                 errors[base, order] = np.sqrt(np.mean(case.distance(X[patch.vertices[part]]) ** 2))
         yield patch, V, part, errors
 
 
-@pytest.mark.parametrize("make", [lambda: neck("along", 0.5), lambda: belly(0.5)],
-                         ids=["neck along", "belly"])
-def test_rim_validation_picks_the_candidate_with_the_smallest_error_on_each_dent(make):
-    case = make()
-    parts = list(candidate_errors(case, ("cubic",)))
-    assert len(parts) == (3 if case.name == "belly" else 1)
-    for patch, V, part, errors in parts:
-        assert validated_fill(V, patch.faces, part) == min(errors, key=errors.get)
-        assert max(errors.values()) > 1.5 * min(errors.values())
+def test_rim_validation_picks_the_candidate_with_the_smallest_error_on_a_skinned_elbow():
+    case = elbow(scale=0.5)
+    ((patch, V, part, errors),) = candidate_errors(case, ("cubic", "loft"))
+    errors = {c: e for c, e in errors.items() if c in CANDIDATES}
+    assert validated_fill(V, patch.faces, part) == min(errors, key=errors.get) == ("loft", 2)
+    assert errors[None, 2] > 10 * errors["loft", 2]
 
 
 def test_default_beats_every_baseline_on_a_skinned_elbow_without_widening_it():

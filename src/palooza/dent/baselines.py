@@ -2,14 +2,21 @@
 
 Each function moves only the vertices of the boolean mask ``free`` and keeps the others
 fixed (the surroundings are boundary conditions); ``iterations`` sets how far it goes.
+:func:`delta_mush` also needs the rest pose the frame was deformed from.
 """
 
 import numpy as np
 from scipy.sparse.linalg import splu
 
 from palooza.dent.fairing import polyharmonic_fill
-from palooza.dent.operators import cotangent_laplacian, mass_matrix, uniform_laplacian
+from palooza.dent.operators import (
+    cotangent_laplacian,
+    mass_matrix,
+    uniform_laplacian,
+    vertex_normals,
+)
 from palooza.dent.topology import adjacency
+from palooza.errors import PaloozaError
 
 
 def laplacian_smooth(V, F, free, iterations=10, step=0.5):
@@ -76,3 +83,59 @@ def biharmonic_fill(V, F, free, iterations=1):
 def _mean_edge_squared(V, F):
     e = V[F[:, [1, 2, 0]]] - V[F]
     return float(np.mean(np.sum(e * e, axis=2)))
+
+
+def delta_mush(V, F, free, rest=None, iterations=20, step=0.5):
+    """Delta Mush (Mancewicz et al. 2014, "Delta Mush: smoothing deformations while
+    preserving detail"): smooth the frame, then add back the rest pose's detail.
+
+    rest: (n, 3) rest positions (required). See :class:`DeltaMush`; iterations and
+    step are its smoothing's.
+    """
+    if rest is None:
+        raise PaloozaError("delta mush needs the rest pose: pull(..., rest=V_rest)")
+    return DeltaMush(rest, F, free, iterations, step)(V)
+
+
+class DeltaMush:
+    """Delta Mush of the free vertices, set up once on the rest pose for any frame.
+
+    As Blender's Corrective Smooth and Maya's Delta Mush deformer do it: the rest pose
+    is smoothed (``iterations`` steps of uniform Laplacian smoothing, ``step`` of the
+    way to the neighbours' mean, the fixed vertices held) and each free vertex's delta
+    to the smoothed rest is stored in the smoothed surface's local frame (its vertex
+    normal and the tangent toward its first neighbour). A frame is smoothed the same
+    way and the deltas are added back in its own frames, so a rigid motion comes back
+    exactly and the dent, which smoothing removes, does not return. Too few iterations
+    leave part of the dent; more spread the correction.
+    """
+
+    def __init__(self, rest, F, free, iterations=20, step=0.5):
+        rest = np.asarray(rest, dtype=np.float64)
+        A = adjacency(F, len(rest)).tocsr()
+        self.F, self.free = F, free
+        self.U = uniform_laplacian(A).tocsr()[free]
+        self.iterations, self.step = int(iterations), float(step)
+        self.neighbour = A.indices[A.indptr[:-1]]
+        S = self._smooth(rest)
+        self.delta = np.einsum("nij,nj->ni", self._frames(S), (rest - S)[free])
+
+    def _smooth(self, V):
+        X = np.array(V, dtype=np.float64)
+        for _ in range(self.iterations):
+            X[self.free] += self.step * (self.U @ X)
+        return X
+
+    def _frames(self, S):
+        """(k, 3, 3) rows normal, tangent, bitangent at the free vertices of S."""
+        N = vertex_normals(S, self.F)[self.free]
+        T = (S[self.neighbour] - S)[self.free]
+        T -= np.sum(T * N, axis=1, keepdims=True) * N
+        T /= np.linalg.norm(T, axis=1, keepdims=True)
+        return np.stack((N, T, np.cross(N, T)), axis=1)
+
+    def __call__(self, V):
+        """(n, 3): the frame ``V`` with its free vertices mushed."""
+        S = self._smooth(V)
+        S[self.free] += np.einsum("nij,ni->nj", self._frames(S), self.delta)
+        return S

@@ -10,8 +10,13 @@ from scipy.sparse.csgraph import connected_components
 
 from palooza.dent.loft import LoftBase
 from palooza.dent.operators import vertex_normals
-from palooza.dent.polyharmonic import PolyharmonicFill
+from palooza.dent.polyharmonic import PolyharmonicFill, fill_operators
 from palooza.dent.topology import adjacency, rings
+
+# How much better than the safe biharmonic fill another candidate must validate to win.
+MARGIN = 0.25
+# The default's candidates, (base or None, order); the first is the safe one.
+CANDIDATES = ((None, 2), ("cubic", 2), ("cubic", 3), ("loft", 2))
 
 
 def polyharmonic_fill(V, F, free, order=None, iterations=1):
@@ -27,7 +32,7 @@ def polyharmonic_fill(V, F, free, order=None, iterations=1):
 
     order: k, 1 (membrane) to 4; None (the default) runs :class:`ValidatedFill`, which
     picks the order and the base per connected region by rim validation.
-    iterations: how many times L (cotangent) and M (lumped mass) are built and the fill
+    iterations: how many times L (cotangent) and M (mass) are built and the fill
     solved, each time from the previous result; 1 uses the dented input's operators.
     """
     X = V.copy()
@@ -42,41 +47,78 @@ def fill_operator(V, F, free, order=None):
     return ValidatedFill(V, F, free) if order is None else PolyharmonicFill(V, F, free, order)
 
 
-def validated_fill(V, F, free, orders=(2, 3), band=3):
+def validated_fill(V, F, free, bands=(2, 3, 4), margin=MARGIN):
     """The fill, (base or None, order), that best predicts the region's undented rim.
 
-    Candidates, for each k in ``orders``: the k-harmonic fill of the positions (Botsch &
-    Kobbelt 2004), and the k-harmonic fill of their offset from a base surface fitted to
-    the surroundings, one of :data:`BASES`: ``"cubic"``, the least-squares cubic height
-    field of the surroundings (:class:`CubicBase`, an osculating jet fit as in Cazals &
-    Pouget 2003, "Estimating differential quantities using polynomial fitting of
-    osculating jets"), which takes the surface's varying curvature across the region
-    (an ellipsoid's) from the whole rim rather than from the k rings a fill sees; and
-    ``"loft"``, for a band around a limb, the generalized cylinder swept along the
+    Candidates (:data:`CANDIDATES`): the biharmonic fill of the positions (Botsch &
+    Kobbelt 2004), and the bi- or triharmonic fill of their offset from a base surface
+    fitted to the surroundings, one of :data:`BASES`: ``"cubic"``, the least-squares
+    cubic height field of the surroundings (:class:`CubicBase`, an osculating jet fit as
+    in Cazals & Pouget 2003, "Estimating differential quantities using polynomial
+    fitting of osculating jets"), which takes the surface's varying curvature across the
+    region (an ellipsoid's) from the whole rim rather than from the k rings a fill sees;
+    and ``"loft"``, for a band around a limb, the generalized cylinder swept along the
     band's own centreline with the rims' cross-section
     (:class:`palooza.dent.loft.LoftBase`), which keeps the limb round where a fill
-    shrinks it like a soap film. Leave-out validation: the region and the ``band`` rings
-    around it (which are not dented) are filled from what lies beyond (the base fitted
-    on the next ``band`` rings), and the candidate whose fill lands closest to the
-    band's actual positions (RMS) wins. A base is a candidate only where it
+    shrinks it like a soap film. Leave-out validation (:func:`validation_scores`): the
+    region and b rings around it (which are not dented) are filled from what lies
+    beyond, and each candidate is scored by how far its fill lands from those rings'
+    actual positions.
+
+    The plain biharmonic fill (None, 2) is the safe candidate, the one a selection
+    falls back to: another wins only where it scores below ``margin`` times the safe
+    one at every b in ``bands`` where it applies, and at two b at least (left-out holes
+    of several sizes must agree); the best at the largest of them then wins. Where
+    validation cannot tell, the result is the biharmonic fill's. (The triharmonic fill
+    of the positions is no candidate: on the benchmark family its scores did not
+    predict its error.)
+    """
+    operators = fill_operators(V, F)
+    ratios = {}
+    for band in bands:
+        scores = validation_scores(V, F, free, band, operators)
+        for candidate, score in scores.items():
+            ratios.setdefault(candidate, []).append(score / scores[None, 2])
+    # Scored at two hole sizes at least, and below the margin at every one.
+    winners = {c: r[-1] for c, r in ratios.items()
+               if len(r) >= 2 and max(r) < margin}
+    return min(winners, key=winners.get) if winners else (None, 2)
+
+
+def validation_scores(V, F, free, band=3, operators=None):
+    """{candidate: RMS on the left-out rings} for the :data:`CANDIDATES` that apply.
+
+    The region and the ``band`` rings around it are filled from what lies beyond (a
+    base fitted on the next ``band`` rings); a base is a candidate only where it
     ``applies`` to both the region and the region with its rings: the cubic where the
     rings of both its fits are a height field over the fit's frame (not on a band
     around a limb, nor across most of a tube's girth), the loft where both are bands.
+    A candidate whose fill is not finite is left out. Scores are floored at 1e-12 of
+    the rings' size, so candidates that all restore the rings exactly (a plane) tie and
+    the first (the safe one) is kept.
     """
     ring = np.any(rings(adjacency(F, len(V)), free, band), axis=0)
     test = free | ring
+    floor = 1e-12 * float(np.ptp(V[ring], axis=0).max())
     offsets = {None: np.zeros_like(V)}
     for name, Base in BASES.items():
         base = Base(V, F, test, band)
-        if base.applies and Base(V, F, free, band).applies:
+        if base.applies and Base(V, F, free, band, fit=False).applies:
             offsets[name] = V - base(V)
-    errors = {}
-    for k in orders:
-        fill = PolyharmonicFill(V, F, test, k)
-        for name, offset in offsets.items():
-            X = (V - offset) + fill(offset) if name else fill(V)
-            errors[name, k] = np.sqrt(np.mean(np.sum((X - V)[ring] ** 2, axis=1)))
-    return min(errors, key=errors.get)
+    scores = {}
+    fills = {}
+    operators = operators or fill_operators(V, F)
+    for name, k in CANDIDATES:
+        if name not in offsets:
+            continue
+        if k not in fills:
+            fills[k] = PolyharmonicFill(V, F, test, k, operators)
+        offset = offsets[name]
+        X = (V - offset) + fills[k](offset) if name else fills[k](V)
+        error = np.sqrt(np.mean(np.sum((X - V)[ring] ** 2, axis=1)))
+        if np.isfinite(error) and np.isfinite(X[test]).all():
+            scores[name, k] = max(float(error), floor)
+    return scores
 
 
 def region_parts(F, free):
@@ -103,10 +145,14 @@ class ValidatedFill:
 
     def __init__(self, V, F, free, band=3):
         self.parts = []
+        operators = fill_operators(V, F)
         for part in region_parts(F, free):
-            name, order = validated_fill(V, F, part, band=band)
+            name, order = validated_fill(V, F, part)
             base = BASES[name](V, F, part, band) if name else None
-            self.parts.append((part, base, PolyharmonicFill(V, F, part, order)))
+            fill = PolyharmonicFill(V, F, part, order, operators)
+            if base is not None and not np.isfinite(base(V)[part]).all():
+                base, fill = None, PolyharmonicFill(V, F, part, 2, operators)
+            self.parts.append((part, base, fill))
 
     def __call__(self, V):
         """(n, 3) positions with every region part filled from the others in ``V``."""
@@ -129,11 +175,17 @@ class CubicBase:
     the frame's z onto it, so V - base(V) is the height off the fit (0 on the rings
     wherever the surroundings are such a height field, e.g. a plane). ``applies``
     says whether the rings are a height field over the frame at all: every ring
-    vertex normal on the same side of the frame's plane.
+    vertex normal on the same side of the frame's plane. ``fit`` is there for the
+    interface of :data:`BASES` (a base asked only whether it applies): the frame is
+    all this base sets up.
     """
 
-    def __init__(self, V, F, free, band):
+    def __init__(self, V, F, free, band, fit=True):
         self.ring = np.any(rings(adjacency(F, len(V)), free, band), axis=0)
+        # A cubic has 10 coefficients: fewer ring vertices cannot fit one.
+        self.applies = int(self.ring.sum()) >= 10
+        if not self.applies:
+            return
         P = V[self.ring]
         self.origin = P.mean(axis=0)
         self.frame = np.linalg.svd(P - self.origin, full_matrices=False)[2]

@@ -31,16 +31,21 @@ _REACH = 2
 def annulus_sides(F, free):
     """The two sides of a band ``free``: masks of the two components of what is fixed.
 
-    Returns None unless the vertices outside ``free`` fall into exactly two connected
-    components (a band around a limb, whose rims are two loops), not one (a patch).
+    Returns None unless the vertices outside ``free`` next to it fall into exactly two
+    connected components (a band around a limb, whose rims are two loops), not one (a
+    patch). Components that do not touch ``free`` (the surroundings of another dent in
+    the same mesh, cut out apart from this one) do not count.
     """
+    A = adjacency(F, len(free))
     fixed = np.flatnonzero(~free)
-    count, label = connected_components(adjacency(F, len(free))[fixed][:, fixed],
-                                        directed=False)
-    if count != 2:
+    count, label = connected_components(A[fixed][:, fixed], directed=False)
+    (rim,) = rings(A, free, 1)
+    touching = np.unique(label[rim[fixed]])
+    if len(touching) != 2:
         return None
     sides = np.zeros((2, len(free)), dtype=bool)
-    sides[label, fixed] = True
+    for side, component in enumerate(touching):
+        sides[side, fixed[label == component]] = True
     return sides
 
 
@@ -65,10 +70,10 @@ class LoftBase:
     centre, to the cross-section's radius. So a ring flattened by skinning is made
     round again, centred where it was; the rims move only by the Fourier fit's residual.
     ``applies`` says whether ``free`` is a band at all (see :func:`annulus_sides`) with
-    room around it for the fit's rings.
+    room around it for the fit's rings; with ``fit`` False only that is worked out.
     """
 
-    def __init__(self, V, F, free, band):
+    def __init__(self, V, F, free, band, fit=True):
         sides = annulus_sides(F, free)
         self.applies = sides is not None
         if not self.applies:
@@ -77,7 +82,7 @@ class LoftBase:
         self.domain = free | np.any(layers, axis=0)
         far = sides & ~self.domain
         self.applies = bool(far[0].any() and far[1].any())
-        if not self.applies:
+        if not (self.applies and fit):
             return
         s = PolyharmonicFill(V, F, self.domain, 1)(far[1].astype(np.float64)[:, None])
         self.s = s = s[self.domain, 0]

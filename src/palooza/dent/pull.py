@@ -7,10 +7,19 @@ Puller used on one frame.
 """
 
 import numpy as np
+from scipy.sparse.csgraph import connected_components
 
-from palooza.dent.baselines import biharmonic_fill, curvature_flow, laplacian_smooth, taubin_smooth
+from palooza.dent.baselines import (
+    DeltaMush,
+    biharmonic_fill,
+    curvature_flow,
+    delta_mush,
+    laplacian_smooth,
+    taubin_smooth,
+)
 from palooza.dent.fairing import fill_operator, polyharmonic_fill
 from palooza.dent.geodesic import geodesic_pull
+from palooza.dent.rest import RestFill
 from palooza.dent.topology import adjacency, border_vertices, rings, triangulate, validate
 from palooza.errors import PaloozaError
 
@@ -21,6 +30,7 @@ METHODS = {
     "laplacian": laplacian_smooth,
     "taubin": taubin_smooth,
     "flow": curvature_flow,
+    "deltamush": delta_mush,
 }
 DEFAULT = "fair"
 # Surrounding rings each method reads: a k-harmonic fill sees k rings out, the
@@ -31,7 +41,7 @@ DEFAULT = "fair"
 _MARGIN = 8
 
 
-def pull(V, F, region, method=DEFAULT, iterations=None, **options):
+def pull(V, F, region, method=DEFAULT, iterations=None, rest=None, **options):
     """Pull the dents out of ``region`` of the mesh V, F; returns the new (n, 3) positions.
 
     V: (n, 3) vertex positions. F: faces, an (m, k) index array or a sequence of index
@@ -40,39 +50,47 @@ def pull(V, F, region, method=DEFAULT, iterations=None, **options):
     (a soft falloff: each vertex moves that fraction of the way to the pulled surface),
     or an (n,) boolean mask. Vertices with weight 0 never move, and neither do those on
     an open border of the mesh. method: one of :data:`METHODS` ("fair", the default,
-    measured best on ``benchmarks/bench_dent.py``; "geodesic", the talk's method; and
+    measured on ``benchmarks/bench_dent_family.py``; "geodesic", the talk's method; and
     the baselines). iterations: the method's own count (None: its default); options go
-    to the method (see each function's docstring). The same as
-    ``Puller(V, F, region, method, iterations, **options)(V)``.
+    to the method (see each function's docstring). rest: the (n, 3) rest pose V was
+    deformed from, for "fair" (the rest-pose mode, :class:`palooza.dent.rest.RestFill`:
+    the rest's detail in the region survives) and "deltamush" (which needs it). The
+    same as ``Puller(V, F, region, method, iterations, rest, **options)(V)``.
     """
-    return Puller(V, F, region, method, iterations, **options)(V)
+    return Puller(V, F, region, method, iterations, rest, **options)(V)
 
 
 class Puller:
     """Dent pulling set up once on a first frame and applied to any number of frames.
 
     Takes the arguments of :func:`pull`. Construction validates and triangulates the
-    mesh, cuts out the region's patch and, for the default "fair" with one iteration
-    (a fill linear in the positions), validates and factors the fill on V; calling
+    mesh and cuts out the region's patch; for the methods that are a fixed operator on
+    the positions it also sets that up on V: the default "fair" with one iteration (its
+    validated fill, factored), "fair" with a rest pose and "deltamush". Calling
     ``puller(V_frame)`` with positions of the same mesh (an animated frame) then costs a
     back-substitution (and the refit of the fill's bases), so the result changes only as
-    much as the surroundings do. The other methods run on each frame's patch (polygons
-    fanned again where a frame needs another fan, as :func:`pull` would). ``patch`` is
-    the :class:`DentPatch` worked on.
+    much as the surroundings do; a frame is checked for its size, finite values and
+    degenerate triangles in the patch where the method reads them (the mesh's topology
+    was checked once). The other methods run on each frame's patch (polygons fanned
+    again where a frame needs another fan, as :func:`pull` would). ``patch`` is the
+    :class:`DentPatch` worked on.
     """
 
-    def __init__(self, V, F, region, method=DEFAULT, iterations=None, **options):
+    def __init__(self, V, F, region, method=DEFAULT, iterations=None, rest=None, **options):
         if method not in METHODS:
             raise PaloozaError(f"unknown dent method {method!r}; choose from {', '.join(METHODS)}")
-        self.patch = DentPatch(V, F, region)
+        self.patch = patch = DentPatch(V, F, region)
         self.method, self.options = method, dict(options)
         if iterations is not None:
             self.options["iterations"] = int(iterations)
-        self._fill = None
-        if method == "fair" and self.options.get("iterations", 1) == 1:
-            patch = self.patch
-            self._fill = fill_operator(patch.V[patch.vertices], patch.faces, patch.free,
-                                       self.options.get("order"))
+        if rest is not None:
+            rest = np.asarray(rest, dtype=np.float64)
+            if rest.shape != patch.V.shape or not np.isfinite(rest).all():
+                raise PaloozaError(f"the rest pose must be finite and shaped like the mesh's "
+                                   f"vertices {patch.V.shape} (got {rest.shape})")
+            rest = rest[patch.vertices]
+        local = patch.V[patch.vertices]
+        self._fill = _operator(method, local, patch.faces, patch.free, rest, self.options)
         # Polygons are fanned from corners chosen on the positions, so a frame may fan
         # them differently; triangles fan one way only.
         self._faces = F
@@ -86,12 +104,28 @@ class Puller:
                 and not np.array_equal(triangulate(self._faces, V), patch.triangles):
             patch = DentPatch(V, self._faces, patch.region)
         elif V is not patch.V:
-            validate(V, patch.triangles)
+            # A set-up operator never reads a frame's triangles, only its positions.
+            patch.check_frame(V, triangles=self._fill is None)
         local = V[patch.vertices]
         if self._fill is not None:
             return patch.blend(V, self._fill(local))
         return patch.blend(V, METHODS[self.method](local, patch.faces, patch.free,
                                                    **self.options))
+
+
+def _operator(method, V, F, free, rest, options):
+    """The set-up-once operator of ``method`` on the patch V, F, or None (per frame)."""
+    if rest is not None:
+        if method == "fair":
+            return RestFill(rest, F, free, V)
+        if method == "deltamush":
+            return DeltaMush(rest, F, free, **options)
+        raise PaloozaError(f"method {method!r} takes no rest pose (fair and deltamush do)")
+    if method == "deltamush":
+        raise PaloozaError("delta mush needs the rest pose: rest=V_rest")
+    if method == "fair" and options.get("iterations", 1) == 1:
+        return fill_operator(V, F, free, options.get("order"))
+    return None
 
 
 class DentPatch:
@@ -121,7 +155,32 @@ class DentPatch:
         local[self.vertices] = np.arange(len(self.vertices))
         self.faces = local[faces]
         self.free = free[self.vertices]
+        count, label = connected_components(adjacency(self.faces, len(self.vertices)),
+                                            directed=False)
+        if np.bincount(label[~self.free], minlength=count).min() == 0:
+            raise PaloozaError("the region covers a whole closed piece of the mesh: there is "
+                               "nothing around it to pull it from")
         self.weights = np.where(self.free, weights[self.vertices], 0.0)
+
+    def check_frame(self, V, triangles=True, tol=1e-12):
+        """Raise :class:`PaloozaError` unless ``V`` is a finite frame of this mesh and,
+        with ``triangles``, its patch triangles are not degenerate (as :func:`validate`
+        does, for the patch alone)."""
+        if V.shape != self.V.shape:
+            raise PaloozaError(f"a frame has {V.shape} positions for the mesh's {self.V.shape}")
+        if not np.isfinite(V).all():
+            bad = np.flatnonzero(~np.isfinite(V).all(axis=1))
+            raise PaloozaError(f"{len(bad)} vertices of a frame have NaN or infinite "
+                               f"coordinates (first: {int(bad[0])})")
+        if not triangles:
+            return
+        P = V[self.vertices][self.faces]
+        e1, e2 = P[:, 1] - P[:, 0], P[:, 2] - P[:, 0]
+        area2 = np.linalg.norm(np.cross(e1, e2), axis=1)
+        bad = np.flatnonzero(area2 <= tol * np.mean(np.sum(e1 * e1, axis=1)))
+        if len(bad):
+            raise PaloozaError(f"{len(bad)} degenerate faces (zero area) in a frame's dent "
+                               f"region and its surroundings")
 
     def blend(self, V, moved):
         """Full (n, 3) positions: ``V`` with the patch moved toward ``moved`` by the weights."""

@@ -1,0 +1,117 @@
+"""Dent pulling on inputs the generated benchmark family found hard: several dents in one
+region of a closed surface, a band beside a patch, and the biharmonic yardstick."""
+
+import numpy as np
+import pytest
+from conftest import squeezed_limb
+from dent_family import biharmonic_reference
+from scipy.spatial import ConvexHull
+
+from palooza import PaloozaError
+from palooza.dent import pull
+from palooza.dent.fairing import region_parts, validated_fill
+from palooza.dent.loft import annulus_sides
+from palooza.dent.operators import mass_matrix
+from palooza.dent.pull import DentPatch
+
+AXES = np.array([1.0, 0.75, 1.25])
+
+
+def closed_ellipsoid(n=1500):
+    """A closed ellipsoid meshed as the hull of evenly spread points (Fibonacci spiral)."""
+    k = np.arange(n) + 0.5
+    z = 1.0 - 2.0 * k / n
+    a = np.pi * (1.0 + 5 ** 0.5) * k
+    S = np.c_[np.sqrt(1 - z * z) * np.cos(a), np.sqrt(1 - z * z) * np.sin(a), z]
+    F = ConvexHull(S).simplices
+    V = S * AXES
+    normals = V / AXES ** 2
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    out = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
+    flip = np.sum(out * V[F].mean(axis=1), axis=1) < 0
+    F[flip] = F[flip][:, ::-1]
+    return V, F, normals
+
+
+def two_dents(V, normals, centres, width=0.3, depth=0.06):
+    """V with a pit pressed in at each of the centre directions; the region: a disc each."""
+    dent, region = np.zeros(len(V)), np.zeros(len(V), dtype=bool)
+    for c in centres:
+        c = np.asarray(c, dtype=float) * AXES / np.linalg.norm(c)
+        d = np.linalg.norm(V - c, axis=1)
+        dent += depth * np.clip(1 - (d / width) ** 2, 0, None) ** 3
+        region |= d < 1.6 * width
+    return V - dent[:, None] * normals, region
+
+
+def off_ellipsoid(X, region):
+    """RMS distance of the region's points to the ellipsoid (to first order)."""
+    P = X[region]
+    f = np.sum((P / AXES) ** 2, axis=1) - 1.0
+    return float(np.sqrt(np.mean((f / np.linalg.norm(2 * P / AXES ** 2, axis=1)) ** 2)))
+
+
+def error(truth, X, region):
+    """RMS distance to the truth in the region."""
+    return float(np.sqrt(np.mean(np.sum((X - truth)[region] ** 2, axis=1))))
+
+
+def test_two_separate_dents_in_one_region_of_a_closed_surface_are_both_pulled():
+    # Each part's cut-out surroundings once looked like the two rims of a band, and the
+    # loft was built with empty rims (NaN); now neither part is taken for a band.
+    truth, F, normals = closed_ellipsoid()
+    dented, region = two_dents(truth, normals, [(1, 0.2, 0.1), (-0.3, 1, -0.2)])
+    X = pull(dented, F, region)
+    assert np.isfinite(X).all()
+    patch = DentPatch(dented, F, region)
+    parts = region_parts(patch.faces, patch.free)
+    assert len(parts) == 2
+    for part in parts:
+        assert annulus_sides(patch.faces, part) is None
+        assert validated_fill(patch.V[patch.vertices], patch.faces, part)[0] != "loft"
+        mask = np.zeros(len(truth), dtype=bool)
+        mask[patch.vertices[part]] = True
+        assert off_ellipsoid(X, mask) < 0.6 * off_ellipsoid(dented, mask)
+
+
+def test_a_band_next_to_a_patch_is_pulled_as_each_would_be_alone():
+    truth, dented, F, band = squeezed_limb()
+    # A pit on the same limb, far enough up that no ring of one part reaches the other.
+    axis = np.linalg.svd(truth - truth.mean(axis=0))[2][0]
+    height = (truth - truth.mean(axis=0)) @ axis
+    pit_centre = np.argmin(np.abs(height - 0.8 * height.max()))
+    d = np.linalg.norm(truth - truth[pit_centre], axis=1)
+    pit = d < 0.12
+    normal = truth - truth.mean(axis=0)
+    normal -= np.outer(normal @ axis, axis)
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    both = dented - (0.03 * np.clip(1 - (d / 0.08) ** 2, 0, None) ** 3)[:, None] * normal
+    assert not (pit & band).any()
+    X = pull(both, F, band | pit)
+    # The band is lofted round again (a fill would leave half the squeeze, see test_dent).
+    np.testing.assert_allclose(X[band], pull(both, F, band)[band], atol=1e-9)
+    assert error(truth, X, band) < 0.05 * error(truth, dented, band)
+    assert error(truth, X, pit) < 0.5 * error(truth, both, pit)
+
+
+def test_the_biharmonic_method_is_the_whole_mesh_biharmonic_fill():
+    truth, F, normals = closed_ellipsoid(800)
+    dented, region = two_dents(truth, normals, [(1, 0, 0)])
+    np.testing.assert_allclose(pull(dented, F, region, method="biharmonic"),
+                               biharmonic_reference(dented, F, region), atol=1e-10)
+
+
+def test_voronoi_mass_gives_an_obtuse_corner_half_its_triangle():
+    V = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [-2.0, -2.0, 0.0]])
+    right = mass_matrix(V, np.array([[0, 1, 2]]), "voronoi").diagonal()
+    np.testing.assert_allclose(right[:3], [0.25, 0.125, 0.125])
+    obtuse = mass_matrix(V, np.array([[0, 1, 3]]), "voronoi").diagonal()
+    # Corner 0 has the angle of 135 degrees in the triangle (0, 1, 3), whose area is 1.
+    np.testing.assert_allclose(obtuse[[0, 1, 3]], [0.5, 0.25, 0.25])
+
+
+def test_a_region_covering_a_whole_closed_surface_is_a_clear_error():
+    V, F, _ = closed_ellipsoid(200)
+    for method in ("fair", "biharmonic"):
+        with pytest.raises(PaloozaError, match="whole closed piece"):
+            pull(V, F, np.ones(len(V), dtype=bool), method=method)
