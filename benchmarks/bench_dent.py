@@ -17,6 +17,9 @@ from dent_cases import all_cases, belly
 from palooza.dent import DEFAULT, METHODS, pull
 from palooza.dent.geodesic import dent_directions, trace_length
 
+# Every method that works without a rest pose (deltamush needs one: bench_dent_family.py
+# --posed measures it).
+REST_FREE = [m for m in METHODS if m != "deltamush"]
 LADDERS = {
     "fair": [1, 2, 3, 5],
     "geodesic": [5, 10, 20, 40, 80, 160],
@@ -64,7 +67,7 @@ def accuracy(scale):
         e0 = case.distance(case.dented)[case.region]
         head = (case.name, int(case.region.sum()), np.sqrt(np.mean(e0 ** 2)), e0.max(),
                 orientation(case))
-        results = {m: best_run(case, m, LADDERS[m]) for m in METHODS}
+        results = {m: best_run(case, m, LADDERS[m]) for m in REST_FREE}
         rows.append((head, results))
     return rows
 
@@ -85,7 +88,7 @@ def speed(repeats):
     centre = case.truth[np.argmax(case.dented[:, 0])]
     region = np.argsort(np.linalg.norm(case.truth - centre, axis=1))[:2000]
     times = {}
-    for method in METHODS:
+    for method in REST_FREE:
         runs = []
         for _ in range(1 if method == "geodesic" else repeats):
             start = time.perf_counter()

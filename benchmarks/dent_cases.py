@@ -7,6 +7,7 @@ the true surface. ``scale`` sets the resolution, so tests use small copies.
 """
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -34,9 +35,13 @@ class DentCase:
     dense_normals: np.ndarray
     across: np.ndarray
 
+    @cached_property
+    def _tree(self):
+        return cKDTree(self.dense)
+
     def distance(self, X):
         """(n,) distance of each point to the true surface (to its nearest tangent plane)."""
-        _, k = cKDTree(self.dense).query(X)
+        _, k = self._tree.query(X)
         return np.abs(np.sum((X - self.dense[k]) * self.dense_normals[k], axis=1))
 
     def areas(self):
