@@ -163,15 +163,64 @@ def write_csv(rows, path):
     with open(path, "w", newline="") as f:
         out = csv.writer(f)
         out.writerow(["case", "surface", "tessellation", "dent", "vertices", "region",
-                      "dent_rms", "reference_rms", "method", "rms", "ratio", "width",
+                      "dent_rms", "reference_rms", "reference_width", "method", "rms", "ratio",
+                      "width",
                       "iterations", "seconds", "error"])
         for r in rows:
             c = r["case"]
             for m, g in r["results"].items():
                 out.writerow([c.name, c.surface, c.tessellation, c.dent, len(c.truth),
-                              int(c.region.sum()), r["rms0"], r["ref_rms"], m, g["rms"],
-                              g["ratio"], g["width"], g["iterations"], g["seconds"],
+                              int(c.region.sum()), r["rms0"], r["ref_rms"], r["ref_width"], m,
+                              g["rms"], g["ratio"], g["width"], g["iterations"], g["seconds"],
                               g["error"]])
+
+
+def read_csv(path):
+    """Rows as :func:`evaluate` returns them, from a ``--csv`` file (no cases, names only)."""
+    rows = {}
+    with open(path, newline="") as f:
+        for r in csv.DictReader(f):
+            case = argparse.Namespace(name=r["case"], surface=r["surface"], dent=r["dent"],
+                                      tessellation=r["tessellation"])
+            row = rows.setdefault(r["case"], dict(case=case, rms0=float(r["dent_rms"]),
+                                                  ref_rms=float(r["reference_rms"]),
+                                                  ref_width=float(r.get("reference_width",
+                                                                        "nan")),
+                                                  results={}))
+            row["results"][r["method"]] = dict(
+                rms=float(r["rms"]), ratio=float(r["ratio"]), width=float(r["width"]),
+                iterations=int(r["iterations"]), seconds=float(r["seconds"]), error=r["error"])
+    return list(rows.values())
+
+
+def print_breakdown(rows, method, against, markdown):
+    """Per surface and per dent kind: cases, median and worst ratio of ``method``'s RMS to
+    ``against``'s (the biharmonic reference, or another method), share below 1."""
+    def ratio(r):
+        g = r["results"].get(method)
+        if g is None or not np.isfinite(g["rms"]):
+            return np.nan
+        floor = FLOOR * r["rms0"]
+        base = r["ref_rms"] if against == "reference" else r["results"][against]["rms"]
+        return (g["rms"] + floor) / (base + floor)
+    for key in ("surface", "dent"):
+        groups = {}
+        for r in rows:
+            groups.setdefault(getattr(r["case"], key), []).append(ratio(r))
+        header = [key, "cases", f"median {method} / {against}", "worst", "share below 0.99"]
+        lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)] if markdown else []
+        for name, values in sorted(groups.items()):
+            v = np.array(values)
+            v = v[np.isfinite(v)]
+            cells = [name, str(len(v)), f"{np.median(v):.3f}", f"{v.max():.3f}",
+                     f"{100 * np.mean(v < 0.99):.0f}%"]
+            lines.append("| " + " | ".join(cells) + " |" if markdown else "  ".join(cells))
+        v = np.array([ratio(r) for r in rows])
+        v = v[np.isfinite(v)]
+        cells = ["all", str(len(v)), f"{np.median(v):.3f}", f"{v.max():.3f}",
+                 f"{100 * np.mean(v < 0.99):.0f}%"]
+        lines.append("| " + " | ".join(cells) + " |" if markdown else "  ".join(cells))
+        print("\n".join(lines) + "\n")
 
 
 def plot(rows, methods, path, reference="biharmonic fill"):
@@ -212,8 +261,20 @@ def main():
     parser.add_argument("--markdown", action="store_true")
     parser.add_argument("--csv")
     parser.add_argument("--plot")
+    parser.add_argument("--from-csv", help="re-print the tables (and plot) of a --csv run")
+    parser.add_argument("--against", default="reference",
+                        help="breakdown of fair against this method (or the reference)")
     args = parser.parse_args()
     methods = args.methods.split(",")
+    if args.from_csv:
+        rows = read_csv(args.from_csv)
+        methods = [m for m in methods if any(m in r["results"] for r in rows)]
+        print_summary(summary(rows, methods), rows, args.markdown)
+        print()
+        print_breakdown(rows, "fair", args.against, args.markdown)
+        if args.plot:
+            plot(rows, methods, args.plot)
+        return
     cases = family(args.count, args.seed, posed=args.posed)
     if args.only:
         cases = [cases[i] for i in args.only]

@@ -67,8 +67,10 @@ def validated_fill(V, F, free, bands=(2, 3, 4), margin=MARGIN):
 
     The plain biharmonic fill (None, 2) is the safe candidate, the one a selection
     falls back to: another wins only where it scores below ``margin`` times the safe
-    one at every b in ``bands`` where it applies, and at two b at least (left-out holes
-    of several sizes must agree); the best at the largest of them then wins. Where
+    one at every b in ``bands`` (left-out holes of several sizes must agree; a cubic
+    that is no height field any more around a larger hole is near its limit), except
+    that a loft, whose fit needs rings beyond the hole the patch may not hold, needs
+    two b only; the best at the largest b then wins. Where
     validation cannot tell, the result is the biharmonic fill's. (The triharmonic fill
     of the positions is no candidate: on the benchmark family its scores did not
     predict its error.)
@@ -79,9 +81,11 @@ def validated_fill(V, F, free, bands=(2, 3, 4), margin=MARGIN):
         scores = validation_scores(V, F, free, band, operators)
         for candidate, score in scores.items():
             ratios.setdefault(candidate, []).append(score / scores[None, 2])
-    # Scored at two hole sizes at least, and below the margin at every one.
+    # Below the margin at every hole size where it was scored, and scored at every size
+    # (at two at least for a base whose fit needs room the patch may not have).
     winners = {c: r[-1] for c, r in ratios.items()
-               if len(r) >= 2 and max(r) < margin}
+               if len(r) >= (2 if c[0] and BASES[c[0]].needs_room else len(bands))
+               and max(r) < margin}
     return min(winners, key=winners.get) if winners else (None, 2)
 
 
@@ -179,6 +183,9 @@ class CubicBase:
     interface of :data:`BASES` (a base asked only whether it applies): the frame is
     all this base sets up.
     """
+
+    # Whether applies can fail for want of rings around the region (see validated_fill).
+    needs_room = False
 
     def __init__(self, V, F, free, band, fit=True):
         self.ring = np.any(rings(adjacency(F, len(V)), free, band), axis=0)

@@ -73,6 +73,9 @@ class LoftBase:
     room around it for the fit's rings; with ``fit`` False only that is worked out.
     """
 
+    # applies is False around a band too close to the patch's edge for the fit's rings.
+    needs_room = True
+
     def __init__(self, V, F, free, band, fit=True):
         sides = annulus_sides(F, free)
         self.applies = sides is not None
