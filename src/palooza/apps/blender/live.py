@@ -1,0 +1,170 @@
+"""The live solves behind the viewport: one cached :class:`palooza.rolling.Roller` per
+ball, and the rig guides and aims derived from it, kept in step with the animation.
+
+An edit at frame k (a dragged ball, a moved key) re-integrates frames >= k only; a
+frame change reads the cache in O(1). Caches live in this module, not in the .blend:
+they are rebuilt on demand after a file load or an undo.
+"""
+
+import numpy as np
+
+from palooza import rig
+from palooza.orient import aim
+from palooza.rolling import Roller
+
+from . import scene as bscene
+from .ground import GroundSurface
+
+_balls = {}    # ball name -> BallSolve
+_derived = {}  # (kind, object name) -> (ball version key, per-frame array or track)
+
+
+def clear():
+    """Forget every cached solve (file loaded, undo, settings changed)."""
+    _balls.clear()
+    _derived.clear()
+
+
+def forget(name):
+    """Drop a ball's solve (its settings changed)."""
+    _balls.pop(name, None)
+
+
+class BallSolve:
+    """A live ball's per-frame inputs (sampled from its F-curves) and its Roller."""
+
+    def __init__(self, obj, scene, depsgraph):
+        settings = obj.palooza
+        self.frames = bscene.frame_range(scene)
+        self.start = int(self.frames[0])
+        self.radius = settings.radius
+        self.ground = (GroundSurface(settings.ground, depsgraph)
+                       if settings.ground is not None else None)
+        self.positions = bscene.sample(obj, "location", self.frames)
+        self.enabled = bscene.sample(obj, "palooza_roll_enabled", self.frames, 0) > 0.5
+        self.normals = self._normals(self.positions)
+        self.roller = Roller(self.positions, self.radius, normals=self.normals,
+                             enabled=self.enabled, up=bscene.UP)
+        self.version = 0
+
+    def _normals(self, positions):
+        if self.ground is None:
+            return None
+        return self.ground.closest(positions)[1]
+
+    def index(self, frame):
+        return int(min(max(frame - self.start, 0), len(self.frames) - 1))
+
+    def orientation(self, frame):
+        return self.roller.orientation(self.index(frame))
+
+    def orientations(self):
+        return self.roller.orientations()
+
+    def _edit(self, k, positions, enabled):
+        """Take new inputs for frames >= k; only rows that changed are re-queried on
+        the ground, and only frames >= k are re-integrated."""
+        moved = np.any(positions != self.positions[k:], axis=1)
+        self.positions[k:] = positions
+        self.enabled[k:] = enabled
+        normals = None
+        if self.ground is not None:
+            if moved.any():
+                self.normals[k:][moved] = self.ground.closest(positions[moved])[1]
+            normals = self.normals[k:]
+        self.roller.edit(k, self.positions[k:], normals=normals, enabled=self.enabled[k:])
+        self.version += 1
+
+    def follow(self, obj, frame):
+        """The ball as it is now at ``frame`` (dragged, or its switch toggled): edits
+        from that frame when it differs from the cache. Returns whether it did."""
+        i = self.index(frame)
+        if bool(obj.palooza_roll_enabled) != self.enabled[i]:
+            self.resample(obj)
+            return True
+        p = bscene.location(obj)
+        if np.array_equal(p, self.positions[i]):
+            return False
+        positions = self.positions[i:].copy()
+        positions[0] = p
+        self._edit(i, positions, self.enabled[i:])
+        return True
+
+    def resample(self, obj):
+        """Re-read the F-curves (a key moved): edits from the first frame that changed."""
+        positions = bscene.sample(obj, "location", self.frames)
+        enabled = bscene.sample(obj, "palooza_roll_enabled", self.frames, 0) > 0.5
+        changed = np.any(positions != self.positions, axis=1) | (enabled != self.enabled)
+        if changed.any():
+            k = int(np.argmax(changed))
+            self._edit(k, positions[k:], enabled[k:])
+
+
+def ball_solve(obj, scene, depsgraph):
+    """The cached solve of a ball object, built on first use."""
+    solve = _balls.get(obj.name)
+    if solve is None:
+        solve = _balls[obj.name] = BallSolve(obj, scene, depsgraph)
+    return solve
+
+
+def _derived_value(kind, obj, key, build):
+    """A per-object result cached until ``key`` (its ball's edit count) changes or
+    :func:`touch` drops it (its own animation changed)."""
+    cached = _derived.get((kind, obj.name))
+    if cached is None or cached[0] != key:
+        cached = _derived[(kind, obj.name)] = (key, build())
+    return cached[1]
+
+
+def touch(name):
+    """Drop what is derived from an object's own animation (it was edited)."""
+    for key in [k for k in _derived if k[1] == name]:
+        del _derived[key]
+
+
+def _ball_of(obj, scene, depsgraph):
+    ball = obj.palooza.ball
+    if ball is not None and ball.palooza.role == 'BALL':
+        return ball, ball_solve(ball, scene, depsgraph)
+    return None, None
+
+
+def follower_positions(obj, scene, depsgraph):
+    """(N, 3) world path of a character: its ball's centres plus its offset when it
+    follows one (:func:`palooza.rig.follow`), else its own location channels."""
+    _, solve = _ball_of(obj, scene, depsgraph)
+    if solve is not None:
+        return rig.follow(solve.positions, np.array(obj.palooza.offset))
+    return bscene.sample(obj, "location", bscene.frame_range(scene))
+
+
+def _key(solve):
+    return None if solve is None else (id(solve), solve.version)
+
+
+def guide_track(obj, scene, depsgraph):
+    """The :class:`palooza.rig.GuideTrack` of a guide object, cached per ball edit."""
+    ball, solve = _ball_of(obj, scene, depsgraph)
+
+    def build():
+        rolls = bscene.sample(obj, "palooza_guide_rolls", solve.frames, 0) > 0.5
+        shell = rig.inner_radius(solve.radius, ball.palooza.thickness)
+        return rig.guide(np.array(obj.palooza.direction), solve.positions,
+                         solve.orientations(), shell, rolls, up=bscene.UP,
+                         forward=bscene.FORWARD)
+
+    return _derived_value("guide", obj, _key(solve), build)
+
+
+def aim_orientations(obj, scene, depsgraph):
+    """(N, 4) orientations of a character aimed along its path, up the ground normal
+    under its ball when it follows one (:func:`palooza.orient.aim`)."""
+    _, solve = _ball_of(obj, scene, depsgraph)
+
+    def build():
+        normals = bscene.UP if solve is None or solve.normals is None else solve.normals
+        return aim(follower_positions(obj, scene, depsgraph), normals=normals,
+                   forward=tuple(obj.palooza.forward_vector), up=bscene.UP)
+
+    return _derived_value("aim", obj, _key(solve), build)
