@@ -18,10 +18,11 @@ def _write(obj, attr, value):
         setattr(obj, attr, value)
 
 
-def apply(scene, depsgraph, moved=(), rekeyed=()):
+def apply(scene, depsgraph, moved=None, rekeyed=()):
     """Write every live solve's value at the scene's current frame. ``moved``: names of
-    objects updated since the last call (dragged, a property changed); ``rekeyed``:
-    objects whose action changed (keys moved, added or removed)."""
+    objects updated since the last call (dragged, a property changed), None for every
+    ball (a frame change: each is compared with its cache at this frame, O(1));
+    ``rekeyed``: objects whose action changed (keys moved, added or removed)."""
     frame = scene.frame_current
     followers = []
     for obj in scene.objects:
@@ -30,7 +31,7 @@ def apply(scene, depsgraph, moved=(), rekeyed=()):
             solve = live.ball_solve(obj, scene, depsgraph)
             if obj.name in rekeyed:
                 solve.resample(obj)
-            elif obj.name in moved:
+            elif moved is None or obj.name in moved:
                 solve.follow(obj, frame)
             _write(obj, "rotation_quaternion", solve.orientation(frame))
         elif settings.role in ('CHARACTER', 'GUIDE') or settings.aim:
