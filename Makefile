@@ -85,14 +85,14 @@ $(EXT_ZIP): $(BSTAMP) $(EXT_CACHE)/.fetched $(shell find src/palooza -name '*.py
 blender: $(EXT_ZIP)
 
 test-blender: $(EXT_ZIP)
-	$(BVENV)/bin/python -m pytest -q tests/blender
+	$(BVENV)/bin/python -m pytest -q --confcutdir=tests/blender tests/blender
 
 demo: $(STAMP) $(BUNDLE)
 	$(VENV)/bin/palooza demo --out demo-output
 
 test: $(STAMP) $(BUNDLE) $(EXT_ZIP)
 	$(PY) -m pytest -q
-	$(BVENV)/bin/python -m pytest -q tests/blender
+	$(BVENV)/bin/python -m pytest -q --confcutdir=tests/blender tests/blender
 
 test-numpy1: $(STAMP1) $(BUNDLE)
 	$(VENV1)/bin/python -m pytest -q

@@ -47,9 +47,7 @@ class GroundSurface:
     """
 
     def __init__(self, obj, depsgraph):
-        if obj is None or obj.type != 'MESH':
-            kind = "missing" if obj is None else f"a {obj.type.lower()}, not a mesh"
-            raise PaloozaError(f"the ground must be a mesh object ({kind})")
+        scene.require_mesh(obj, "ground")
         if len(obj.data.polygons) == 0:
             raise PaloozaError(f"ground '{obj.name}' has no faces")
         self.name = obj.name

@@ -54,10 +54,7 @@ def location(obj):
 def mesh_arrays(obj, world=True):
     """(V (n, 3), counts (m,), indices (k,)) of a mesh object's own polygons, in world
     space by default."""
-    if obj is None or obj.type != 'MESH':
-        kind = "nothing" if obj is None else f"a {obj.type.lower()}"
-        name = "" if obj is None else f"'{obj.name}' "
-        raise PaloozaError(f"{name}must be a mesh object (it is {kind})")
+    require_mesh(obj)
     me = obj.data
     V = np.empty(len(me.vertices) * 3)
     me.vertices.foreach_get("co", V)
@@ -70,6 +67,16 @@ def mesh_arrays(obj, world=True):
         m = np.array(obj.matrix_world)
         V = V @ m[:3, :3].T + m[:3, 3]
     return V, counts, indices
+
+
+def require_mesh(obj, what="mesh"):
+    """Raise a PaloozaError naming what ``obj`` is unless it is a mesh object."""
+    if obj is None:
+        raise PaloozaError(f"no {what}: name a mesh object")
+    if obj.type != 'MESH':
+        kind = obj.type.lower()
+        article = "an" if kind[0] in "aeiou" else "a"
+        raise PaloozaError(f"'{obj.name}' is {article} {kind}, not a mesh")
 
 
 def polygons(counts, indices):

@@ -1,0 +1,90 @@
+"""Ground contact on a subdivided ground's limit surface and dent pulling on a vertex
+group, in Blender; Blender's own Subdivision Surface (at a high level) is the reference
+for the limit surface."""
+
+import bpy
+import numpy as np
+from mathutils import Vector
+from mathutils.bvhtree import BVHTree
+from scenes import activate, add_ball, key_locations, per_frame
+
+
+def bumpy_ground():
+    """A 6 x 6 grid with a bump in the middle and a Subdivision Surface modifier."""
+    bpy.ops.mesh.primitive_grid_add(x_subdivisions=8, y_subdivisions=8, size=6)
+    ground = bpy.context.active_object
+    ground.name = "Ground"
+    for v in ground.data.vertices:
+        v.co.z = 0.8 * np.exp(-(v.co.x ** 2 + v.co.y ** 2))
+    ground.modifiers.new("Subdivision", 'SUBSURF').levels = 1
+    return ground
+
+
+def reference_surface(ground, levels=6):
+    """Blender's subdivided ground at ``levels`` (limit positions), as a BVH tree."""
+    modifier = ground.modifiers["Subdivision"]
+    modifier.levels, modifier.use_limit_surface = levels, True
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    return BVHTree.FromObject(ground, depsgraph)
+
+
+def test_snap_puts_the_ball_one_radius_from_the_limit_surface(scene):
+    ground = bumpy_ground()
+    ball = add_ball(0.5)
+    frames = np.arange(1, 61, 10)
+    key_locations(ball, frames, [(-2.5 + 0.1 * f, 0.3, 2.0) for f in frames])
+    scene.frame_set(1)
+    activate(ball)
+    bpy.ops.palooza.roll_setup(radius=0.5, ground="Ground")
+    bpy.ops.palooza.snap_to_ground()
+    centres = per_frame(scene, ball, "location")
+    tree = reference_surface(ground)
+    gap = np.array([tree.find_nearest(Vector(c))[3] for c in centres])
+    np.testing.assert_allclose(gap, 0.5, atol=1e-3)
+    cage = BVHTree.FromPolygons([v.co for v in ground.data.vertices],
+                                [p.vertices for p in ground.data.polygons])
+    cage_gap = np.array([cage.find_nearest(Vector(c))[3] for c in centres])
+    assert np.abs(cage_gap - 0.5).max() > 0.01  # the stand-in would have been wrong
+
+
+def test_float_report_gives_the_stand_ins_largest_height_over_the_limit(scene):
+    ground = bumpy_ground()
+    activate(ground)
+    bpy.ops.palooza.float_report()
+    report = scene.palooza
+    tree = reference_surface(ground)
+    top = np.array(report.float_where)
+    distance = tree.find_nearest(Vector(top))[3]
+    assert report.float_max > 0.01
+    np.testing.assert_allclose(report.float_max, distance, atol=1e-3)
+    highest = max(ground.data.vertices, key=lambda v: v.co.z)
+    np.testing.assert_allclose(top, highest.co, atol=1e-6)  # the bump's top floats most
+    assert report.float_min < 0.0  # the hollow around the bump sinks
+    assert "palooza_float" in ground.data.color_attributes
+
+
+def dented_sphere():
+    bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=4, radius=1.0)
+    obj = bpy.context.active_object
+    V = np.array([v.co for v in obj.data.vertices])
+    angle = np.arccos(np.clip(V[:, 2], -1, 1))
+    depth = 0.15 * np.exp(-(angle / 0.25) ** 2)
+    for v, d in zip(obj.data.vertices, depth, strict=True):
+        v.co = v.co * (1.0 - d)
+    group = obj.vertex_groups.new(name="dent")
+    group.add([int(i) for i in np.flatnonzero(angle < 0.7)], 1.0, 'REPLACE')
+    return obj, angle < 0.7
+
+
+def test_dent_shape_key_removes_the_dent_on_the_vertex_group(scene):
+    obj, region = dented_sphere()
+    before = np.array([v.co for v in obj.data.vertices])
+    activate(obj)
+    bpy.ops.palooza.dent_pull(vertex_group="dent", method="fair")
+    key = obj.data.shape_keys.key_blocks["palooza_dent"]
+    assert key.value == 1.0 and key.relative_key.name == "Basis"
+    after = np.array([p.co for p in key.data])
+    error_before = np.abs(np.linalg.norm(before, axis=1) - 1.0)[region].max()
+    error_after = np.abs(np.linalg.norm(after, axis=1) - 1.0)[region].max()
+    assert error_before > 0.1 and error_after < 0.1 * error_before
+    np.testing.assert_array_equal(after[~region], before[~region])
