@@ -10,7 +10,7 @@ import numpy as np
 
 from palooza import rig
 from palooza.orient import aim
-from palooza.rolling import Roller
+from palooza.rolling import Roller, roll
 
 from . import scene as bscene
 from .ground import GroundSurface
@@ -31,7 +31,13 @@ def forget(name):
 
 
 class BallSolve:
-    """A live ball's per-frame inputs (sampled from its F-curves) and its Roller."""
+    """A live ball's per-frame inputs (sampled from its F-curves) and its Roller.
+
+    An edit from frame k updates the inputs at once and defers the re-integration of
+    frames >= k until a frame other than k is read: while the ball is dragged on the
+    current frame k, its rotation there is the one step from frame k-1's (unchanged)
+    orientation, so a drag costs O(1) per update, not O(N - k).
+    """
 
     def __init__(self, obj, scene, depsgraph):
         settings = obj.palooza
@@ -46,6 +52,7 @@ class BallSolve:
         self.roller = Roller(self.positions, self.radius, normals=self.normals,
                              enabled=self.enabled, up=bscene.UP)
         self.version = 0
+        self._pending = None  # first frame index whose orientation is out of date
 
     def _normals(self, positions):
         if self.ground is None:
@@ -56,23 +63,42 @@ class BallSolve:
         return int(min(max(frame - self.start, 0), len(self.frames) - 1))
 
     def orientation(self, frame):
-        return self.roller.orientation(self.index(frame))
+        """Orientation (4,) at ``frame``; the first frame's is the start whatever the edit."""
+        i = self.index(frame)
+        if self._pending is not None and i >= self._pending and i > 0:
+            if i != self._pending:
+                self._integrate()
+            else:
+                two = slice(i - 1, i + 1)
+                return roll(self.positions[two], self.radius,
+                            normals=None if self.normals is None else self.normals[two],
+                            enabled=self.enabled[two], up=bscene.UP,
+                            start=self.roller.orientation(i - 1))[1]
+        return self.roller.orientation(i)
 
     def orientations(self):
+        self._integrate()
         return self.roller.orientations()
+
+    def _integrate(self):
+        """Re-integrate the frames an edit left out of date."""
+        k = self._pending
+        if k is not None:
+            normals = None if self.normals is None else self.normals[k:]
+            self.roller.edit(k, self.positions[k:], normals=normals, enabled=self.enabled[k:])
+            self._pending = None
 
     def _edit(self, k, positions, enabled):
         """Take new inputs for frames >= k; only rows that changed are re-queried on
-        the ground, and only frames >= k are re-integrated."""
+        the ground, and only frames >= k will be re-integrated."""
+        if self._pending is not None and self._pending < k:
+            self._integrate()
         moved = np.any(positions != self.positions[k:], axis=1)
         self.positions[k:] = positions
         self.enabled[k:] = enabled
-        normals = None
-        if self.ground is not None:
-            if moved.any():
-                self.normals[k:][moved] = self.ground.closest(positions[moved])[1]
-            normals = self.normals[k:]
-        self.roller.edit(k, self.positions[k:], normals=normals, enabled=self.enabled[k:])
+        if self.ground is not None and moved.any():
+            self.normals[k:][moved] = self.ground.closest(positions[moved])[1]
+        self._pending = k
         self.version += 1
 
     def follow(self, obj, frame):
