@@ -2,6 +2,7 @@
 
 import bpy
 import numpy as np
+from mathutils.bvhtree import BVHTree
 
 
 def add_ball(radius=0.5, name="Ball"):
@@ -9,6 +10,17 @@ def add_ball(radius=0.5, name="Ball"):
                                          location=(0, 0, radius))
     ball = bpy.context.active_object
     ball.name = name
+    return ball
+
+
+def rolling_ball(scene, radius=0.5):
+    """A ball keyed along :func:`curved_path` every 6 frames, set up as a live ball."""
+    ball = add_ball(radius)
+    frames = np.arange(1, 61, 6)
+    key_locations(ball, frames, curved_path(frames, radius))
+    scene.frame_set(1)
+    activate(ball)
+    bpy.ops.palooza.roll_setup(radius=radius)
     return ball
 
 
@@ -54,3 +66,22 @@ def undo():
     window = bpy.context.window_manager.windows[0]
     with bpy.context.temp_override(window=window, screen=window.screen):
         bpy.ops.ed.undo()
+
+
+def bumpy_ground():
+    """A 6 x 6 grid with a bump in the middle and a Subdivision Surface modifier."""
+    bpy.ops.mesh.primitive_grid_add(x_subdivisions=8, y_subdivisions=8, size=6)
+    ground = bpy.context.active_object
+    ground.name = "Ground"
+    for v in ground.data.vertices:
+        v.co.z = 0.8 * np.exp(-(v.co.x ** 2 + v.co.y ** 2))
+    ground.modifiers.new("Subdivision", 'SUBSURF').levels = 1
+    return ground
+
+
+def reference_surface(ground, levels=6):
+    """Blender's subdivided ground at ``levels`` (limit positions), as a BVH tree."""
+    modifier = ground.modifiers["Subdivision"]
+    modifier.levels, modifier.use_limit_surface = levels, True
+    depsgraph = bpy.context.evaluated_depsgraph_get()
+    return BVHTree.FromObject(ground, depsgraph)

@@ -6,26 +6,7 @@ import bpy
 import numpy as np
 from mathutils import Vector
 from mathutils.bvhtree import BVHTree
-from scenes import activate, add_ball, key_locations, per_frame
-
-
-def bumpy_ground():
-    """A 6 x 6 grid with a bump in the middle and a Subdivision Surface modifier."""
-    bpy.ops.mesh.primitive_grid_add(x_subdivisions=8, y_subdivisions=8, size=6)
-    ground = bpy.context.active_object
-    ground.name = "Ground"
-    for v in ground.data.vertices:
-        v.co.z = 0.8 * np.exp(-(v.co.x ** 2 + v.co.y ** 2))
-    ground.modifiers.new("Subdivision", 'SUBSURF').levels = 1
-    return ground
-
-
-def reference_surface(ground, levels=6):
-    """Blender's subdivided ground at ``levels`` (limit positions), as a BVH tree."""
-    modifier = ground.modifiers["Subdivision"]
-    modifier.levels, modifier.use_limit_surface = levels, True
-    depsgraph = bpy.context.evaluated_depsgraph_get()
-    return BVHTree.FromObject(ground, depsgraph)
+from scenes import activate, add_ball, bumpy_ground, key_locations, per_frame, reference_surface
 
 
 def test_snap_puts_the_ball_one_radius_from_the_limit_surface(scene):
@@ -88,3 +69,26 @@ def test_dent_shape_key_removes_the_dent_on_the_vertex_group(scene):
     error_after = np.abs(np.linalg.norm(after, axis=1) - 1.0)[region].max()
     assert error_before > 0.1 and error_after < 0.1 * error_before
     np.testing.assert_array_equal(after[~region], before[~region])
+
+
+def test_dent_pulled_on_every_frame_of_an_animated_dent(scene):
+    obj, region = dented_sphere()
+    dented = np.array([v.co for v in obj.data.vertices])
+    obj.shape_key_add(name="Basis", from_mix=False)
+    filled = obj.shape_key_add(name="filled", from_mix=False)
+    for v, p in zip(filled.data, dented / np.linalg.norm(dented, axis=1)[:, None], strict=True):
+        v.co = p  # the dent is full on frame 1, half on frame 2, gone on frame 3
+    for frame, value in ((1, 0.0), (3, 1.0)):
+        filled.value = value
+        filled.keyframe_insert("value", frame=frame)
+    activate(obj)
+    bpy.ops.palooza.dent_pull(vertex_group="dent", frame_start=1, frame_end=3)
+    for frame in (1, 2, 3):
+        scene.frame_set(frame)
+        keys = obj.data.shape_keys.key_blocks
+        assert keys[f"palooza_dent_{frame}"].value == 1.0
+        assert all(keys[f"palooza_dent_{f}"].value == 0.0 for f in (1, 2, 3) if f != frame)
+        shown = obj.evaluated_get(bpy.context.evaluated_depsgraph_get()).data
+        V = np.array([v.co for v in shown.vertices])
+        error = np.abs(np.linalg.norm(V, axis=1) - 1.0)[region].max()
+        assert error < 0.015, frame  # a tenth of the full dent's depth

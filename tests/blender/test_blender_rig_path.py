@@ -3,7 +3,7 @@ equals palooza's Python API on the same motion, and the walk's feet stay planted
 
 import bpy
 import numpy as np
-from scenes import activate, add_ball, curved_path, key_locations, per_frame
+from scenes import activate, curved_path, key_locations, per_frame, rolling_ball
 
 from palooza import rig
 from palooza.cycle import cycle_frames
@@ -14,16 +14,6 @@ from palooza.walkcycle import feet, stance_slide
 UP = (0.0, 0.0, 1.0)
 FORWARD = (0.0, -1.0, 0.0)
 DUTY = 0.625  # stance ends on a whole cycle frame, where the walk action has a key
-
-
-def rolling_ball(scene, radius=0.5):
-    ball = add_ball(radius)
-    frames = np.arange(1, 61, 6)
-    key_locations(ball, frames, curved_path(frames, radius))
-    scene.frame_set(1)
-    activate(ball)
-    bpy.ops.palooza.roll_setup(radius=radius)
-    return ball
 
 
 def empty(name, location):

@@ -4,21 +4,24 @@ and undoes."""
 
 import bpy
 import numpy as np
-from scenes import activate, add_ball, curved_path, key_locations, per_frame, push_undo, undo
+from mathutils import Vector
+from mathutils.bvhtree import BVHTree
+from scenes import (
+    activate,
+    add_ball,
+    bumpy_ground,
+    curved_path,
+    key_locations,
+    per_frame,
+    push_undo,
+    rolling_ball,
+    undo,
+)
 
 from palooza.rolling import compose, roll
+from palooza.subdiv.mesh import Mesh
 
 UP = (0.0, 0.0, 1.0)
-
-
-def rolling_ball(scene, radius=0.5):
-    ball = add_ball(radius)
-    frames = np.arange(1, 61, 6)
-    key_locations(ball, frames, curved_path(frames, radius))
-    scene.frame_set(1)
-    activate(ball)
-    bpy.ops.palooza.roll_setup(radius=radius)
-    return ball
 
 
 def expected(scene, ball, radius=0.5, **options):
@@ -125,3 +128,28 @@ def test_undo_of_roll_setup_leaves_an_unrolled_object(scene):
     assert ball.palooza.role == 'NONE' and ball.rotation_mode == 'XYZ'
     bpy.context.scene.frame_set(40)
     assert tuple(ball.rotation_quaternion) == (1.0, 0.0, 0.0, 0.0)
+
+
+def test_rolling_on_a_subdivided_ground_turns_about_its_limit_normals(scene):
+    ground = bumpy_ground()
+    ball = add_ball(0.5)
+    frames = np.arange(1, 61, 6)
+    key_locations(ball, frames, [(-2.5 + 0.08 * f, 0.4, 1.2) for f in frames])
+    scene.frame_set(1)
+    activate(ball)
+    bpy.ops.palooza.roll_setup(radius=0.5, ground="Ground")
+    positions = per_frame(scene, ball, "location")
+    V = np.array([v.co for v in ground.data.vertices], dtype=float)
+    counts = [len(p.vertices) for p in ground.data.polygons]
+    indices = [i for p in ground.data.polygons for i in p.vertices]
+    limit = Mesh(V, counts, indices, interpolate_boundary="edgeOnly")
+    normals = limit.closest_point(positions).normal
+    want = roll(positions, 0.5, normals=normals).astype(np.float32).astype(float)
+    np.testing.assert_allclose(per_frame(scene, ball, "rotation_quaternion"), want,
+                               rtol=0, atol=1e-9)
+    # those are the normals of Blender's own subdivision surface of the ground
+    ground.modifiers["Subdivision"].levels = 6
+    tree = BVHTree.FromObject(ground, bpy.context.evaluated_depsgraph_get())
+    blender = np.array([tree.find_nearest(Vector(p))[1] for p in positions])
+    assert np.abs(np.einsum("ij,ij->i", blender, normals)).min() > 0.999
+    assert np.abs(normals[:, 2]).min() < 0.95  # the bump tilts them
