@@ -28,15 +28,19 @@ else:
 _installed = {}
 
 
-def pytest_configure(config):
-    """Install and enable the extension from the zip, as a user would, before the test
-    modules (which import the palooza it carries) are collected."""
-    if importlib.util.find_spec("bpy") is None:
-        return
+def install():
+    """Install and enable the extension from the zip, as a user would."""
     if not ZIP.exists():
         raise pytest.UsageError(f"{ZIP} is missing: run `make blender`")
     _installed["result"] = bpy.ops.extensions.package_install_files(
         filepath=str(ZIP), repo="user_default", enable_on_install=True)
+
+
+def pytest_configure(config):
+    """Install before the test modules (which import the palooza the extension
+    carries) are collected."""
+    if importlib.util.find_spec("bpy") is not None:
+        install()
 
 
 @pytest.fixture(scope="session")
