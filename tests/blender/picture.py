@@ -10,8 +10,8 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-import conftest  # noqa: E402  (points Blender at a temporary user folder first)
 import bpy  # noqa: E402
+import conftest  # noqa: E402  (points Blender at a temporary user folder first)
 import numpy as np  # noqa: E402
 from scenes import activate, bumpy_ground, key_locations  # noqa: E402
 
