@@ -10,8 +10,10 @@ import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).parent))
-import bpy  # noqa: E402
+# isort: off
 import conftest  # noqa: E402  (points Blender at a temporary user folder first)
+import bpy  # noqa: E402
+# isort: on
 import numpy as np  # noqa: E402
 from scenes import activate, bumpy_ground, key_locations  # noqa: E402
 
