@@ -4,6 +4,7 @@ and undoes."""
 
 import bpy
 import numpy as np
+import pytest
 from mathutils import Vector
 from mathutils.bvhtree import BVHTree
 from scenes import (
@@ -38,20 +39,48 @@ def test_live_rotation_equals_roll_of_the_same_motion(scene):
     assert np.ptp(shown[:, 0]) > 0.5  # it really rolls
 
 
-def test_moving_a_key_re_rolls_from_that_key(scene):
-    ball = rolling_ball(scene)
-    before = per_frame(scene, ball, "rotation_quaternion")
-    fc = ball.animation_data.action.layers[0].strips[0].channelbags[0].fcurves.find("location")
+def move_key(ball, fc):
     key = fc.keyframe_points[5]  # frame 31
     key.co.y += 1.0
     key.handle_left.y += 1.0
     key.handle_right.y += 1.0
     fc.update()
+
+
+def insert_key(ball, fc):
+    fc.keyframe_points.insert(40, 3.0)
+
+
+def delete_key(ball, fc):
+    fc.keyframe_points.remove(fc.keyframe_points[5])
+
+
+@pytest.mark.parametrize("edit", [move_key, insert_key, delete_key],
+                         ids=["move", "insert", "delete"])
+def test_editing_keys_re_rolls_from_the_edit(scene, edit):
+    ball = rolling_ball(scene)
+    before = per_frame(scene, ball, "rotation_quaternion")
+    scene.frame_set(50)  # an edit behind the current frame changes what it shows
+    fc = ball.animation_data.action.layers[0].strips[0].channelbags[0].fcurves.find("location")
+    edit(ball, fc)
     bpy.context.view_layer.update()
     after = per_frame(scene, ball, "rotation_quaternion")
     np.testing.assert_allclose(after, expected(scene, ball), rtol=0, atol=1e-9)
     changed = np.flatnonzero(np.any(after != before, axis=1))
-    assert changed[0] >= 19  # frames before the key's previous neighbour (19) keep theirs
+    assert 19 <= changed[0] <= 40  # frames before the edited keys' neighbours keep theirs
+
+
+def test_dragging_an_unkeyed_ball_moves_it_on_every_frame(scene):
+    ball = add_ball()
+    activate(ball)
+    bpy.ops.palooza.roll_setup(radius=0.5)
+    scene.frame_set(10)
+    ball.location.x += 1.0
+    bpy.context.view_layer.update()
+    # unkeyed, it stands still on the new spot: it did not roll there from frame 9
+    assert tuple(ball.rotation_quaternion) == (1.0, 0.0, 0.0, 0.0)
+    np.testing.assert_array_equal(per_frame(scene, ball, "rotation_quaternion"),
+                                  np.tile((1.0, 0.0, 0.0, 0.0), (60, 1)))
 
 
 def test_drag_rotation_is_shown_before_the_frame_changes(scene):

@@ -48,6 +48,7 @@ class BallSolve:
                        if settings.ground is not None else None)
         self.positions = bscene.sample(obj, "location", self.frames)
         self.enabled = bscene.sample(obj, "palooza_roll_enabled", self.frames, 0) > 0.5
+        self._keys = self._keys_of(obj)
         self.normals = self._normals(self.positions)
         self.roller = Roller(self.positions, self.radius, normals=self.normals,
                              enabled=self.enabled, up=bscene.UP)
@@ -111,15 +112,31 @@ class BallSolve:
         p = bscene.location(obj)
         if np.array_equal(p, self.positions[i]):
             return False
-        positions = self.positions[i:].copy()
-        positions[0] = p
-        self._edit(i, positions, self.enabled[i:])
+        # An animated component changes on this frame only; a static one on all.
+        static = np.array([table is None for table, *_ in self._keys[:3]])
+        k = 0 if static[p != self.positions[i]].any() else i
+        positions = self.positions[k:].copy()
+        positions[:, static] = p[static]
+        positions[i - k] = p
+        self._edit(k, positions, self.enabled[k:])
         return True
 
+    @staticmethod
+    def _keys_of(obj):
+        return bscene.keys(obj, "location") + bscene.keys(obj, "palooza_roll_enabled", 0)
+
     def resample(self, obj):
-        """Re-read the F-curves (a key moved): edits from the first frame that changed."""
-        positions = bscene.sample(obj, "location", self.frames)
-        enabled = bscene.sample(obj, "palooza_roll_enabled", self.frames, 0) > 0.5
+        """Re-read the F-curves (a key moved, added or removed) between the keys around
+        the change; edits from the first frame that changed."""
+        keys = self._keys_of(obj)
+        lo, hi = bscene.changed_span(self._keys, keys)
+        self._keys = keys
+        span = (self.frames >= lo) & (self.frames <= hi)
+        if not span.any():
+            return
+        positions, enabled = self.positions.copy(), self.enabled.copy()
+        positions[span] = bscene.sample(obj, "location", self.frames[span])
+        enabled[span] = bscene.sample(obj, "palooza_roll_enabled", self.frames[span], 0) > 0.5
         changed = np.any(positions != self.positions, axis=1) | (enabled != self.enabled)
         if changed.any():
             k = int(np.argmax(changed))

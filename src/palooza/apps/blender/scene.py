@@ -46,6 +46,55 @@ def sample(obj, data_path, frames, size=3):
     return np.stack(columns, axis=1) if size else columns[0]
 
 
+def keys(obj, data_path, size=3):
+    """What the channels ``obj.<data_path>`` are made of: per component, its keys as an
+    (n, 7) array (frame and value, both handles, interpolation) with its extrapolation
+    and modifier count, or ``(None, value)`` where it has no F-curve."""
+    out = []
+    current = getattr(obj, data_path)
+    for i in range(max(size, 1)):
+        fc = fcurve(obj, data_path, i)
+        if fc is None:
+            out.append((None, float(current[i] if size else current)))
+            continue
+        points = fc.keyframe_points
+        table = np.empty((len(points), 7))
+        for column, attr in ((slice(0, 2), "co"), (slice(2, 4), "handle_left"),
+                             (slice(4, 6), "handle_right")):
+            values = np.empty(2 * len(points), dtype=np.float32)
+            points.foreach_get(attr, values)
+            table[:, column] = values.reshape(-1, 2)
+        mode = np.empty(len(points), dtype=np.int32)
+        points.foreach_get("interpolation", mode)
+        table[:, 6] = mode
+        out.append((table, fc.extrapolation, len(fc.modifiers)))
+    return out
+
+
+def changed_span(old, new):
+    """Frames (lo, hi) outside which channels with keys ``old`` and now ``new`` (from
+    :func:`keys`) still give the same values: a key's edit changes the curve between
+    its unchanged neighbours only. (inf, -inf) when nothing changed."""
+    lo, hi = np.inf, -np.inf
+    for a, b in zip(old, new, strict=True):
+        if a[1:] != b[1:] or (a[0] is None) != (b[0] is None):
+            return -np.inf, np.inf
+        a, b = a[0], b[0]
+        if a is None:
+            continue
+        if a.shape == b.shape and np.array_equal(a, b):
+            continue
+        m = min(len(a), len(b))
+        same = np.all(a[:m] == b[:m], axis=1)
+        first = int(np.argmin(same)) if not same.all() else m
+        tail = np.all(a[::-1][:m] == b[::-1][:m], axis=1)
+        last = len(b) - (int(np.argmin(tail)) if not tail.all() else m)
+        first = min(first, last)
+        lo = min(lo, b[first - 1, 0] if first > 0 else -np.inf)
+        hi = max(hi, b[last, 0] if last < len(b) else np.inf)
+    return lo, hi
+
+
 def location(obj):
     """The object's location (3,) as float64."""
     return np.array(obj.location, dtype=float)
