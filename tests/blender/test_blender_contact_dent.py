@@ -6,7 +6,8 @@ import bpy
 import numpy as np
 from mathutils import Vector
 from mathutils.bvhtree import BVHTree
-from scenes import activate, add_ball, bumpy_ground, key_locations, per_frame, reference_surface
+
+from .scenes import activate, add_ball, bumpy_ground, key_locations, per_frame, reference_surface
 
 
 def test_snap_puts_the_ball_one_radius_from_the_limit_surface(scene):

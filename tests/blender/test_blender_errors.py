@@ -3,7 +3,8 @@
 import bpy
 import numpy as np
 import pytest
-from scenes import activate, add_ball
+
+from .scenes import activate, add_ball
 
 
 def state():

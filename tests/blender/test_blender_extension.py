@@ -12,9 +12,10 @@ from pathlib import Path
 import addon_utils
 import bpy
 import pytest
-from conftest import ZIP
 
 import palooza
+
+from .conftest import ZIP
 
 MODULE = "bl_ext.user_default.palooza"
 OPERATORS = ("roll_setup", "roll_bake", "roll_clear", "rig_setup", "aim_setup", "cycle_link",

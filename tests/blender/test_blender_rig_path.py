@@ -3,13 +3,14 @@ equals palooza's Python API on the same motion, and the walk's feet stay planted
 
 import bpy
 import numpy as np
-from scenes import activate, curved_path, key_locations, per_frame, rolling_ball
 
 from palooza import rig
 from palooza.cycle import cycle_frames
 from palooza.orient import aim
 from palooza.rolling import roll
 from palooza.walkcycle import feet, stance_slide
+
+from .scenes import activate, curved_path, key_locations, per_frame, rolling_ball
 
 UP = (0.0, 0.0, 1.0)
 FORWARD = (0.0, -1.0, 0.0)

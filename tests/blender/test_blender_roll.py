@@ -7,7 +7,11 @@ import numpy as np
 import pytest
 from mathutils import Vector
 from mathutils.bvhtree import BVHTree
-from scenes import (
+
+from palooza.rolling import compose, roll
+from palooza.subdiv.mesh import Mesh
+
+from .scenes import (
     activate,
     add_ball,
     bumpy_ground,
@@ -18,9 +22,6 @@ from scenes import (
     rolling_ball,
     undo,
 )
-
-from palooza.rolling import compose, roll
-from palooza.subdiv.mesh import Mesh
 
 UP = (0.0, 0.0, 1.0)
 

@@ -5,7 +5,7 @@ and writes the result back (keys, properties, shape keys). Bad input is reported
 
 import bpy
 import numpy as np
-from bpy.props import EnumProperty, FloatProperty, IntProperty, StringProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
 from palooza import dent
 from palooza.cycle import cycle_frames, retime
@@ -177,7 +177,7 @@ class PALOOZA_OT_aim_setup(PaloozaOperator):
 
     forward: EnumProperty(name="Forward", items=[(k, k, "") for k in ("X", "-X", "Y", "-Y")],
                           default='-Y')
-    bake: bpy.props.BoolProperty(name="Bake", description="Key the rotation on every frame")
+    bake: BoolProperty(name="Bake", description="Key the rotation on every frame")
 
     def act(self, context):
         obj = _active(context, "character")
@@ -196,6 +196,9 @@ class PALOOZA_OT_aim_setup(PaloozaOperator):
             return f"aim baked on {len(q)} frames"
         obj.palooza.aim = True
         return None
+
+
+TRACK = "palooza walk"
 
 
 class PALOOZA_OT_cycle_link(PaloozaOperator):
@@ -226,8 +229,10 @@ class PALOOZA_OT_cycle_link(PaloozaOperator):
         positions = live.follower_positions(obj, scene, context.evaluated_depsgraph_get())
         phase = cycle_frames(positions, self.stride, length, normals=bscene.UP, wrap=False)
         anim = target.animation_data_create()
+        if (old := anim.nla_tracks.get(TRACK)) is not None:
+            anim.nla_tracks.remove(old)
         track = anim.nla_tracks.new()
-        track.name = "palooza walk"
+        track.name = TRACK
         strip = track.strips.new(action.name, int(frames[0]), action)
         strip.frame_end = float(frames[-1])
         strip.use_animated_time = True
@@ -397,15 +402,15 @@ def _coordinates(points):
 
 
 def _shape(obj):
-    """The mesh's vertex positions at this frame: its shape keys mixed (object space)."""
+    """The mesh's vertex positions at this frame: its relative shape keys mixed, palooza's
+    own left out (object space; shape-key vertex groups are not applied)."""
     keys = obj.data.shape_keys
     if keys is None:
         return _coordinates(obj.data.vertices)
     mix = _coordinates(keys.reference_key.data)
-    base = mix.copy()
     for key in keys.key_blocks[1:]:
         if not key.name.startswith("palooza_dent") and not key.mute and key.value != 0.0:
-            mix += key.value * (_coordinates(key.data) - base)
+            mix += key.value * (_coordinates(key.data) - _coordinates(key.relative_key.data))
     return mix
 
 

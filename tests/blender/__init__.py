@@ -1,0 +1,1 @@
+"""The Blender suite: headless bpy tests of the extension (see conftest.py)."""
