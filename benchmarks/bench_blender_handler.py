@@ -72,7 +72,10 @@ def driver_roll(curves, frame, start=1):
 
 
 def ms(values):
-    return f"{1e3 * statistics.median(values):.3f} / {1e3 * max(values):.3f}"
+    """Median, 95th percentile and maximum in milliseconds."""
+    values = sorted(values)
+    p95 = values[min(len(values) - 1, int(0.95 * len(values)))]
+    return " | ".join(f"{1e3 * v:.2f}" for v in (statistics.median(values), p95, values[-1]))
 
 
 def main():
@@ -126,8 +129,8 @@ def main():
     gap = min((ours - q).magnitude, (ours + q).magnitude)
     print(f"bpy {bpy.app.version_string}, Python {sys.version.split()[0]}, {FRAMES} frames; "
           f"driver and live roll agree to {gap:.1e} at frame 2000")
-    print("| in the handler | median / max ms |")
-    print("| --- | --- |")
+    print("| in the handler, ms | median | p95 | max |")
+    print("| --- | --- | --- | --- |")
     for name, value in rows:
         print(f"| {name} | {value} |")
 
