@@ -98,30 +98,48 @@ def walking_rig(cycle_length, stride):
     return arm, walk
 
 
-def test_walk_strip_time_follows_distance_so_feet_do_not_slide(scene):
+def walk(scene, path, aimed):
+    """Link the walk cycle to an armature keyed along ``path`` (60 frames); returns its
+    strip times, the cycle phase the API gives for the path, and world feet per frame."""
     stride, cycle_length = 1.2, 24
-    arm, walk = walking_rig(cycle_length, stride)
+    arm, action = walking_rig(cycle_length, stride)
     frames = np.arange(1, 61)
-    x = 0.5 * 0.002 * (frames - 1) ** 2 + 0.01 * (frames - 1)  # straight, accelerating
-    key_locations(arm, frames, np.column_stack((x, 0 * x, 0 * x)))
+    key_locations(arm, frames, path)
     scene.frame_set(1)
     activate(arm)
+    if aimed:
+        bpy.ops.palooza.aim_setup(forward='X')
     bpy.ops.palooza.cycle_link(action="Walk", stride=stride)
     strip = arm.animation_data.nla_tracks["palooza walk"].strips[0]
-    assert strip.use_animated_time and strip.action == walk
-    positions = np.column_stack((x, 0 * x, 0 * x))
-    phase = cycle_frames(positions, stride, cycle_length, normals=UP, wrap=False)
-    times = []
-    world = np.empty((60, 2, 3))
+    assert strip.use_animated_time and strip.action == action
+    phase = cycle_frames(path, stride, cycle_length, normals=UP, wrap=False)
+    times, world = [], np.empty((60, 2, 3))
     for i, f in enumerate(frames):
         scene.frame_set(int(f))
+        bpy.context.view_layer.update()  # the aim written by the frame handler
         times.append(strip.strip_time)
         for side, name in enumerate(("foot.L", "foot.R")):
-            world[i, side] = (arm.matrix_world @ arm.pose.bones[name].head)
-    np.testing.assert_allclose(times, phase, atol=1e-4)
+            world[i, side] = arm.matrix_world @ arm.pose.bones[name].head
     _, step = feet(phase, stride, cycle_length, duty=DUTY, forward=(1, 0, 0), up=UP)
     assert (step >= 0).sum() > 60  # stances are measured
-    assert stance_slide(world, step) < 0.01 * stride
+    return np.array(times), phase, stance_slide(world, step)
+
+
+def test_walk_strip_time_follows_distance_so_feet_do_not_slide(scene):
+    t = np.arange(60.0)
+    x = 0.5 * 0.002 * t ** 2 + 0.01 * t  # straight, accelerating
+    times, phase, slide = walk(scene, np.column_stack((x, 0 * x, 0 * x)), aimed=False)
+    np.testing.assert_allclose(times, phase, atol=1e-4)
+    assert slide < 0.01 * 1.2
+
+
+def test_walk_on_a_curve_keeps_the_feet_planted_when_aimed(scene):
+    radius = 7 * 1.2  # seven strides
+    angle = 0.05 * np.arange(60.0) / radius  # 0.05 per frame: the natural speed
+    path = np.column_stack((radius * np.sin(angle), radius * (1 - np.cos(angle)), 0 * angle))
+    times, phase, slide = walk(scene, path, aimed=True)
+    np.testing.assert_allclose(times, phase, atol=1e-4)
+    assert slide < 0.01 * 1.2
 
 
 def test_retime_moves_a_blocking_path_at_the_cycles_speed(scene):
