@@ -85,3 +85,16 @@ def reference_surface(ground, levels=6):
     modifier.levels, modifier.use_limit_surface = levels, True
     depsgraph = bpy.context.evaluated_depsgraph_get()
     return BVHTree.FromObject(ground, depsgraph)
+
+
+def ball_on_ground(scene, path):
+    """A bumpy subdivided ground and a ball keyed every 6 frames at ``path(frame)``, set
+    up to roll on the ground."""
+    ground = bumpy_ground()
+    ball = add_ball(0.5)
+    frames = np.arange(1, 61, 6)
+    key_locations(ball, frames, [path(f) for f in frames])
+    scene.frame_set(1)
+    activate(ball)
+    bpy.ops.palooza.roll_setup(radius=0.5, ground="Ground")
+    return ground, ball

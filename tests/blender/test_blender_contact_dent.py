@@ -9,17 +9,11 @@ from mathutils.bvhtree import BVHTree
 
 from palooza.dent import pull
 
-from .scenes import activate, add_ball, bumpy_ground, key_locations, per_frame, reference_surface
+from .scenes import activate, ball_on_ground, bumpy_ground, per_frame, reference_surface
 
 
 def test_snap_puts_the_ball_one_radius_from_the_limit_surface(scene):
-    ground = bumpy_ground()
-    ball = add_ball(0.5)
-    frames = np.arange(1, 61, 10)
-    key_locations(ball, frames, [(-2.5 + 0.1 * f, 0.3, 2.0) for f in frames])
-    scene.frame_set(1)
-    activate(ball)
-    bpy.ops.palooza.roll_setup(radius=0.5, ground="Ground")
+    ground, ball = ball_on_ground(scene, lambda f: (-2.5 + 0.1 * f, 0.3, 2.0))
     bpy.ops.palooza.snap_to_ground()
     centres = per_frame(scene, ball, "location")
     tree = reference_surface(ground)

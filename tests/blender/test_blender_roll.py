@@ -14,7 +14,7 @@ from palooza.subdiv.mesh import Mesh
 from .scenes import (
     activate,
     add_ball,
-    bumpy_ground,
+    ball_on_ground,
     curved_path,
     key_locations,
     per_frame,
@@ -161,13 +161,7 @@ def test_undo_of_roll_setup_leaves_an_unrolled_object(scene):
 
 
 def test_rolling_on_a_subdivided_ground_turns_about_its_limit_normals(scene):
-    ground = bumpy_ground()
-    ball = add_ball(0.5)
-    frames = np.arange(1, 61, 6)
-    key_locations(ball, frames, [(-2.5 + 0.08 * f, 0.4, 1.2) for f in frames])
-    scene.frame_set(1)
-    activate(ball)
-    bpy.ops.palooza.roll_setup(radius=0.5, ground="Ground")
+    ground, ball = ball_on_ground(scene, lambda f: (-2.5 + 0.08 * f, 0.4, 1.2))
     positions = per_frame(scene, ball, "location")
     V = np.array([v.co for v in ground.data.vertices], dtype=float)
     counts = [len(p.vertices) for p in ground.data.polygons]
