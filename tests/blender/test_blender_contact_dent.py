@@ -41,6 +41,19 @@ def test_float_report_gives_the_stand_ins_largest_height_over_the_limit(scene):
     assert "palooza_float" in ground.data.color_attributes
 
 
+def test_fully_creased_ground_with_corners_kept_has_its_polygons_as_limit_surface(scene):
+    ground = bumpy_ground()
+    ground.modifiers["Subdivision"].boundary_smooth = 'PRESERVE_CORNERS'
+    crease = ground.data.attributes.new("crease_edge", 'FLOAT', 'EDGE')
+    crease.data.foreach_set("value", [1.0] * len(ground.data.edges))
+    activate(ground)
+    bpy.ops.palooza.float_report()
+    assert abs(scene.palooza.float_max) < 1e-6 and abs(scene.palooza.float_min) < 1e-6
+    ground.modifiers["Subdivision"].boundary_smooth = 'ALL'  # corners rounded: they sink
+    bpy.ops.palooza.float_report()
+    assert scene.palooza.float_min < -0.1
+
+
 def dented_sphere():
     bpy.ops.mesh.primitive_ico_sphere_add(subdivisions=4, radius=1.0)
     obj = bpy.context.active_object

@@ -40,7 +40,7 @@ def apply(scene, depsgraph, moved=None, rekeyed=()):
         if obj.name in rekeyed:
             live.touch(obj.name)
         settings = obj.palooza
-        _, solve = live._ball_of(obj, scene, depsgraph)
+        _, solve = live.ball_of(obj, scene, depsgraph)
         if settings.role == 'GUIDE' and solve is not None:
             track = live.guide_track(obj, scene, depsgraph)
             _write(obj, "location", track.positions[solve.index(frame)])

@@ -166,7 +166,8 @@ def touch(name):
         del _derived[key]
 
 
-def _ball_of(obj, scene, depsgraph):
+def ball_of(obj, scene, depsgraph):
+    """(ball, its solve) of a character or guide, (None, None) when it has no live ball."""
     ball = obj.palooza.ball
     if ball is not None and ball.palooza.role == 'BALL':
         return ball, ball_solve(ball, scene, depsgraph)
@@ -176,7 +177,7 @@ def _ball_of(obj, scene, depsgraph):
 def follower_positions(obj, scene, depsgraph):
     """(N, 3) world path of a character: its ball's centres plus its offset when it
     follows one (:func:`palooza.rig.follow`), else its own location channels."""
-    _, solve = _ball_of(obj, scene, depsgraph)
+    _, solve = ball_of(obj, scene, depsgraph)
     if solve is not None:
         return rig.follow(solve.positions, np.array(obj.palooza.offset))
     return bscene.sample(obj, "location", bscene.frame_range(scene))
@@ -188,7 +189,7 @@ def _key(solve):
 
 def guide_track(obj, scene, depsgraph):
     """The :class:`palooza.rig.GuideTrack` of a guide object, cached per ball edit."""
-    ball, solve = _ball_of(obj, scene, depsgraph)
+    ball, solve = ball_of(obj, scene, depsgraph)
 
     def build():
         rolls = bscene.sample(obj, "palooza_guide_rolls", solve.frames, 0) > 0.5
@@ -203,7 +204,7 @@ def guide_track(obj, scene, depsgraph):
 def aim_orientations(obj, scene, depsgraph):
     """(N, 4) orientations of a character aimed along its path, up the ground normal
     under its ball when it follows one (:func:`palooza.orient.aim`)."""
-    _, solve = _ball_of(obj, scene, depsgraph)
+    _, solve = ball_of(obj, scene, depsgraph)
 
     def build():
         normals = bscene.UP if solve is None or solve.normals is None else solve.normals
