@@ -57,9 +57,26 @@ def test_installer_put_the_extension_and_its_wheels_in_the_user_repository(exten
 
 def test_every_operator_of_the_scripting_contract_is_registered(extension):
     for name in OPERATORS:
-        assert getattr(bpy.ops.palooza, name).idname() == f"PALOOZA_OT_{name}"
+        assert getattr(bpy.ops.palooza, name).get_rna_type().identifier == f"PALOOZA_OT_{name}"
         assert 'UNDO' in getattr(bpy.types, f"PALOOZA_OT_{name}").bl_options
     assert hasattr(bpy.types, "PALOOZA_PT_tools")
+
+
+def test_dent_methods_offered_are_palooza_dents():
+    from palooza import dent
+
+    offered = [m for m, *_ in sys.modules[f"{MODULE}.properties"].DENT_METHODS]
+    assert offered == list(dent.METHODS) and offered[0] == dent.DEFAULT
+
+
+def test_enabling_imports_no_scipy():
+    """Blender's start stays light: the add-on loads scipy only when a tool needs it."""
+    code = ("import bpy, addon_utils, sys; addon_utils.enable('" + MODULE + "'); "
+            "print(hasattr(bpy.types, 'PALOOZA_OT_roll_setup'), "
+            "sorted({m.split('.')[0] for m in sys.modules} & {'scipy', 'potpourri3d'}))")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            env=dict(os.environ))
+    assert result.stdout.strip().splitlines()[-1] == "True []", result.stdout + result.stderr
 
 
 @pytest.mark.usefixtures("scene")
@@ -70,6 +87,7 @@ def test_disable_removes_handlers_and_enable_restores_them():
     assert not [h for h in bpy.app.handlers.frame_change_post
                 if h.__module__.startswith(MODULE)]
     assert not hasattr(bpy.types.Object, "palooza_roll_enabled")
+    assert not hasattr(bpy.types, "PALOOZA_OT_roll_setup")
     addon_utils.enable(MODULE)
     assert [h for h in bpy.app.handlers.frame_change_post if h.__module__.startswith(MODULE)]
-    assert hasattr(bpy.ops.palooza, "roll_setup")
+    assert hasattr(bpy.types, "PALOOZA_OT_roll_setup")

@@ -6,7 +6,6 @@ its evaluated mesh (Blender's own BVH tree).
 import numpy as np
 
 from palooza.errors import PaloozaError
-from palooza.subdiv.mesh import Mesh
 
 from . import scene
 
@@ -23,6 +22,8 @@ def subsurf(obj):
 def limit_mesh(obj):
     """The world-space :class:`Mesh` of a ground object's cage, with its edge creases
     (Blender's crease c is OpenSubdiv sharpness 10 c)."""
+    from palooza.subdiv.mesh import Mesh  # scipy loads on first use, not at Blender's start
+
     V, counts, indices = scene.mesh_arrays(obj)
     crease = obj.data.attributes.get("crease_edge")
     options = {}

@@ -9,7 +9,6 @@ they are rebuilt on demand after a file load or an undo.
 import numpy as np
 
 from palooza import rig
-from palooza.orient import aim
 from palooza.rolling import Roller, roll
 
 from . import scene as bscene
@@ -207,6 +206,8 @@ def aim_orientations(obj, scene, depsgraph):
     _, solve = ball_of(obj, scene, depsgraph)
 
     def build():
+        from palooza.orient import aim  # scipy loads on first use, not at Blender's start
+
         normals = bscene.UP if solve is None or solve.normals is None else solve.normals
         return aim(follower_positions(obj, scene, depsgraph), normals=normals,
                    forward=tuple(obj.palooza.forward_vector), up=bscene.UP)

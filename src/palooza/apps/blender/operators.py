@@ -7,12 +7,10 @@ import bpy
 import numpy as np
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 
-from palooza import dent
-from palooza.cycle import cycle_frames, retime
 from palooza.errors import PaloozaError
 from palooza.geometry import quaternion as quat
 
-from . import handlers, live
+from . import handlers, live, properties
 from . import scene as bscene
 from .ground import GroundSurface, stand_in_heights
 
@@ -227,6 +225,8 @@ class PALOOZA_OT_cycle_link(PaloozaOperator):
         scene = context.scene
         frames = bscene.frame_range(scene)
         positions = live.follower_positions(obj, scene, context.evaluated_depsgraph_get())
+        from palooza.cycle import cycle_frames  # scipy loads on first use
+
         phase = cycle_frames(positions, self.stride, length, normals=bscene.UP, wrap=False)
         anim = target.animation_data_create()
         if (old := anim.nla_tracks.get(TRACK)) is not None:
@@ -267,6 +267,8 @@ class PALOOZA_OT_retime(PaloozaOperator):
         if len(keys) < 2:
             raise PaloozaError(f"'{obj.name}' has fewer than two location keys to retime")
         source = np.arange(int(round(keys[0])), int(round(keys[-1])) + 1)
+        from palooza.cycle import retime  # scipy loads on first use
+
         times = retime(bscene.sample(obj, "location", source), self.stride,
                        self.cycle_length, ease=self.ease)
         positions = bscene.sample(obj, "location", source[0] + times)
@@ -346,6 +348,8 @@ class PALOOZA_OT_float_report(PaloozaOperator):
 def make_puller(V, faces, weights, method):
     """Set up dent pulling once for a mesh: ``palooza.dent.Puller`` where the installed
     palooza has it, else :func:`palooza.dent.pull` per call."""
+    from palooza import dent  # scipy loads on first use, not at Blender's start
+
     if hasattr(dent, "Puller"):
         return dent.Puller(V, faces, weights, method=method)
     return lambda frame_points: dent.pull(frame_points, faces, weights, method=method)
@@ -358,8 +362,7 @@ class PALOOZA_OT_dent_pull(PaloozaOperator):
     bl_label = "Pull Dents"
 
     vertex_group: StringProperty(name="Vertex group", default="dent")
-    method: EnumProperty(name="Method", items=[(m, m, "") for m in dent.METHODS],
-                         default=dent.DEFAULT)
+    method: EnumProperty(name="Method", items=properties.DENT_METHODS, default="fair")
     frame_start: IntProperty(name="Start", default=0, description="0: the current frame only")
     frame_end: IntProperty(name="End", default=0)
 

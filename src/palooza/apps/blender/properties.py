@@ -14,6 +14,10 @@ from bpy.props import (
 
 from . import live
 
+# palooza.dent.METHODS, listed here so that Blender's start does not import scipy (the
+# tests check that the two agree).
+DENT_METHODS = [(m, m, "") for m in ("fair", "geodesic", "biharmonic", "laplacian", "taubin",
+                                       "flow")]
 _AXES = {"X": (1, 0, 0), "-X": (-1, 0, 0), "Y": (0, 1, 0), "-Y": (0, -1, 0)}
 
 
@@ -59,11 +63,7 @@ class PaloozaObjectSettings(bpy.types.PropertyGroup):
 
 class PaloozaSceneSettings(bpy.types.PropertyGroup):
     dent_group: StringProperty(name="Vertex group", default="dent")
-    dent_method: EnumProperty(
-        name="Method",
-        items=[(m, m, "") for m in ("fair", "geodesic", "biharmonic", "laplacian", "taubin",
-                                    "flow")],
-        default="fair")
+    dent_method: EnumProperty(name="Method", items=DENT_METHODS, default="fair")
     stride: FloatProperty(name="Stride", min=1e-6, default=1.0, unit='LENGTH')
     float_ground: StringProperty(name="Float report ground")
     float_max: FloatProperty(name="Largest float", unit='LENGTH')
