@@ -31,9 +31,13 @@ class PALOOZA_PT_tools(bpy.types.Panel):
         if obj is not None and obj.palooza.role == 'GUIDE':
             box.prop(obj, "palooza_guide_rolls")
         box.operator("palooza.aim_setup")
+        box.prop(scene, "walk_action")
         box.prop(scene, "stride")
-        box.operator("palooza.cycle_link").stride = scene.stride
-        box.operator("palooza.retime").stride = scene.stride
+        box.prop(scene, "cycle_length")
+        op = box.operator("palooza.cycle_link")
+        op.stride, op.action = scene.stride, scene.walk_action.name if scene.walk_action else ""
+        op = box.operator("palooza.retime")
+        op.stride, op.cycle_length = scene.stride, scene.cycle_length
         box = layout.box()
         box.label(text="Ground contact")
         box.operator("palooza.snap_to_ground")

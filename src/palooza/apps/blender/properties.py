@@ -64,7 +64,11 @@ class PaloozaObjectSettings(bpy.types.PropertyGroup):
 class PaloozaSceneSettings(bpy.types.PropertyGroup):
     dent_group: StringProperty(name="Vertex group", default="dent")
     dent_method: EnumProperty(name="Method", items=DENT_METHODS, default="fair")
-    stride: FloatProperty(name="Stride", min=1e-6, default=1.0, unit='LENGTH')
+    stride: FloatProperty(name="Stride", min=1e-6, default=1.0, unit='LENGTH',
+                          description="Distance travelled in one full walk cycle")
+    walk_action: PointerProperty(name="Walk cycle", type=bpy.types.Action)
+    cycle_length: FloatProperty(name="Cycle length", min=1e-6, default=24.0,
+                                description="Frames in one full cycle (for Retime)")
     float_ground: StringProperty(name="Float report ground")
     float_max: FloatProperty(name="Largest float", unit='LENGTH')
     float_min: FloatProperty(name="Deepest sink", unit='LENGTH')
