@@ -79,7 +79,7 @@ def test_dent_shape_key_removes_the_dent_on_the_vertex_group(scene):
     obj, region = dented_sphere()
     before = np.array([v.co for v in obj.data.vertices])
     activate(obj)
-    bpy.ops.palooza.dent_pull(vertex_group="dent", method="fair")
+    bpy.ops.palooza.dent_pull(vertex_group="dent")
     key = obj.data.shape_keys.key_blocks["palooza_dent"]
     assert key.value == 1.0 and key.relative_key.name == "Basis"
     after = np.array([p.co for p in key.data])
@@ -87,6 +87,17 @@ def test_dent_shape_key_removes_the_dent_on_the_vertex_group(scene):
     assert radial_error(before, region) > 0.1
     assert radial_error(after, region) < 0.25 * radial_error(before, region)
     np.testing.assert_array_equal(after[~region], before[~region])
+
+
+def test_dent_method_choice_reaches_palooza_dent(scene):
+    obj, region = dented_sphere()
+    before = np.array([v.co for v in obj.data.vertices])
+    activate(obj)
+    bpy.ops.palooza.dent_pull(vertex_group="dent", method="geodesic")  # potpourri3d's wheel
+    after = np.array([p.co for p in obj.data.shape_keys.key_blocks["palooza_dent"].data])
+    np.testing.assert_allclose(after, pull(before, faces(obj), region, method="geodesic"),
+                               atol=1e-6)
+    assert np.abs(after - pull(before, faces(obj), region)).max() > 1e-3  # not the default
 
 
 def test_dent_pulled_on_every_frame_of_an_animated_dent(scene):
