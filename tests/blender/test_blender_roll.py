@@ -177,3 +177,17 @@ def test_rolling_on_a_subdivided_ground_turns_about_its_limit_normals(scene):
     blender = np.array([tree.find_nearest(Vector(p))[1] for p in positions])
     assert np.abs(np.einsum("ij,ij->i", blender, normals)).min() > 0.999
     assert np.abs(normals[:, 2]).min() < 0.95  # the bump tilts them
+
+
+def test_undo_of_a_bake_removes_its_keys_and_the_roll_is_live_again(scene):
+    ball = rolling_ball(scene)
+    live = per_frame(scene, ball, "rotation_quaternion")
+    push_undo("before")
+    bpy.ops.palooza.roll_bake()
+    push_undo("palooza.roll_bake")
+    undo()
+    ball = bpy.data.objects["Ball"]
+    bag = ball.animation_data.action.layers[0].strips[0].channelbags[0]
+    assert bag.fcurves.find("rotation_quaternion") is None and not ball.palooza.baked
+    np.testing.assert_array_equal(per_frame(bpy.context.scene, ball, "rotation_quaternion"),
+                                  live)
