@@ -280,3 +280,21 @@ def test_demo_character_faces_the_ball_motion_and_walks_at_its_speed(tmp_path):
         "xformOp:translate")
     for t, c in zip(frames[::7], phase[::7], strict=True):
         np.testing.assert_allclose(played.Get(t), source.Get(c), atol=1e-9)
+
+
+def test_orient_quaternions_stay_on_one_hemisphere_from_frame_to_frame(tmp_path):
+    # Two full turns: the rotation passes through 180 degrees, where a sign chosen per
+    # frame (ExtractRotationQuat) flips, and interpolating components would spin.
+    t = np.arange(200.0)
+    theta = 4 * np.pi * t / len(t)
+    p = np.stack((8 * np.sin(theta), np.zeros_like(t), 8 * (1 - np.cos(theta))), axis=1)
+    shot = write_shot(tmp_path / "shot.usda", p)
+    out = tmp_path / "oriented.usda"
+    assert run("orient", shot, "--prim", "/World/Character", "-o", out) == 0
+    stage = Usd.Stage.Open(str(out))
+    attr = stage.GetPrimAtPath("/World/Character").GetAttribute("xformOp:orient:palooza")
+    q = np.array([[v.GetReal(), *v.GetImaginary()] for v in
+                  (attr.Get(s) for s in attr.GetTimeSamples())])
+    assert len(q) == len(p)
+    assert (q[:, 0] < -0.5).any()   # it did go past half a turn
+    assert np.einsum("ij,ij->i", q[1:], q[:-1]).min() > 0.9

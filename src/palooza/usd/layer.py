@@ -112,10 +112,20 @@ def author_world_pose(prim, times, positions, orientations=None, parents=None, s
     if keep:
         kept = [UsdGeom.XformOp(prim.GetAttribute(name)) for name in keep]
         xf.SetXformOpOrder(xf.GetOrderedXformOps() + kept)
+    previous = None
     for i, t in enumerate(progress.bar(times, f"writing {prim.GetPath()}")):
         code = Usd.TimeCode(float(t))
         m = Gf.Matrix4d(local[i].tolist())
         t_op.Set(Gf.Vec3d(*m.ExtractTranslation()), code)
         if r_op is not None:
             q = m.RemoveScaleShear().ExtractRotationQuat()
+            # ExtractRotationQuat picks either sign; tools that interpolate the components
+            # would spin the long way round, so each sample stays on its predecessor's side.
+            if previous is not None and _quat_dot(q, previous) < 0.0:
+                q = -q
+            previous = q
             r_op.Set(Gf.Quatf(q), code)
+
+
+def _quat_dot(a, b):
+    return a.GetReal() * b.GetReal() + Gf.Dot(a.GetImaginary(), b.GetImaginary())
