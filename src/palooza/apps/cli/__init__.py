@@ -9,13 +9,14 @@ import sys
 import click
 from rich.console import Console
 
+from palooza import __version__
 from palooza.errors import PaloozaError
 
 stderr = Console(stderr=True, highlight=False, soft_wrap=True)
 
 
 @click.group()
-@click.version_option(package_name="palooza")
+@click.version_option(__version__, package_name="palooza")
 def cli():
     """Procedural animation and limit-surface tools for OpenUSD shots."""
 
