@@ -70,6 +70,48 @@ def test_refuses_other_hosts_and_methods(server):
     assert get(server.port, "/", method="DELETE")[0] == 501
 
 
+@pytest.mark.parametrize("host", ["localhost:9000", "127.0.0.1:8765", "[::1]:9000", "localhost",
+                                  "LOCALHOST:1234", "127.0.0.1"])
+def test_accepts_loopback_hosts_on_any_port_as_through_an_ssh_tunnel(server, host):
+    assert get(server.port, "/", host=host)[0] == 200
+
+
+@pytest.mark.parametrize("host", ["evil.example:9000", "localhost.evil.example", "127.0.0.1.nip.io",
+                                  "192.168.1.20:8000", "localhost:notaport", "[::1", ""])
+def test_refuses_foreign_host_names_and_other_addresses(server, host):
+    conn = http.client.HTTPConnection("127.0.0.1", server.port, timeout=10)
+    conn.putrequest("GET", "/", skip_host=True)
+    if host:
+        conn.putheader("Host", host)
+    conn.endheaders()
+    assert conn.getresponse().status == 403
+    conn.close()
+
+
+def test_a_chosen_address_is_accepted_as_its_own_host():
+    with ViewerServer(BUNDLE, SCENE, host="127.0.0.2") as s:
+        assert s.url == f"http://127.0.0.2:{s.port}/"
+        assert get(s.port, "/index.html", host=f"127.0.0.2:{s.port}", address="127.0.0.2")[0] == 200
+        assert get(s.port, "/index.html", host="other.example", address="127.0.0.2")[0] == 403
+
+
+def test_view_warns_when_listening_beyond_loopback(tmp_path):
+    from viewer_support import BUNDLE as BUILT
+
+    if not BUILT.is_file():
+        pytest.skip("the viewer bundle is not built")
+    proc = subprocess.Popen([sys.executable, "-m", "palooza", "view", "--no-browser",
+                             "--host", "0.0.0.0", "--port", "0"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        url = proc.stdout.readline()
+        assert "http://127.0.0.1:" in url
+    finally:
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    assert "warning:" in err and "0.0.0.0" in err
+
+
 def _external_address():
     """A non-loopback address of this machine, or None."""
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:

@@ -28,7 +28,7 @@ from palooza.apps.cli.options import (
 from palooza.apps.demo import scene as demo
 from palooza.apps.demo.run import run as run_demo
 from palooza.apps.viewer.scene import export_scene
-from palooza.apps.viewer.server import ViewerServer, bundle_files
+from palooza.apps.viewer.server import HOST, ViewerServer, bundle_files, is_loopback
 from palooza.dent import DEFAULT, METHODS
 from palooza.errors import PaloozaError
 from palooza.shot.contact import contact_shot
@@ -282,8 +282,10 @@ def _prim_option(name, default, what):
     "default: the character's prims named like feet.",
 )
 @click.option("--port", type=click.IntRange(0, 65535), default=0, help="Port; default: a free one.")
+@click.option("--host", default=HOST, show_default=True,
+              help="Address to listen on; anything but loopback is reachable from the network.")
 @click.option("--no-browser", is_flag=True, help="Print the URL instead of opening a browser.")
-def view_command(shot, ground, ball, character, contacts, port, no_browser):
+def view_command(shot, ground, ball, character, contacts, port, host, no_browser):
     """Show SHOT's ground as its Catmull-Clark limit surface (default: the demo scene)."""
     out = Console(highlight=False)
     bundle = bundle_files()
@@ -292,7 +294,14 @@ def view_command(shot, ground, ball, character, contacts, port, no_browser):
         scene = export_scene(
             path, ground=ground, ball=ball, character=character, contacts=list(contacts)
         ).files()
-    server = ViewerServer(bundle, scene, port=port)
+    if not is_loopback(host):
+        Console(stderr=True, highlight=False).print(
+            f"[bold yellow]warning:[/] listening on {host}: anyone who can reach this "
+            "machine can see the shot (over SSH, tunnel to 127.0.0.1 instead)", soft_wrap=True)
+    try:
+        server = ViewerServer(bundle, scene, port=port, host=host)
+    except OSError as exc:
+        raise PaloozaError(f"cannot listen on {host}:{port}: {exc.strerror or exc}") from None
     try:
         where = path if shot else "the demo scene"
         out.print(f"palooza view: serving {where} at {server.url} (Ctrl-C to stop)", soft_wrap=True)

@@ -1,9 +1,11 @@
 """The viewer's local HTTP server: the built bundle and one shot's scene data, from
-memory, on 127.0.0.1 only. Nothing else is reachable: no directory listing, no
-file-system paths (requests are looked up in a fixed table), no other interfaces.
+memory, on 127.0.0.1 unless told otherwise. Nothing else is reachable: no directory
+listing, no file-system paths (requests are looked up in a fixed table).
 """
 
+import ipaddress
 import mimetypes
+import socket
 import threading
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
@@ -14,6 +16,7 @@ from palooza.errors import PaloozaError
 
 STATIC = Path(__file__).parent / "static"
 HOST = "127.0.0.1"
+LOOPBACK_NAMES = frozenset({"localhost", "127.0.0.1", "::1"})
 
 
 def bundle_files(static=STATIC):
@@ -32,14 +35,48 @@ def bundle_files(static=STATIC):
     return files
 
 
-def _handler(routes, allowed_hosts):
+def is_loopback(host):
+    """Whether ``host`` (a name or an address) is this machine only."""
+    if host in LOOPBACK_NAMES:
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+def host_allowed(header, bound):
+    """Whether a request's ``Host`` header names this server, on any port.
+
+    ``localhost``, ``127.0.0.1`` and ``[::1]`` are always accepted (an SSH tunnel from
+    another local port keeps its own port in the header), and so is the address the
+    server is bound to (any IP address when bound to all of them). Other host names are
+    refused: a page from elsewhere that rebinds its name to this address is not served.
+    """
+    try:
+        split = urlsplit("//" + (header or ""))
+        name, _ = split.hostname, split.port  # .port raises on a malformed port
+    except ValueError:
+        return False
+    if not name:
+        return False
+    if name in LOOPBACK_NAMES or name == bound:
+        return True
+    try:
+        ipaddress.ip_address(name)
+    except ValueError:
+        return False
+    return bound in ("0.0.0.0", "::", "")
+
+
+def _handler(routes, allowed_host):
     class Handler(BaseHTTPRequestHandler):
         server_version = "palooza-view"
         sys_version = ""
 
         def _send(self, body):
             path = urlsplit(self.path).path
-            if self.headers.get("Host") not in allowed_hosts():
+            if not allowed_host(self.headers.get("Host")):
                 self.send_error(HTTPStatus.FORBIDDEN, "unexpected Host")
                 return
             if path not in routes:
@@ -81,23 +118,31 @@ def _content_type(path):
 class ViewerServer:
     """Serve ``bundle`` ({path: bytes}) and ``scene`` files under ``/scene/`` on a free port.
 
-    ``port=0`` picks a free port; ``url`` is the page. Use as a context manager, or call
-    ``serve_forever()`` and ``close()``. Requests whose Host header is not this address
-    are refused, so a web page cannot reach the server through DNS rebinding.
+    ``port=0`` picks a free port; ``host`` is the address to listen on (loopback by
+    default); ``url`` is the page. Use as a context manager, or call ``serve_forever()``
+    and ``close()``. Requests whose Host header is not a loopback name or this address
+    are refused (see :func:`host_allowed`), so a web page cannot reach the server
+    through DNS rebinding.
     """
 
-    def __init__(self, bundle, scene, port=0):
+    def __init__(self, bundle, scene, port=0, host=HOST):
         files = dict(bundle)
         files.update({f"/scene/{name}": data for name, data in scene.items()})
         routes = {path: (data, _content_type(path)) for path, data in files.items()}
-        self._httpd = ThreadingHTTPServer((HOST, port), _handler(routes, self._hosts))
+        server = ThreadingHTTPServer
+        if ":" in host:
+            server = type("ThreadingHTTPServer6", (ThreadingHTTPServer,),
+                          {"address_family": socket.AF_INET6})
+        self.host = host
+        self._httpd = server((host, port), _handler(routes, self._allowed))
         self._httpd.daemon_threads = True
         self.port = self._httpd.server_address[1]
-        self.url = f"http://{HOST}:{self.port}/"
+        shown = "127.0.0.1" if host in ("0.0.0.0", "") else "::1" if host == "::" else host
+        self.url = f"http://{f'[{shown}]' if ':' in shown else shown}:{self.port}/"
         self._thread = None
 
-    def _hosts(self):
-        return {f"{HOST}:{self.port}", f"localhost:{self.port}"}
+    def _allowed(self, header):
+        return host_allowed(header, self.host)
 
     def serve_forever(self):
         self._httpd.serve_forever(poll_interval=0.2)
