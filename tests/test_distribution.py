@@ -132,7 +132,7 @@ def test_the_installed_package_comes_from_the_wheel_and_knows_its_version(instal
 def test_the_installed_demo_runs_without_node(installed, tmp_path):
     demo = palooza_cli(installed, "demo", "--out", str(tmp_path), cwd=tmp_path)
     assert demo.returncode == 0, demo.stderr
-    for name in ("walking.usda", "demo.png"):
+    for name in ("walking.usda", "demo.png", "contact-sheet.png"):
         assert (tmp_path / name).stat().st_size > 1000
 
 

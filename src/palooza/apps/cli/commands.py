@@ -27,6 +27,7 @@ from palooza.apps.cli.options import (
 )
 from palooza.apps.demo import scene as demo
 from palooza.apps.demo.run import run as run_demo
+from palooza.apps.render import parse_frames, render_sheet
 from palooza.apps.viewer.scene import export_scene
 from palooza.apps.viewer.server import HOST, ViewerServer, bundle_files, is_loopback
 from palooza.dent import DEFAULT, METHODS
@@ -314,5 +315,37 @@ def view_command(shot, ground, ball, character, contacts, port, host, no_browser
         server.close()
 
 
+@click.command("render")
+@SHOT
+@_prim_option("ground", demo.GROUND, "the ground UsdGeom.Mesh, drawn as its limit surface")
+@_prim_option("ball", demo.BALL, "the ball (skipped if the stage has none)")
+@_prim_option("character", demo.CHARACTER, "the character (skipped if the stage has none)")
+@click.option("--frames", default=None,
+              help="A-B[xSTEP] (e.g. 1001-1096x8); default: 12 frames across the shot.")
+@click.option("--camera", default=None,
+              help="UsdGeom.Camera prim to look through; default: the shot's first camera, "
+                   "else a framing camera.")
+@click.option("--contact", "contacts", multiple=True,
+              help="Prim whose lowest point should touch the ground (repeatable); "
+                   "default: the character's prims named like feet.")
+@click.option("--columns", type=click.IntRange(min=1), default=4, show_default=True)
+@click.option("--frame-dir", type=click.Path(file_okay=False), default=None,
+              help="Also write each frame as a numbered PNG into this folder.")
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+              help="The contact sheet PNG to write.")
+def render_command(shot, ground, ball, character, frames, camera, contacts, columns,
+                   frame_dir, output):
+    """Draw a contact sheet of SHOT in software: limit surface, ball, character, gaps."""
+    pictures = render_sheet(shot, output, ground, ball=ball, character=character,
+                            frames=None if frames is None else parse_frames(frames),
+                            camera=camera, contacts=list(contacts) or None, columns=columns,
+                            frame_dir=frame_dir)
+    f = pictures.frames
+    Console(highlight=False, soft_wrap=True).print(
+        f"drew {len(f)} frames ({f[0]:g}-{f[-1]:g}) through "
+        f"{pictures.camera or 'a framing camera'} -> {output}")
+
+
 COMMANDS = (roll_command, rig_command, orient_command, cycle_command, retime_command,
-            contact_command, float_report_command, dent_command, demo_command, view_command)
+            contact_command, float_report_command, dent_command, demo_command, view_command,
+            render_command)

@@ -1,9 +1,10 @@
 """The demo job: build the embedded shot, roll the ball, aim and rig the character, link
-its walk cycle, draw it."""
+its walk cycle, draw it (a plot of the path and a contact sheet of the shot)."""
 
 from pathlib import Path
 
 from palooza.apps.demo import picture, scene
+from palooza.apps.render import render_sheet
 from palooza.shot.cycle import cycle_shot
 from palooza.shot.orient import orient_shot
 from palooza.shot.rig import GuideSpec, rig_shot
@@ -40,4 +41,7 @@ def run(out_dir):
         out / "demo.png", track.positions, orientations, scene.BALL_RADIUS, up,
         guides=[(p.rsplit("/", 1)[-1], t.positions) for p, t in tracks.items()],
     )
+    files["sheet"] = out / "contact-sheet.png"
+    render_sheet(files["walking"], files["sheet"], scene.GROUND, ball=scene.BALL,
+                 character=scene.CHARACTER)
     return files

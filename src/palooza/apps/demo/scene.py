@@ -1,18 +1,22 @@
-"""The embedded demo shot: a Y-up terrain stand-in, a keyed ball path and a character.
+"""The embedded demo shot: a Y-up terrain stand-in, a keyed ball path, a character and a
+camera.
 
 The terrain is a coarse polygon stand-in meant to be Catmull-Clark subdivided (so its
 limit surface sits below it where it is convex), the ball is keyed at a few frames,
-and the character stand-in has hand and foot locators for the rig's guides.
+the character stand-in has hand and foot locators for the rig's guides, and the camera
+tracks the ball from behind and above.
 """
 
 import numpy as np
 from pxr import Gf, Sdf, Usd, UsdGeom
 
+from palooza.geometry.raster import look_at
 from palooza.io.atomic import atomic_path
 
 BALL = "/World/Ball"
 GROUND = "/World/Ground"
 CHARACTER = "/World/Rhino"
+CAMERA = "/World/TrackingCamera"
 LIMBS = ("LeftHand", "RightHand", "LeftFoot", "RightFoot")
 BALL_RADIUS = 0.5
 FIRST, LAST = 1, 96
@@ -59,6 +63,7 @@ def build(path):
     _ground(stage)
     _ball(stage)
     _character(stage)
+    _camera(stage)
     with atomic_path(path) as tmp:
         stage.GetRootLayer().Export(str(tmp))
     return path
@@ -101,3 +106,23 @@ def _character(stage):
         limb = UsdGeom.Sphere.Define(stage, Sdf.Path(CHARACTER).AppendChild(name))
         limb.CreateRadiusAttr(0.04)
         limb.AddTranslateOp().Set(Gf.Vec3d(*offset))
+
+
+def _camera(stage):
+    """A 35 mm camera following the ball's keys, smoothed, from 6 units away."""
+    frames, centres = ball_keys()
+    every = np.arange(FIRST, LAST + 1, dtype=float)
+    path = np.stack([np.interp(every, frames, centres[:, k]) for k in range(3)], axis=1)
+    kernel = np.exp(-0.5 * (np.arange(-12, 13) / 6.0) ** 2)
+    padded = np.pad(path, ((12, 12), (0, 0)), mode="edge")
+    smooth = np.stack([np.convolve(padded[:, k], kernel / kernel.sum(), mode="valid")
+                       for k in range(3)], axis=1)
+    camera = UsdGeom.Camera.Define(stage, CAMERA)
+    camera.CreateFocalLengthAttr(35.0)
+    camera.CreateHorizontalApertureAttr(36.0)
+    camera.CreateVerticalApertureAttr(27.0)
+    camera.CreateClippingRangeAttr(Gf.Vec2f(0.1, 1000.0))
+    op = camera.AddTransformOp()
+    for t, target in zip(every, smooth, strict=True):
+        eye = target + [2.5, 3.0, 5.0]
+        op.Set(Gf.Matrix4d(look_at(eye, target, (0.0, 1.0, 0.0)).tolist()), Usd.TimeCode(t))

@@ -5,10 +5,11 @@ contact gaps between them and the ground's limit surface.
 
 import numpy as np
 
-from palooza.apps.viewer.gaps import contact_targets, limit_gaps
 from palooza.apps.viewer.package import ScenePackage
 from palooza.apps.viewer.stitching import edge_tables
 from palooza.errors import PaloozaError
+from palooza.geometry.shapes import fan_triangles
+from palooza.shot.gaps import contact_targets, limit_gaps
 from palooza.subdiv.basis import patch_weights
 from palooza.subdiv.bounds import (
     bounding_spheres,
@@ -71,16 +72,6 @@ def drawing_table(mesh, tolerance=TOLERANCE):
     return table
 
 
-def _fan_triangles(counts, indices):
-    """(t, 3) fan triangulation of polygons (counts, indices)."""
-    counts = np.asarray(counts, dtype=np.int64)
-    start = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    fan = np.repeat(start, counts - 2)
-    k = np.arange(len(fan)) - np.repeat(np.cumsum(counts - 2) - (counts - 2), counts - 2)
-    indices = np.asarray(indices, dtype=np.int64)
-    return np.stack([indices[fan], indices[fan + k + 1], indices[fan + k + 2]], axis=1)
-
-
 def _unique_edges(counts, indices):
     counts = np.asarray(counts, dtype=np.int64)
     indices = np.asarray(indices, dtype=np.int64)
@@ -110,7 +101,7 @@ def _export_ground(pkg, prim, frames):
     pkg.add("ground.edgeShift", edge_shift)
     pkg.add("standin.points", points)
     pkg.add("standin.edges", _unique_edges(counts, indices).reshape(-1))
-    pkg.add("standin.triangles", _fan_triangles(counts, indices).reshape(-1))
+    pkg.add("standin.triangles", fan_triangles(counts, indices).reshape(-1))
     pkg.meta["ground"] = {
         "path": str(prim.GetPath()),
         "patchCount": len(table),
@@ -138,7 +129,7 @@ def _export_shape(pkg, prim, frames, key, default_color):
     if kind == "mesh":
         shape = polygons(prim, float(frames[0]))
         spec["points"] = pkg.add(f"{key}.points", shape.points)
-        tris = _fan_triangles(shape.counts, shape.indices)
+        tris = fan_triangles(shape.counts, shape.indices)
         if shape.left_handed:
             tris = tris[:, ::-1]
         spec["triangles"] = pkg.add(f"{key}.triangles", tris.reshape(-1))

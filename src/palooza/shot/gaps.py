@@ -1,5 +1,6 @@
-"""Contact gaps for the viewer: how far the ball and the character's feet are from the
-ground's Catmull-Clark limit surface on every frame (positive: floating above it).
+"""Contact gaps: how far the ball and the character's feet are from the ground's
+Catmull-Clark limit surface on every frame (positive: floating above it). The viewer
+shows them in its contact panel, ``palooza render`` colours them on the contact sheet.
 """
 
 import re
@@ -20,6 +21,7 @@ class Contact:
     name: str
     centre: np.ndarray
     radius: np.ndarray
+    prim: object = None  # the Usd.Prim it was read from
 
 
 def contact_targets(stage, frames, ball, character, paths, up):
@@ -31,7 +33,8 @@ def contact_targets(stage, frames, ball, character, paths, up):
     out = []
     if gprims.is_a(ball, "Sphere"):
         out.append(
-            Contact(ball.GetName(), world_positions(ball, frames), sphere_radii(ball, frames))
+            Contact(ball.GetName(), world_positions(ball, frames), sphere_radii(ball, frames),
+                    ball)
         )
     if paths:
         feet = [require_prim(stage, p, "Imageable") for p in paths]
@@ -42,7 +45,8 @@ def contact_targets(stage, frames, ball, character, paths, up):
     axis = int(np.argmax(up))
     for foot in feet:
         out.append(
-            Contact(foot.GetName(), gprims.lowest_points(foot, frames, axis), np.zeros(len(frames)))
+            Contact(foot.GetName(), gprims.lowest_points(foot, frames, axis),
+                    np.zeros(len(frames)), foot)
         )
     return out
 
