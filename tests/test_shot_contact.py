@@ -316,3 +316,28 @@ def test_nan_ground_points_are_rejected_and_nothing_is_written(tmp_path):
         assert not out.exists()
     with pytest.raises(PaloozaError, match="not finite"):
         float_report(shot, "/World/Ground")
+
+
+def test_the_height_map_shows_the_scene_coordinates_seen_from_above(tmp_path):
+    from viewer_support import grid_mesh
+    from viewer_support import write_shot as write_y_up_shot
+
+    from palooza.shot.float_report import height_map_figure
+
+    def bump(x, z):
+        return np.where(np.isclose(x, -2.0) & np.isclose(z, 4.0), 0.5, 0.0)
+
+    shot = write_y_up_shot(tmp_path / "y-up.usda", *grid_mesh(10, size=20.0, height=bump))
+    stage = Usd.Stage.Open(str(shot))
+    UsdGeom.SetStageMetersPerUnit(stage, 0.01)
+    stage.GetRootLayer().Save()
+    report = float_report(shot, "/World/Ground")
+    np.testing.assert_allclose(report.points[report.highest], [-2.0, 0.5, 4.0], atol=1e-6)
+    fig = height_map_figure(report)
+    ax = fig.axes[0]
+    # The marker sits at the true (x, z), +z pointing down the page as seen from +Y.
+    np.testing.assert_allclose(ax.lines[0].get_xydata()[0], [-2.0, 4.0], atol=1e-6)
+    assert ax.yaxis_inverted() and not ax.xaxis_inverted()
+    assert (ax.get_xlabel(), ax.get_ylabel()) == ("x (cm)", "z (cm)")
+    assert "z = 4" in ax.texts[0].get_text()
+    assert fig.axes[1].get_ylabel() == "height above the limit surface (cm)"

@@ -20,7 +20,8 @@ class FloatReport:
 
     points (n, 3) world samples on the polygons; heights (n,) positive where the
     stand-in is above the limit surface; face (n,) USD face index; weight (n,) the
-    area each sample stands for; up (3,) the stage's up axis.
+    area each sample stands for; up (3,) the stage's up axis; meters_per_unit: the
+    stage's unit.
     """
 
     ground: str
@@ -30,6 +31,7 @@ class FloatReport:
     face: np.ndarray
     weight: np.ndarray
     up: np.ndarray
+    meters_per_unit: float = 1.0
 
     @property
     def highest(self):
@@ -60,8 +62,9 @@ def float_report_stage(shot_stage, ground_path, frame=None, density=3):
     if not np.isfinite(frame):
         raise PaloozaError(f"frame must be finite (got {frame})")
     points, heights, face, weight = ground.stand_in_heights(frame, int(density))
-    return FloatReport(ground_path, frame, points, heights, face, weight,
-                       stage.stage_info(shot_stage).up)
+    info = stage.stage_info(shot_stage)
+    return FloatReport(ground_path, frame, points, heights, face, weight, info.up,
+                       info.meters_per_unit)
 
 
 def float_report(input_path, ground_path, **options):
@@ -69,8 +72,23 @@ def float_report(input_path, ground_path, **options):
     return float_report_stage(stage.open_stage(input_path), ground_path, **options)
 
 
-def write_height_map(report, path):
-    """A PNG, seen from above, of the stand-in's height over the limit surface."""
+UNIT_NAMES = {1.0: "m", 0.1: "dm", 0.01: "cm", 0.001: "mm"}
+
+
+def unit_name(meters_per_unit):
+    """How axis labels name the stage's unit: m, cm, ... or "units of 0.3048 m"."""
+    for mpu, name in UNIT_NAMES.items():
+        if np.isclose(meters_per_unit, mpu, rtol=1e-9):
+            return name
+    return f"units of {meters_per_unit:g} m"
+
+
+def height_map_figure(report):
+    """A matplotlib figure of the stand-in's height over the limit surface, seen from
+    above (from +up) with the scene's own axes and coordinates: for Y up, x to the right
+    and +z downward (as a camera looking down -Y sees them); for Z up, x to the right
+    and +y upward. The highest point is marked and labelled; the colour bar is in the
+    stage's unit."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -78,8 +96,7 @@ def write_height_map(report, path):
 
     axes = [i for i in range(3) if report.up[i] == 0.0]
     flat = report.points[:, axes]
-    if int(np.argmax(report.up)) == 1:
-        flat = flat * [1.0, -1.0]  # Y up, seen from above: x to the right, -z upward
+    unit = unit_name(report.meters_per_unit)
     limit = max(float(np.abs(report.heights).max()), 1e-12)
     fig, ax = plt.subplots(figsize=(7, 6), dpi=110)
     # Samples shared by neighbouring triangles appear once in the triangulation.
@@ -88,10 +105,27 @@ def write_height_map(report, path):
                        shading="gouraud", cmap="RdBu_r", vmin=-limit, vmax=limit)
     top = report.highest
     ax.plot(*flat[top], marker="x", color="k", markersize=10)
+    names = "xyz"
+    where = ", ".join(f"{names[k]} = {report.points[top, k]:.4g}" for k in axes)
+    ax.annotate(f"max {report.heights[top]:.3g} {unit} at {where}", flat[top],
+                xytext=(8, 8), textcoords="offset points", fontsize=8)
+    ax.set_xlabel(f"{names[axes[0]]} ({unit})")
+    ax.set_ylabel(f"{names[axes[1]]} ({unit})")
+    if int(np.argmax(report.up)) == 1:
+        ax.invert_yaxis()  # Y up, seen from above: +z points down the page
     ax.set_aspect("equal")
     ax.set_title(f"{report.ground}: stand-in height above the limit surface "
-                 f"(frame {report.frame:g})", fontsize=9)
-    fig.colorbar(art, ax=ax, label="height (stage units)")
+                 f"(frame {report.frame:g}, seen from +{names[int(np.argmax(report.up))]})",
+                 fontsize=9)
+    fig.colorbar(art, ax=ax, label=f"height above the limit surface ({unit})")
+    return fig
+
+
+def write_height_map(report, path):
+    """Write :func:`height_map_figure` to a PNG at ``path``."""
+    import matplotlib.pyplot as plt
+
+    fig = height_map_figure(report)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png")
     plt.close(fig)
