@@ -39,7 +39,7 @@ def assert_matches_schema(scene, blob):
 def declared_names(scene):
     """The declared array names that SCENE holds, and the keys of its shapes and contacts."""
     names = {schema.declaration(name).name for name in scene["arrays"]}
-    keys = {k for item in scene["shapes"] + scene["contacts"] for k in item}
+    keys = {k for item in scene["shapes"] + scene["contacts"] + scene["cameras"] for k in item}
     return names, keys
 
 
@@ -78,7 +78,8 @@ def test_the_demo_scene_exports_every_declared_array_and_key_and_nothing_else(tm
     assert_matches_schema(scene, blob)
     names, keys = declared_names(scene)
     assert names == {a.name for a in schema.ARRAYS if not a.optional}
-    required = {k.name for s in (schema.SHAPE, schema.CONTACT) for k in s.keys if not k.optional}
+    required = {k.name for s in (schema.SHAPE, schema.CONTACT, schema.CAMERA) for k in s.keys
+                if not k.optional}
     assert required <= keys
 
 

@@ -112,6 +112,15 @@ def test_view_warns_when_listening_beyond_loopback(tmp_path):
     assert "warning:" in err and "0.0.0.0" in err
 
 
+def test_a_replaced_scene_is_served_in_place_of_the_old_one(server):
+    from palooza.apps.viewer.watch import version_file
+
+    server.replace_scene({"scene.json": b'{"name": "t"}', "version.json": version_file(4, True)})
+    assert get(server.port, "/scene/scene.json") == (200, b'{"name": "t"}')
+    assert get(server.port, "/scene/version.json") == (200, b'{"version": 4, "auto": true}')
+    assert get(server.port, "/scene/scene.bin") == (200, SCENE["scene.bin"])
+
+
 def _external_address():
     """A non-loopback address of this machine, or None."""
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:

@@ -12,8 +12,13 @@ export interface SceneData {
 }
 
 export async function loadScene(base = "scene"): Promise<SceneData> {
-  const json = (await (await fetch(`${base}/scene.json`)).json()) as SceneJson;
-  const buffer = await (await fetch(`${base}/scene.bin`)).arrayBuffer();
+  const get = async (name: string) => {
+    const response = await fetch(`${base}/${name}`, { cache: "no-store" });
+    if (!response.ok) throw new Error(`${base}/${name}: ${response.status} ${response.statusText}`);
+    return response;
+  };
+  const json = (await (await get("scene.json")).json()) as SceneJson;
+  const buffer = await (await get("scene.bin")).arrayBuffer();
   const cache = new Map<string, Float32Array | Int32Array>();
   const array = (name: ArrayName, dtype: Dtype) => {
     let a = cache.get(name);
@@ -36,4 +41,16 @@ export async function loadScene(base = "scene"): Promise<SceneData> {
     return floats(name).subarray(k * row, (k + 1) * row);
   };
   return { json, floats, ints, frameSlice };
+}
+
+/** What the server says of the shot on disk: a version that changes when it is
+ * re-exported, and whether the page should reload by itself (`palooza view --watch`). */
+export interface SceneVersion {
+  version: number;
+  auto: boolean;
+}
+
+export async function sceneVersion(base = "scene"): Promise<SceneVersion | null> {
+  const response = await fetch(`${base}/version.json`, { cache: "no-store" });
+  return response.ok ? ((await response.json()) as SceneVersion) : null;
 }

@@ -48,6 +48,17 @@ export type FloatArray =
    */
   | `shape.${number}.points`
   /**
+   * camera.{i}.matrices, float32 (frames, 16): A camera's camera-to-world matrix per frame, USD
+   * row-vector order, scale removed; it looks down its local -Z with +Y up, as a three.js camera
+   * does.
+   */
+  | `camera.${number}.matrices`
+  /**
+   * camera.{i}.fov, float32 (frames,): A camera's vertical field of view per frame: 2
+   * atan(verticalAperture / 2 / focalLength). Units: degrees.
+   */
+  | `camera.${number}.fov`
+  /**
    * contact.{i}.point, float32 (frames, 3): A contact's point nearest the ground: the ball's
    * lowest point along the ground normal, or the bottom centre of a foot's bounding box (world
    * space). Units: scene units.
@@ -132,6 +143,8 @@ export interface GroundSpec {
   keyCount: number;
   /** 1, or -1 for a left-handed mesh, whose front is the other side. */
   normalSign: number;
+  /** Whether both sides are drawn (the mesh's doubleSided); its cones then cull nothing. */
+  doubleSided: boolean;
   /**
    * Whether the ground's points or transform animate: the arrays sized groundFrames then have a
    * row per frame, else one.
@@ -179,6 +192,18 @@ export interface ContactSpec {
   gap: `contact.${number}.gap`;
 }
 
+/** A UsdGeom.Camera of the shot (perspective). */
+export interface CameraSpec {
+  /** Prim path of the camera. */
+  path: string;
+  /** Its camera-to-world matrices. */
+  matrices: `camera.${number}.matrices`;
+  /** Its vertical field of view. */
+  fov: `camera.${number}.fov`;
+  /** Its aperture's width over height at the first frame. */
+  aspect: number;
+}
+
 /** scene.json: everything but the arrays' data. */
 export interface SceneJson {
   /** The shot, as it was given to the exporter. */
@@ -197,6 +222,8 @@ export interface SceneJson {
   shapes: ShapeSpec[];
   /** The ball and the feet, with their gaps. */
   contacts: ContactSpec[];
+  /** The shot's perspective cameras, in stage order. */
+  cameras: CameraSpec[];
   /** Box of the ground mesh's points over all frames (world space). */
   bounds: Bounds;
 }

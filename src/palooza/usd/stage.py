@@ -51,6 +51,12 @@ def _first_line(exc):
     return (message if sep else text).strip(" '") or type(exc).__name__
 
 
+def layer_files(stage):
+    """Paths of the files of the layers the stage is composed of (what to watch for
+    changes); anonymous layers have none."""
+    return sorted({layer.realPath for layer in stage.GetUsedLayers() if layer.realPath})
+
+
 def stage_info(stage):
     """Up vector, time codes per second and meters per unit of a stage."""
     axis = UsdGeom.GetStageUpAxis(stage)

@@ -23,6 +23,7 @@ export class Ground {
   readonly surface: LimitSurface;
   readonly patchCount: number;
   private readonly cvTex: THREE.DataTexture;
+  private readonly patchTex: THREE.DataTexture;
   private readonly solver: LevelSolver;
   private readonly visible: Uint8Array;
   private frame = 0;
@@ -35,14 +36,22 @@ export class Ground {
     const g = data.json.ground;
     this.patchCount = g.patchCount;
     this.cvTex = cvTexture(data.frameSlice("ground.cvFrames", 0));
-    this.surface = new LimitSurface(this.cvTex, patchTexture(data.ints("ground.cvIndex")),
-      g.patchCount, g.normalSign);
+    this.patchTex = patchTexture(data.ints("ground.cvIndex"));
+    this.surface = new LimitSurface(this.cvTex, this.patchTex, g.patchCount, g.normalSign,
+      g.doubleSided);
     this.solver = new LevelSolver({
       edgeKey: data.ints("ground.edgeKey"),
       edgeShift: data.ints("ground.edgeShift"),
       keyCount: g.keyCount,
     });
     this.visible = new Uint8Array(g.patchCount);
+  }
+
+  /** Free the ground's textures and draws (before loading another scene). */
+  dispose(): void {
+    this.surface.dispose();
+    this.cvTex.dispose();
+    this.patchTex.dispose();
   }
 
   private rowIndex(frame: number): number {

@@ -33,6 +33,7 @@ uniform int shading;        // 0: lit, 1: flat colour (crack test), 2: lit, tint
 uniform vec3 baseColor;
 uniform vec3 lightDir;
 uniform int tessLevel;
+uniform int doubleSided;    // 1: light the side facing the camera
 
 in vec3 vNormal;
 in vec3 vWorld;
@@ -58,6 +59,7 @@ void main() {
     return;
   }
   vec3 n = normalize(vNormal);
+  if (doubleSided == 1 && dot(n, cameraPosition - vWorld) < 0.0) n = -n;
   float diffuse = 0.35 + 0.65 * max(dot(n, lightDir), 0.0);
   vec3 albedo = shading == 2 ? levelTint(tessLevel) * mix(0.45, 1.0, gridLines(vGrid)) : baseColor;
   fragColor = vec4(albedo * diffuse, 1.0);

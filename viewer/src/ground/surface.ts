@@ -40,12 +40,18 @@ export class LimitSurface {
   private readonly uniforms: Record<string, THREE.IUniform>;
   private readonly counts = new Int32Array(MAX_LEVEL + 1);
 
+  /** The side of the patch triangles drawn: their front is dP/ds x dP/dt, the mesh's front
+   * for rightHanded orientation, its back for leftHanded; both for a doubleSided mesh. */
+  private readonly side: THREE.Side;
+
   constructor(cvTexture: THREE.DataTexture, patchTexture: THREE.DataTexture,
-    private readonly patchCount: number, normalSign: number) {
+    private readonly patchCount: number, normalSign: number, doubleSided: boolean) {
+    this.side = doubleSided ? THREE.DoubleSide : normalSign < 0 ? THREE.BackSide : THREE.FrontSide;
     this.uniforms = {
       cvTexture: { value: cvTexture },
       patchTexture: { value: patchTexture },
       normalSign: { value: normalSign },
+      doubleSided: { value: doubleSided ? 1 : 0 },
       shading: { value: 0 },
       baseColor: { value: new THREE.Color(0.55, 0.62, 0.45) },
       lightDir: { value: new THREE.Vector3(0.4, 0.8, 0.45).normalize() },
@@ -79,6 +85,7 @@ export class LimitSurface {
       vertexShader: surfaceVertexShader,
       fragmentShader: surfaceFragmentShader,
       uniforms: { ...this.uniforms, tessLevel: { value: n } },
+      side: this.side,
     });
     const mesh = new THREE.Mesh(geometry, material);
     mesh.frustumCulled = false;
@@ -87,6 +94,14 @@ export class LimitSurface {
     this.buckets.set(n, b);
     this.byLevel[n] = b;
     return b;
+  }
+
+  /** Free the GPU buffers and programs of every draw. */
+  dispose(): void {
+    for (const b of this.buckets.values()) {
+      b.mesh.geometry.dispose();
+      b.mesh.material.dispose();
+    }
   }
 
   /** Draw each patch p with tessLevel[p] > 0 at that level; returns triangles drawn. */

@@ -58,9 +58,22 @@ export function addNumber(parent: HTMLElement, label: string, value: number, onC
 
 export interface Timeline {
   set(frameIndex: number): void;
+  /** Start or stop playing; returns whether it now plays. */
+  toggle(): boolean;
 }
 
-/** Scrub slider and play button over `frames` (time codes). */
+/** A drop-down of `options` appended to `parent`; `onChange` gets the chosen index. */
+export function addChoice(parent: HTMLElement, label: string, options: string[], onChange: (i: number) => void): HTMLSelectElement {
+  const select = document.createElement("select");
+  options.forEach((text, i) => select.append(new Option(text, String(i))));
+  select.addEventListener("change", () => onChange(Number(select.value)));
+  const l = document.createElement("label");
+  l.append(`${label} `, select);
+  parent.append(l);
+  return select;
+}
+
+/** Scrub slider and play button over `frames` (time codes), replacing what `el` held. */
 export function timeline(el: HTMLElement, frames: number[], fps: number, onFrame: (i: number) => void): Timeline {
   const play = document.createElement("button");
   play.textContent = "play";
@@ -76,17 +89,19 @@ export function timeline(el: HTMLElement, frames: number[], fps: number, onFrame
   };
   slider.addEventListener("input", () => onFrame(Number(slider.value)));
   let timer = 0;
-  play.addEventListener("click", () => {
+  const toggle = () => {
     if (timer) {
       clearInterval(timer);
       timer = 0;
       play.textContent = "play";
-      return;
+      return false;
     }
     play.textContent = "pause";
     timer = window.setInterval(() => onFrame((Number(slider.value) + 1) % frames.length), 1000 / fps);
-  });
-  el.append(play, slider, label);
+    return true;
+  };
+  play.addEventListener("click", toggle);
+  el.replaceChildren(play, slider, label);
   set(0);
-  return { set };
+  return { set, toggle };
 }

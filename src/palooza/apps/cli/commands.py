@@ -30,6 +30,7 @@ from palooza.apps.demo.run import run as run_demo
 from palooza.apps.render import parse_frames, render_sheet
 from palooza.apps.viewer.scene import export_scene
 from palooza.apps.viewer.server import HOST, ViewerServer, bundle_files, is_loopback
+from palooza.apps.viewer.watch import ShotWatcher, version_file
 from palooza.dent import DEFAULT, METHODS
 from palooza.errors import PaloozaError
 from palooza.shot.contact import contact_shot
@@ -286,15 +287,22 @@ def _prim_option(name, default, what):
 @click.option("--host", default=HOST, show_default=True,
               help="Address to listen on; anything but loopback is reachable from the network.")
 @click.option("--no-browser", is_flag=True, help="Print the URL instead of opening a browser.")
-def view_command(shot, ground, ball, character, contacts, port, host, no_browser):
+@click.option("--watch", is_flag=True,
+              help="Reload the page by itself when the shot changes on disk (else its reload "
+                   "button says so).")
+def view_command(shot, ground, ball, character, contacts, port, host, no_browser, watch):
     """Show SHOT's ground as its Catmull-Clark limit surface (default: the demo scene)."""
     out = Console(highlight=False)
     bundle = bundle_files()
+
+    def export(path):
+        return export_scene(path, ground=ground, ball=ball, character=character,
+                            contacts=list(contacts)).files()
+
     with tempfile.TemporaryDirectory(prefix="palooza-view-") as tmp:
         path = shot if shot else _demo_shot(tmp)
-        scene = export_scene(
-            path, ground=ground, ball=ball, character=character, contacts=list(contacts)
-        ).files()
+        scene = export(path)
+    scene["version.json"] = version_file(0, watch)
     if not is_loopback(host):
         Console(stderr=True, highlight=False).print(
             f"[bold yellow]warning:[/] listening on {host}: anyone who can reach this "
@@ -303,6 +311,9 @@ def view_command(shot, ground, ball, character, contacts, port, host, no_browser
         server = ViewerServer(bundle, scene, port=port, host=host)
     except OSError as exc:
         raise PaloozaError(f"cannot listen on {host}:{port}: {exc.strerror or exc}") from None
+    watcher = ShotWatcher(shot, lambda: export(shot), server, auto=watch,
+                          report=lambda m: out.print(f"palooza view: {m}", soft_wrap=True)
+                          ).start() if shot else None
     try:
         where = path if shot else "the demo scene"
         out.print(f"palooza view: serving {where} at {server.url} (Ctrl-C to stop)", soft_wrap=True)
@@ -312,6 +323,8 @@ def view_command(shot, ground, ball, character, contacts, port, host, no_browser
     except KeyboardInterrupt:
         out.print("palooza view: stopped")
     finally:
+        if watcher is not None:
+            watcher.stop()
         server.close()
 
 

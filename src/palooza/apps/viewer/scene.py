@@ -18,6 +18,7 @@ from palooza.subdiv.bounds import (
     patch_controls,
 )
 from palooza.usd import gprims
+from palooza.usd.camera import camera_views, shot_cameras
 from palooza.usd.ground import Ground
 from palooza.usd.mesh import find_mesh, polygons, subdiv_mesh, world_points
 from palooza.usd.stage import open_stage, stage_info, transform_times, world_matrices
@@ -36,14 +37,15 @@ GPRIMS = {
 
 
 def shot_frames(stage, prims):
-    """Whole frames spanned by the prims' transform samples, else the stage's range."""
+    """Whole frames of the stage's time range (startTimeCode to endTimeCode) where it
+    authors one, else those spanned by the prims' transform samples, else frame 0."""
+    if stage.HasAuthoredTimeCodeRange():
+        start, end = stage.GetStartTimeCode(), stage.GetEndTimeCode()
+        return np.arange(np.floor(start), np.ceil(end) + 1)
     times = sorted({t for p in prims for t in transform_times(p)})
     if times:
         return np.arange(np.floor(times[0]), np.ceil(times[-1]) + 1)
-    start, end = stage.GetStartTimeCode(), stage.GetEndTimeCode()
-    if not stage.HasAuthoredTimeCodeRange():
-        return np.array([0.0])
-    return np.arange(np.floor(start), np.ceil(end) + 1)
+    return np.array([0.0])
 
 
 def drawing_table(mesh, tolerance=TOLERANCE):
@@ -89,13 +91,17 @@ def _export_ground(pkg, prim, frames):
     if len(table) == 0:
         raise PaloozaError(f"{prim.GetPath()} has no limit surface to draw")
     sign = -1.0 if shape.left_handed else 1.0
+    double_sided = bool(gprims.attributes(prim, ("doubleSided",), frames[0])["doubleSided"])
     cv = np.stack([table.control_vertices(p) for p in points])
     ctrl = [patch_controls(table.cvs, c) for c in cv]
+    cones = np.stack([normal_cones(c, sign) for c in ctrl])
+    if double_sided:
+        cones[..., 3] = np.pi  # both sides are drawn: no patch is back-facing
     edge_key, edge_shift, key_count = edge_tables(table, counts, indices)
     pkg.add("ground.cvIndex", table.cvs)
     pkg.add("ground.cvFrames", cv)
     pkg.add("ground.bounds", np.stack([bounding_spheres(c) for c in ctrl]))
-    pkg.add("ground.cones", np.stack([normal_cones(c, sign) for c in ctrl]))
+    pkg.add("ground.cones", cones)
     pkg.add("ground.curvature", np.stack([curvature_bounds(c) for c in ctrl]))
     pkg.add("ground.edgeKey", edge_key)
     pkg.add("ground.edgeShift", edge_shift)
@@ -108,6 +114,7 @@ def _export_ground(pkg, prim, frames):
         "cvCount": cv.shape[1],
         "keyCount": key_count,
         "normalSign": sign,
+        "doubleSided": double_sided,
         "animated": bool(animated),
     }
     return np.concatenate([points.min(axis=(0, 1)), points.max(axis=(0, 1))])
@@ -137,6 +144,24 @@ def _export_shape(pkg, prim, frames, key, default_color):
         {k: (str(v) if k == "axis" else float(v)) for k, v in attrs.items() if v is not None}
     )
     return spec
+
+
+def _export_cameras(pkg, stage, frames):
+    """The shot's perspective cameras with their animation (others are left out)."""
+    specs = []
+    for path in shot_cameras(stage):
+        try:
+            matrices, tan_half, aspect = camera_views(stage, path, frames)
+        except PaloozaError:
+            continue
+        k = len(specs)
+        specs.append({
+            "path": path,
+            "matrices": pkg.add(f"camera.{k}.matrices", matrices.reshape(len(frames), 16)),
+            "fov": pkg.add(f"camera.{k}.fov", np.degrees(2 * np.arctan(tan_half / aspect))),
+            "aspect": float(aspect[0]),
+        })
+    return specs
 
 
 def export_scene(shot, ground, ball=None, character=None, contacts=None):
@@ -184,5 +209,6 @@ def export_scene(shot, ground, ball=None, character=None, contacts=None):
             }
         )
     pkg.meta["contacts"] = contact_specs
+    pkg.meta["cameras"] = _export_cameras(pkg, stage, frames)
     pkg.meta["bounds"] = {"min": box[:3].tolist(), "max": box[3:].tolist()}
     return pkg

@@ -208,6 +208,12 @@ ARRAYS = (
     Array("shape.{i}.triangles", "i4", ("triangleIndices",),
           "A mesh shape's point index triples (polygons cut into fans), counter-clockwise "
           "seen from the front.", optional=True),
+    Array("camera.{i}.matrices", "f4", ("frames", 16),
+          "A camera's camera-to-world matrix per frame, USD row-vector order, scale removed; "
+          "it looks down its local -Z with +Y up, as a three.js camera does."),
+    Array("camera.{i}.fov", "f4", ("frames",),
+          "A camera's vertical field of view per frame: 2 atan(verticalAperture / 2 / "
+          "focalLength).", "degrees"),
     Array("contact.{i}.point", "f4", ("frames", 3),
           "A contact's point nearest the ground: the ball's lowest point along the ground "
           "normal, or the bottom centre of a foot's bounding box (world space).",
@@ -239,6 +245,8 @@ GROUND = Struct("GroundSpec", "The ground mesh, drawn as its Catmull-Clark limit
     Key("cvCount", Number(), "Control vertices per frame (the size cvs)."),
     Key("keyCount", Number(), "Stitching keys that ground.edgeKey uses."),
     Key("normalSign", Number(), "1, or -1 for a left-handed mesh, whose front is the other side."),
+    Key("doubleSided", Flag(), "Whether both sides are drawn (the mesh's doubleSided); its "
+        "cones then cull nothing."),
     Key("animated", Flag(),
         "Whether the ground's points or transform animate: the arrays sized groundFrames "
         "then have a row per frame, else one."),
@@ -269,6 +277,13 @@ CONTACT = Struct("ContactSpec", "A point that should touch the ground: the ball 
     Key("gap", ArrayRef("contact.{i}.gap"), "Its gap to the limit surface."),
 ))
 
+CAMERA = Struct("CameraSpec", "A UsdGeom.Camera of the shot (perspective).", (
+    Key("path", Text(), "Prim path of the camera."),
+    Key("matrices", ArrayRef("camera.{i}.matrices"), "Its camera-to-world matrices."),
+    Key("fov", ArrayRef("camera.{i}.fov"), "Its vertical field of view."),
+    Key("aspect", Number(), "Its aperture's width over height at the first frame."),
+))
+
 SCENE = Struct("SceneJson", "scene.json: everything but the arrays' data.", (
     Key("name", Text(), "The shot, as it was given to the exporter."),
     Key("upAxis", Text(("Y", "Z")), "The stage's up axis."),
@@ -278,10 +293,11 @@ SCENE = Struct("SceneJson", "scene.json: everything but the arrays' data.", (
     Key("ground", GROUND, "The ground."),
     Key("shapes", Many(SHAPE), "The ball's and the character's visible gprims."),
     Key("contacts", Many(CONTACT), "The ball and the feet, with their gaps."),
+    Key("cameras", Many(CAMERA), "The shot's perspective cameras, in stage order."),
     Key("bounds", BOUNDS, "Box of the ground mesh's points over all frames (world space)."),
 ))
 
-STRUCTS = (ARRAY_SPEC, BOUNDS, GROUND, SHAPE, CONTACT, SCENE)
+STRUCTS = (ARRAY_SPEC, BOUNDS, GROUND, SHAPE, CONTACT, CAMERA, SCENE)
 
 
 def _pattern(name):
@@ -345,14 +361,15 @@ def check_scene(scene, blob_size):
             raise SchemaError(f"scene.bin has no {spec.name}")
     referenced = {
         value
-        for items, struct in ((scene["shapes"], SHAPE), (scene["contacts"], CONTACT))
+        for items, struct in ((scene["shapes"], SHAPE), (scene["contacts"], CONTACT),
+                              (scene["cameras"], CAMERA))
         for item in items
         for key in struct.keys
         if isinstance(key.type, ArrayRef) and (value := item.get(key.name)) is not None
     }
     for name in arrays:
         if "{i}" in declaration(name).name and name not in referenced:
-            raise SchemaError(f"no shape or contact refers to array {name}")
+            raise SchemaError(f"no shape, contact or camera refers to array {name}")
 
 
 def _doc(text, indent=""):

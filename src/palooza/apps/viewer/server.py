@@ -134,6 +134,7 @@ class ViewerServer:
             server = type("ThreadingHTTPServer6", (ThreadingHTTPServer,),
                           {"address_family": socket.AF_INET6})
         self.host = host
+        self._routes = routes
         self._httpd = server((host, port), _handler(routes, self._allowed))
         self._httpd.daemon_threads = True
         self.port = self._httpd.server_address[1]
@@ -143,6 +144,11 @@ class ViewerServer:
 
     def _allowed(self, header):
         return host_allowed(header, self.host)
+
+    def replace_scene(self, scene):
+        """Serve ``scene`` ({name: bytes}) under ``/scene/`` from now on (a reloaded shot)."""
+        self._routes.update({f"/scene/{name}": (data, _content_type(f"/scene/{name}"))
+                             for name, data in scene.items()})
 
     def serve_forever(self):
         self._httpd.serve_forever(poll_interval=0.2)
