@@ -1,8 +1,10 @@
 """Viewer benchmark: adaptive tessellation plus culling against uniform subdivision for a
-layout camera over a 10k-face terrain at a 1-pixel error target, in headless Chromium
-(WebGL2 on SwiftShader): triangles drawn, per-frame CPU work, frames per second.
+layout camera over a terrain (10k faces, and 500k with --faces-per-side 708) at a
+1-pixel error target, in headless Chromium (WebGL2 on SwiftShader): triangles drawn,
+per-frame CPU work with the hierarchical culling and with culling every patch, frames
+per second.
 
-Run: .venv/bin/python benchmarks/bench_viewer.py [--runs 3]
+Run: .venv/bin/python benchmarks/bench_viewer.py [--runs 3] [--faces-per-side 708]
 """
 
 import argparse
@@ -16,10 +18,24 @@ sys.path.insert(0, str(Path(__file__).parents[1] / "tests"))
 from viewer_support import browser, grid_mesh, viewer_page, write_shot  # noqa: E402
 
 FACES_PER_SIDE = 100  # 10,000 faces
-SIZE = 200.0  # metres
+FACE = 2.0  # metres a side
 VIEWPORT = (1280, 720)
-# Eye 7 m above the ground near a corner, looking 35 m ahead across the whole terrain.
-LAYOUT_CAMERA = ([-85.0, 4.0, -85.0], [-60.0, 0.5, -60.0])
+# Uniform subdivision is drawn for its frame rate only up to this many triangles.
+UNIFORM_DRAW_LIMIT = 20_000_000
+
+
+def layout_camera(half):
+    """Eye 4 m above the ground 15 m in from a corner, looking 35 m ahead across the
+    whole terrain (of half-width ``half``)."""
+    return [-half + 15.0, 4.0, -half + 15.0], [-half + 40.0, 0.5, -half + 40.0]
+
+
+def shot_camera(half):
+    """Eye 12 m above the ground 30 m in from a corner, looking down at 60 degrees: about
+    a 30 m stretch of ground in view, whatever the terrain's size."""
+    eye = np.array([-half + 30.0, 12.0, -half + 30.0])
+    ahead = 12.0 / np.tan(np.radians(60.0)) / np.sqrt(2.0)
+    return eye.tolist(), (eye + [ahead, -12.0, ahead]).tolist()
 
 
 def hills(x, z):
@@ -35,55 +51,55 @@ def measure(page, cpu_runs=300, frames=10):
     return stats, cpu, fps
 
 
-def run_once(shot):
+def measure_view(page, camera):
+    """Both cullings, the adaptive draw and the uniform comparison from ``camera``."""
+    page.evaluate("palooza.setUniformLevel(0)")
+    page.evaluate(f"palooza.setCamera({camera[0]}, {camera[1]})")
+    page.evaluate("palooza.setCulling('flat')")
+    flat = page.evaluate("palooza.cpuBenchmark(50)")
+    page.evaluate("palooza.setCulling('hierarchy')")
+    adaptive, cpu, fps = measure(page)
+    level = adaptive["uniformLevel"]
+    uniform = uniform_fps = None
+    if adaptive["uniformTriangles"] <= UNIFORM_DRAW_LIMIT:
+        page.evaluate(f"palooza.setUniformLevel({level})")
+        uniform, _, uniform_fps = measure(page, cpu_runs=1, frames=1)
+    return {"adaptive": adaptive, "cpu": cpu, "flat": flat, "fps": fps, "uniform": uniform,
+            "uniform_fps": uniform_fps, "level": level}
+
+
+def run_once(shot, cameras):
     with browser() as chromium, viewer_page(chromium, shot, size=VIEWPORT) as (page, _):
         page.evaluate(
             "d => palooza.setDisplay(d)", {"standin": "off", "contacts": False, "panels": False}
         )
-        page.evaluate(f"palooza.setCamera({LAYOUT_CAMERA[0]}, {LAYOUT_CAMERA[1]})")
         page.evaluate("palooza.setErrorPx(1)")
-        adaptive, cpu, fps = measure(page)
-        level = adaptive["uniformLevel"]
-        page.evaluate(f"palooza.setUniformLevel({level})")
-        uniform, _, uniform_fps = measure(page, cpu_runs=1, frames=1)
-        return {
-            "adaptive": adaptive,
-            "cpu": cpu,
-            "fps": fps,
-            "uniform": uniform,
-            "uniform_fps": uniform_fps,
-            "level": level,
-        }
+        return {name: measure_view(page, camera) for name, camera in cameras.items()}
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--runs", type=int, default=3, help="repetitions; the best is reported")
-    args = parser.parse_args()
-    with tempfile.TemporaryDirectory() as tmp:
-        points, counts, indices = grid_mesh(FACES_PER_SIDE, size=SIZE, height=hills)
-        shot = write_shot(Path(tmp) / "terrain.usda", points, counts, indices)
-        runs = [run_once(shot) for _ in range(args.runs)]
+def report(name, n, runs):
     best = min(runs, key=lambda r: r["cpu"]["levelsMeanMs"])
     a, u = best["adaptive"], best["uniform"]
-    ratio = a["triangles"] / u["triangles"]
+    uniform_triangles = u["triangles"] if u else a["uniformTriangles"]
+    ratio = a["triangles"] / uniform_triangles
     print(
-        f"Viewer: layout camera over a {FACES_PER_SIDE**2}-face terrain, 1 px error target, "
-        f"{VIEWPORT[0]}x{VIEWPORT[1]}, Chromium + SwiftShader (best of {args.runs} runs)"
+        f"Viewer: {name} over a {n**2:,}-face terrain, 1 px error target, "
+        f"{VIEWPORT[0]}x{VIEWPORT[1]}, Chromium + SwiftShader (best of {len(runs)} runs)"
     )
     print(f"{'':34}{'adaptive + culling':>20}{'uniform':>16}")
     print(
         f"{'patches drawn / total':34}{a['patchesDrawn']:>12} / {a['patchesTotal']:<5}"
-        f"{u['patchesDrawn']:>9} / {u['patchesTotal']:<5}"
+        f"{a['patchesTotal']:>9} / {a['patchesTotal']:<5}"
     )
     print(
         f"{'patches culled (frustum, back)':34}{a['culledFrustum']:>13}, {a['culledBack']:<5}"
         f"{'-':>15}"
     )
     print(f"{'grid level':34}{'1-64 per patch':>20}{best['level']:>16}")
-    print(f"{'triangles drawn':34}{a['triangles']:>20,}{u['triangles']:>16,}")
+    print(f"{'triangles drawn':34}{a['triangles']:>20,}{uniform_triangles:>16,}"
+          + ("" if u else " (counted, not drawn)"))
     print(f"{'triangles, adaptive / uniform':34}{ratio:>20.1%}{'(target <= 20%)':>16}")
-    cpu = best["cpu"]
+    cpu, flat = best["cpu"], best["flat"]
     print(
         f"{'CPU per frame: culling + levels':34}{cpu['levelsMeanMs']:>17.2f} ms mean, "
         f"{cpu['levelsMedianMs']:.2f} ms median (target <= 2 ms)"
@@ -93,15 +109,37 @@ def main():
         f"{cpu['medianMs']:.2f} ms median"
     )
     print(
-        f"{'frames per second (SwiftShader)':34}{best['fps']['fps']:>20.2f}"
-        f"{best['uniform_fps']['fps']:>16.3f}"
+        f"{'  culling every patch instead':34}{flat['levelsMeanMs']:>17.2f} ms mean, "
+        f"{flat['meanMs']:.2f} ms with regrouping"
     )
+    print(f"{'hierarchy nodes opened':34}{a['nodesVisited']:>20,}")
+    uniform_fps = f"{best['uniform_fps']['fps']:>16.3f}" if u else f"{'not drawn':>16}"
+    print(f"{'frames per second (SwiftShader)':34}{best['fps']['fps']:>20.2f}{uniform_fps}")
     print(
         "all runs: culling + levels mean ms "
         + ", ".join(f"{r['cpu']['levelsMeanMs']:.2f}" for r in runs)
         + "; adaptive FPS "
         + ", ".join(f"{r['fps']['fps']:.2f}" for r in runs)
     )
+    print()
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--runs", type=int, default=3, help="repetitions; the best is reported")
+    parser.add_argument("--faces-per-side", type=int, default=FACES_PER_SIDE,
+                        help="terrain of N x N faces, 2 m each (708: 500k faces)")
+    args = parser.parse_args()
+    n = args.faces_per_side
+    half = n * FACE / 2
+    cameras = {"layout camera": layout_camera(half),
+               "shot camera looking down": shot_camera(half)}
+    with tempfile.TemporaryDirectory() as tmp:
+        points, counts, indices = grid_mesh(n, size=n * FACE, height=hills)
+        shot = write_shot(Path(tmp) / "terrain.usda", points, counts, indices)
+        runs = [run_once(shot, cameras) for _ in range(args.runs)]
+    for name in cameras:
+        report(name, n, [r[name] for r in runs])
 
 
 if __name__ == "__main__":

@@ -100,7 +100,7 @@ async function main() {
   const stats = {
     frameMs: 0, patchesTotal: shot.ground.patchCount, patchesDrawn: 0, patchesCulled: 0, triangles: 0,
     culledFrustum: 0, culledBack: 0, cpuMs: 0, uniformLevel: 0, uniformTriangles: 0, maxGap: 0,
-    reloads: 0,
+    reloads: 0, nodesVisited: 0,
   };
   let errorPx = 1;
   let frameIndex = 0;
@@ -166,6 +166,7 @@ async function main() {
       cpuMs: g.cpuMs,
       uniformLevel: g.uniformLevel,
       uniformTriangles: g.uniformTriangles,
+      nodesVisited: g.nodesVisited,
     });
     showStats(byId("stats"), { ...g, frameMs: stats.frameMs });
     return { ...stats };
@@ -316,6 +317,9 @@ async function main() {
     setDisplay,
     renderNow,
     levelHistogram: () => shot.ground.levelHistogram(),
+    /** Cull top-down ("hierarchy", the default) or every patch one by one ("flat"). */
+    setCulling(mode: "hierarchy" | "flat") { shot.ground.culling = mode; return renderNow(); },
+    drawnLevels: () => shot.ground.drawnLevels(),
     /** Mean milliseconds and frames per second over `frames` synchronous frames. */
     benchmark(frames: number) {
       const start = performance.now();

@@ -3,7 +3,8 @@
 import * as THREE from "three";
 import type { SceneData } from "../sceneData";
 import { cullPatches, frustumPlanes, type CullCounts } from "./culling";
-import { LevelSolver, type LevelView } from "./lod";
+import { PatchHierarchy, type HierarchyView } from "./hierarchy";
+import { LevelSolver, patchNeeds } from "./lod";
 import { cvTexture, patchTexture, updateCvTexture } from "./patchTextures";
 import { LimitSurface } from "./surface";
 
@@ -17,6 +18,8 @@ export interface GroundStats extends CullCounts {
   levelsMs: number;
   /** ...and with the regrouping of the draws' instance data. */
   cpuMs: number;
+  /** Hierarchy nodes opened (0 for the flat culling). */
+  nodesVisited: number;
 }
 
 export class Ground {
@@ -25,8 +28,15 @@ export class Ground {
   private readonly cvTex: THREE.DataTexture;
   private readonly patchTex: THREE.DataTexture;
   private readonly solver: LevelSolver;
-  private readonly visible: Uint8Array;
+  private readonly hierarchy: PatchHierarchy;
+  private readonly mask: Uint8Array;
+  private readonly everyPatch: Int32Array;
+  private fittedRow = -1;
+  private drawn: Int32Array = new Int32Array(0);
+  private drawnCount = 0;
   private frame = 0;
+  /** "hierarchy": cull and level top-down; "flat": every patch one by one (the reference). */
+  culling: "hierarchy" | "flat" = "hierarchy";
   /** Draw every patch at one level instead of adaptively (for comparisons). */
   uniformLevel = 0;
   /** Snap edge vertices to shared edge levels; off only to show what cracks look like. */
@@ -44,7 +54,9 @@ export class Ground {
       edgeShift: data.ints("ground.edgeShift"),
       keyCount: g.keyCount,
     });
-    this.visible = new Uint8Array(g.patchCount);
+    this.hierarchy = new PatchHierarchy(data.frameSlice("ground.bounds", 0));
+    this.mask = new Uint8Array(g.patchCount);
+    this.everyPatch = Int32Array.from({ length: g.patchCount }, (_, p) => p);
   }
 
   /** Free the ground's textures and draws (before loading another scene). */
@@ -68,12 +80,19 @@ export class Ground {
   levelHistogram(): { grid: Record<number, number>; edge: Record<number, number> } {
     const grid: Record<number, number> = {}, edge: Record<number, number> = {};
     const { tessLevel, edgeLevel } = this.solver;
-    for (let p = 0; p < tessLevel.length; p++) {
-      if (!tessLevel[p]) continue;
+    for (let i = 0; i < this.drawnCount; i++) {
+      const p = this.drawn[i];
       grid[tessLevel[p]] = (grid[tessLevel[p]] ?? 0) + 1;
       for (let e = 4 * p; e < 4 * p + 4; e++) edge[edgeLevel[e]] = (edge[edgeLevel[e]] ?? 0) + 1;
     }
     return { grid, edge };
+  }
+
+  /** What the last view drew, sorted by patch: (patch, grid level, 4 edge levels) each. */
+  drawnLevels(): number[] {
+    const { tessLevel, edgeLevel } = this.solver;
+    const patches = Array.from(this.drawn.subarray(0, this.drawnCount)).sort((a, b) => a - b);
+    return patches.flatMap((p) => [p, tessLevel[p], ...edgeLevel.subarray(4 * p, 4 * p + 4)]);
   }
 
   /** Cull and choose levels for `camera` at `errorPx`, then regroup the draws. */
@@ -82,27 +101,47 @@ export class Ground {
     const bounds = this.data.frameSlice("ground.bounds", this.frame);
     const cones = this.data.frameSlice("ground.cones", this.frame);
     const curvature = this.data.frameSlice("ground.curvature", this.frame);
-    const eye = camera.getWorldPosition(new THREE.Vector3());
-    const counts = cullPatches(bounds, cones, eye, frustumPlanes(camera), this.visible);
-    const view: LevelView = {
-      eye,
+    const view: HierarchyView = {
+      eye: camera.getWorldPosition(new THREE.Vector3()),
       forward: camera.getWorldDirection(new THREE.Vector3()),
+      planes: frustumPlanes(camera),
       focal: viewportHeight / 2 / Math.tan(THREE.MathUtils.degToRad(camera.fov) / 2),
       near: camera.near,
       errorPx,
     };
-    const need = this.solver.solve(curvature, bounds, this.visible, view);
+    const h = this.hierarchy;
+    if (this.fittedRow !== this.frame) {
+      h.refit(bounds, cones, curvature);
+      this.fittedRow = this.frame;
+    }
+    let counts: CullCounts, visibleCount: number;
+    if (this.culling === "flat") {
+      counts = cullPatches(bounds, cones, view.eye, view.planes, this.mask);
+      visibleCount = patchNeeds(curvature, bounds, this.mask, view, h.visible, h.need);
+    } else {
+      counts = h.cull(view, bounds, cones, curvature);
+      visibleCount = h.visibleCount;
+    }
+    const need = this.solver.stitch(h.visible, visibleCount, h.need);
     const levelsMs = performance.now() - start;
     const { tessLevel, edgeLevel } = this.solver;
     let drawn = counts;
+    let list = h.visible, listed = visibleCount;
     if (this.uniformLevel > 0 || !this.stitch) {
-      for (let p = 0; p < tessLevel.length; p++) {
+      if (this.uniformLevel > 0) {
+        list = this.everyPatch;
+        listed = this.patchCount;
+        drawn = { visible: this.patchCount, outsideFrustum: 0, backFacing: 0 };
+      }
+      for (let i = 0; i < listed; i++) {
+        const p = list[i];
         if (this.uniformLevel > 0) tessLevel[p] = this.uniformLevel;
         for (let e = 4 * p; e < 4 * p + 4; e++) edgeLevel[e] = tessLevel[p];
       }
-      if (this.uniformLevel > 0) drawn = { visible: this.patchCount, outsideFrustum: 0, backFacing: 0 };
     }
-    const triangles = this.surface.update(tessLevel, edgeLevel);
+    const triangles = this.surface.update(list, listed, tessLevel, edgeLevel);
+    this.drawn = list;
+    this.drawnCount = listed;
     const cpuMs = performance.now() - start;
     return {
       ...drawn,
@@ -112,6 +151,7 @@ export class Ground {
       uniformLevel: need,
       uniformTriangles: 2 * need * need * this.patchCount,
       cpuMs,
+      nodesVisited: this.culling === "flat" ? 0 : h.nodesVisited,
     };
   }
 }

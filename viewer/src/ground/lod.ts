@@ -52,7 +52,7 @@ export class LevelSolver {
     const n = tables.edgeKey.length / 4;
     this.tessLevel = new Int32Array(n);
     this.edgeLevel = new Int32Array(4 * n);
-    this.keyNeed = new Float64Array(tables.keyCount);
+    this.keyNeed = new Float64Array(tables.keyCount).fill(Infinity);
     // Every patch edge on a key gets at least one segment, and none more than MAX_LEVEL.
     this.keyMinLog = new Int32Array(tables.keyCount);
     this.keyMaxLog = new Int32Array(tables.keyCount).fill(1 << 30);
@@ -72,41 +72,30 @@ export class LevelSolver {
   }
 
   /**
-   * Fill tessLevel (0 for hidden patches) and edgeLevel for the visible patches.
-   * A patch's grid follows its own need; each shared edge takes the coarser of its
-   * visible patches' needs, the same number for both, and the finer grid's edge
-   * vertices snap to it in the shader. Where patches of different sizes meet along an
-   * edge (T-junctions of the adaptive patch table) the edge level is a power of two per
-   * unit of the key edge, so every patch edge on it holds whole segments. Returns the
-   * largest level any visible patch needs: the level uniform subdivision would need.
+   * Fill tessLevel and edgeLevel for the `count` visible patches listed in `visible`,
+   * whose own levels are `need[p]`. A patch's grid follows its own need; each shared
+   * edge takes the coarser of its visible patches' needs, the same number for both, and
+   * the finer grid's edge vertices snap to it in the shader. Where patches of different
+   * sizes meet along an edge (T-junctions of the adaptive patch table) the edge level is
+   * a power of two per unit of the key edge, so every patch edge on it holds whole
+   * segments. Only the visible patches' entries are written (others are stale). Returns
+   * the largest level any visible patch needs: the level uniform subdivision would need.
    */
-  solve(curvature: Float32Array, bounds: Float32Array, visible: Uint8Array, view: LevelView): number {
+  stitch(visible: Int32Array, count: number, need: Int32Array): number {
     const { edgeKey, edgeShift } = this.tables;
     const { tessLevel, edgeLevel, keyNeed, keyMinLog, keyMaxLog, edgeScale, edgeUniform } = this;
-    const n = visible.length;
-    keyNeed.fill(Infinity);
-    const ex = view.eye.x, ey = view.eye.y, ez = view.eye.z;
-    const fx = view.forward.x, fy = view.forward.y, fz = view.forward.z;
-    const { focal, errorPx, near } = view;
     let uniform = 0;
-    for (let p = 0; p < n; p++) {
-      if (!visible[p]) {
-        tessLevel[p] = 0;
-        continue;
-      }
-      // The patch's nearest depth along the view direction.
-      const depth = (bounds[4 * p] - ex) * fx + (bounds[4 * p + 1] - ey) * fy
-        + (bounds[4 * p + 2] - ez) * fz - bounds[4 * p + 3];
-      const need = patchLevel(curvature[p], depth > near ? depth : near, focal, errorPx);
-      tessLevel[p] = need;
-      if (need > uniform) uniform = need;
+    for (let i = 0; i < count; i++) {
+      const p = visible[i], level = need[p];
+      tessLevel[p] = level;
+      if (level > uniform) uniform = level;
       for (let e = 4 * p; e < 4 * p + 4; e++) {
-        const k = edgeKey[e], density = need * edgeScale[e];
+        const k = edgeKey[e], density = level * edgeScale[e];
         if (density < keyNeed[k]) keyNeed[k] = density;
       }
     }
-    for (let p = 0; p < n; p++) {
-      if (!tessLevel[p]) continue;
+    for (let i = 0; i < count; i++) {
+      const p = visible[i];
       let level = tessLevel[p];
       for (let e = 4 * p; e < 4 * p + 4; e++) {
         const k = edgeKey[e];
@@ -122,6 +111,31 @@ export class LevelSolver {
       }
       tessLevel[p] = level;
     }
+    // Only the keys touched go back to "no need", so the cost follows the visible patches.
+    for (let i = 0; i < count; i++) {
+      for (let e = 4 * visible[i]; e < 4 * visible[i] + 4; e++) keyNeed[edgeKey[e]] = Infinity;
+    }
     return uniform;
   }
+}
+
+/**
+ * Levels of every patch one by one, for the flat culling's mask (the reference the
+ * hierarchy is checked against): lists the visible patches in `out` with their own
+ * levels in `need`; returns how many.
+ */
+export function patchNeeds(curvature: Float32Array, bounds: Float32Array, visibleMask: Uint8Array,
+  view: LevelView, out: Int32Array, need: Int32Array): number {
+  const ex = view.eye.x, ey = view.eye.y, ez = view.eye.z;
+  const fx = view.forward.x, fy = view.forward.y, fz = view.forward.z;
+  let count = 0;
+  for (let p = 0; p < visibleMask.length; p++) {
+    if (!visibleMask[p]) continue;
+    // The patch's nearest depth along the view direction.
+    const depth = (bounds[4 * p] - ex) * fx + (bounds[4 * p + 1] - ey) * fy
+      + (bounds[4 * p + 2] - ez) * fz - bounds[4 * p + 3];
+    need[p] = patchLevel(curvature[p], depth > view.near ? depth : view.near, view.focal, view.errorPx);
+    out[count++] = p;
+  }
+  return count;
 }

@@ -104,15 +104,16 @@ export class LimitSurface {
     }
   }
 
-  /** Draw each patch p with tessLevel[p] > 0 at that level; returns triangles drawn. */
-  update(tessLevel: Int32Array, edgeLevel: Int32Array): number {
+  /** Draw the `count` patches listed in `visible`, each p at tessLevel[p]; returns
+   * triangles drawn. */
+  update(visible: Int32Array, count: number, tessLevel: Int32Array, edgeLevel: Int32Array): number {
     const counts = this.counts;
     counts.fill(0);
     for (const b of this.buckets.values()) b.mesh.visible = false;
     let triangles = 0;
-    for (let p = 0; p < tessLevel.length; p++) {
+    for (let i = 0; i < count; i++) {
+      const p = visible[i];
       const n = tessLevel[p];
-      if (!n) continue;
       const b = this.byLevel[n] ?? this.bucket(n);
       const slot = counts[n]++;
       (b.patchIndex.array as Float32Array)[slot] = p;
