@@ -7,6 +7,7 @@ distance travelled; :func:`retime` is the converse, moving a keyed path at that 
 """
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from palooza.errors import PaloozaError
 from palooza.geometry.path import (
@@ -21,8 +22,9 @@ from palooza.geometry.path import (
 __all__ = ["cycle_frames", "retime"]
 
 
-def cycle_frames(positions, stride, cycle_length, normals=None, facing=None, start=0.0,
-                 wrap=True):
+def cycle_frames(positions: ArrayLike, stride: float, cycle_length: float,
+                 normals: ArrayLike | None = None, facing: ArrayLike | None = None,
+                 start: float = 0.0, wrap: bool = True) -> np.ndarray:
     """The cycle frame to show on each shot frame: distance travelled, converted to time.
 
     Each frame advances the cycle by ``|t| * cycle_length / stride``, where ``t`` is the
@@ -98,7 +100,8 @@ def _eased_distance(tau, duration, ramp, cruise, length):
     return np.where(tau < ramp, up, np.where(tau > duration - ramp, down, middle))
 
 
-def retime(positions, stride, cycle_length, ease=0.0, min_speed=None):
+def retime(positions: ArrayLike, stride: float, cycle_length: float, ease: float = 0.0,
+           min_speed: float | None = None) -> np.ndarray:
     """Source times that move a keyed (blocking) path at the cycle's natural speed.
 
     The converse of :func:`cycle_frames` (the talk, section 2): the path through

@@ -6,6 +6,7 @@ where it goes.
 """
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.ndimage import gaussian_filter1d
 
 from palooza.errors import PaloozaError
@@ -35,8 +36,9 @@ def _hold(directions, moving, fallback):
     return directions[index]
 
 
-def aim(positions, normals=None, forward=(0, 0, 1), up=(0, 1, 0), min_speed=None,
-        smoothing=0.0):
+def aim(positions: ArrayLike, normals: ArrayLike | None = None, forward: ArrayLike = (0, 0, 1),
+        up: ArrayLike = (0, 1, 0), min_speed: float | None = None,
+        smoothing: float = 0.0) -> np.ndarray:
     """World orientation of a character that faces along its motion (the talk, section 2).
 
     On each frame the character's ``forward`` axis is aligned with the velocity

@@ -13,6 +13,7 @@ target's motion) when sliding, so switching modes on any frame never makes it ju
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from palooza.errors import PaloozaError
 from palooza.geometry import quaternion as quat
@@ -21,12 +22,12 @@ from palooza.geometry import sphere
 __all__ = ["GuideTrack", "follow", "guide", "inner_radius"]
 
 
-def follow(centres, offset=(0.0, 0.0, 0.0)):
+def follow(centres: ArrayLike, offset: ArrayLike = (0.0, 0.0, 0.0)) -> np.ndarray:
     """Character root positions (N, 3): ball centres plus a constant or per-frame offset."""
     return np.asarray(centres, dtype=float) + np.asarray(offset, dtype=float)
 
 
-def inner_radius(radius, thickness):
+def inner_radius(radius: ArrayLike, thickness: float) -> np.ndarray:
     """Radius of the shell's inner surface; must stay positive."""
     r = np.asarray(radius, dtype=float) - float(thickness)
     if np.any(~np.isfinite(r) | (r <= 0.0)):
@@ -51,8 +52,10 @@ class GuideTrack:
     elevation: np.ndarray
 
 
-def guide(start, centres, ball, shell, rolls, character=None, targets=None,
-          up=(0, 1, 0), forward=(0, 0, 1)):
+def guide(start: ArrayLike, centres: ArrayLike, ball: ArrayLike, shell: ArrayLike,
+          rolls: ArrayLike | None, character: ArrayLike | None = None,
+          targets: ArrayLike | None = None, up: ArrayLike = (0, 1, 0),
+          forward: ArrayLike = (0, 0, 1)) -> GuideTrack:
     """Solve a surface-constrained guide over N frames.
 
     start: (3,) the guide's world direction from the centre at frame 0 (from two angles

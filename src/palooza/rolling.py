@@ -14,6 +14,7 @@ space after the previous orientation, ``q_i = step_i * q_{i-1}``.
 """
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from palooza.errors import PaloozaError
 from palooza.geometry import quaternion as quat
@@ -40,7 +41,8 @@ def _flags(value, n, name):
     return arr
 
 
-def step_rotations(positions, radius, normals, active):
+def step_rotations(positions: ArrayLike, radius: ArrayLike, normals: ArrayLike,
+                   active: ArrayLike) -> np.ndarray:
     """Per-step rolling rotations (N, 4); frame 0 and inactive steps are the identity.
 
     positions: (N, 3) ball centres; radius: (N,) radii, step i uses ``radius[i]``;
@@ -68,7 +70,8 @@ def step_rotations(positions, radius, normals, active):
     return out
 
 
-def steps_from(positions, radius, normals, active, k=0):
+def steps_from(positions: ArrayLike, radius: ArrayLike, normals: ArrayLike, active: ArrayLike,
+               k: int = 0) -> np.ndarray:
     """:func:`step_rotations` of frames k..N-1 (rows of the result), in cache-sized
     chunks; each chunk gives bit-identical rows to a single call over all frames."""
     n = len(positions)
@@ -107,7 +110,9 @@ def _check_inputs(positions, radius, normals, enabled, contact, up, start):
     return p, r, nrm, active, quat.normalize(q0)
 
 
-def roll(positions, radius, normals=None, enabled=None, up=(0, 1, 0), start=None, contact=None):
+def roll(positions: ArrayLike, radius: ArrayLike, normals: ArrayLike | None = None,
+         enabled: ArrayLike | None = None, up: ArrayLike = (0, 1, 0),
+         start: ArrayLike | None = None, contact: ArrayLike | None = None) -> np.ndarray:
     """Orientation of a ball rolling without slipping along ``positions``.
 
     positions: (N, 3) centre per frame. radius: float or (N,) radius per frame (step i
@@ -124,7 +129,7 @@ def roll(positions, radius, normals=None, enabled=None, up=(0, 1, 0), start=None
     return quat.chain(steps_from(p, r, nrm, active), q0)
 
 
-def compose(procedural, custom, space="local"):
+def compose(procedural: ArrayLike, custom: ArrayLike, space: str = "local") -> np.ndarray:
     """Compose the animator's per-frame custom rotation on top of the procedural roll.
 
     ``space="local"`` applies ``custom`` in the ball's rolled frame (``procedural * custom``),
@@ -147,8 +152,9 @@ class Roller:
     :func:`roll` on the same inputs.
     """
 
-    def __init__(self, positions, radius, normals=None, enabled=None, up=(0, 1, 0),
-                 start=None, contact=None):
+    def __init__(self, positions: ArrayLike, radius: ArrayLike, normals: ArrayLike | None = None,
+                 enabled: ArrayLike | None = None, up: ArrayLike = (0, 1, 0),
+                 start: ArrayLike | None = None, contact: ArrayLike | None = None) -> None:
         p, r, nrm, _, q0 = _check_inputs(positions, radius, normals, enabled, contact, up, start)
         n = len(p)
         self._p, self._r, self._n = p.copy(), r, nrm
@@ -164,15 +170,17 @@ class Roller:
     def __len__(self):
         return len(self._p)
 
-    def orientation(self, i):
+    def orientation(self, i: int) -> np.ndarray:
         """Orientation (4,) at frame i."""
         return quat.resolve_one(self._local, self._anchors, self._block, i)
 
-    def orientations(self):
+    def orientations(self) -> np.ndarray:
         """All orientations (N, 4), equal to :func:`roll`."""
         return quat.resolve(self._local, self._anchors, self._block)
 
-    def edit(self, k, positions, radius=None, normals=None, enabled=None, contact=None):
+    def edit(self, k: int, positions: ArrayLike, radius: ArrayLike | None = None,
+             normals: ArrayLike | None = None, enabled: ArrayLike | None = None,
+             contact: ArrayLike | None = None) -> None:
         """Replace per-frame inputs from frame k on; each argument covers frames k..N-1.
 
         Validation, updates and re-integration all touch only frames >= k.

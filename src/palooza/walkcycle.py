@@ -5,6 +5,7 @@ planted, i.e. it moves backwards at exactly ``stride / cycle_length`` per cycle 
 """
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from palooza.errors import PaloozaError
 from palooza.geometry.path import check_positive
@@ -12,8 +13,9 @@ from palooza.geometry.path import check_positive
 __all__ = ["feet", "stance_slide"]
 
 
-def feet(phase, stride, cycle_length, duty=0.6, width=0.2, lift=0.1, forward=(0, 0, 1),
-         up=(0, 1, 0)):
+def feet(phase: ArrayLike, stride: float, cycle_length: float, duty: float = 0.6,
+         width: float = 0.2, lift: float = 0.1, forward: ArrayLike = (0, 0, 1),
+         up: ArrayLike = (0, 1, 0)) -> tuple[np.ndarray, np.ndarray]:
     """Left and right foot positions in the character's frame at cycle frames ``phase``.
 
     Each foot is in stance for the first ``duty`` of its cycle: it slides from
@@ -55,7 +57,7 @@ def feet(phase, stride, cycle_length, duty=0.6, width=0.2, lift=0.1, forward=(0,
     return positions, step
 
 
-def stance_slide(world_feet, step):
+def stance_slide(world_feet: np.ndarray, step: np.ndarray) -> float:
     """Largest world-space distance a foot moves during one stance, over all stances.
 
     world_feet: (N, 2, 3) world positions of the feet per frame; step: (N, 2) stance

@@ -7,11 +7,12 @@ wins (perspective-correct depth, Pineda 1988; Heckbert and Moreton 1991).
 """
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 MAX_FRAGMENTS = 1 << 21  # candidate pixels expanded per batch: bounds the memory used
 
 
-def look_at(eye, target, up):
+def look_at(eye: ArrayLike, target: ArrayLike, up: ArrayLike) -> np.ndarray:
     """(4, 4) camera-to-world matrix (USD row-vector convention, ``p @ M``) of a camera at
     ``eye`` looking at ``target``, its image's vertical towards ``up``; like a USD camera
     it looks down its local -Z with +Y up."""
@@ -25,7 +26,8 @@ def look_at(eye, target, up):
     return m
 
 
-def project(points, camera_to_world, tan_half_width, width, height):
+def project(points: np.ndarray, camera_to_world: np.ndarray, tan_half_width: float, width: float,
+            height: float) -> tuple[np.ndarray, np.ndarray]:
     """Pixel coordinates and depth of world ``points`` (n, 3) seen by a pinhole camera.
 
     ``tan_half_width`` is the tangent of half the horizontal field of view; pixels are
@@ -42,7 +44,8 @@ def project(points, camera_to_world, tan_half_width, width, height):
     return xy, depth
 
 
-def rasterize(xy, depth, triangles, width, height, near=1e-3):
+def rasterize(xy: np.ndarray, depth: np.ndarray, triangles: ArrayLike, width: int, height: int,
+              near: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
     """Nearest triangle at each pixel centre, both windings drawn.
 
     xy, depth: projected vertices (see :func:`project`); triangles: (m, 3) indices.
@@ -109,7 +112,7 @@ def _fill(tris, counts, p, z, lo, span, area, width, ids, best):
     ids[pix[nearer]] = t[nearer]
 
 
-def face_normals(points, triangles):
+def face_normals(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """(m, 3) unit normals of triangles (right-hand rule on their vertex order)."""
     a, b, c = (points[triangles[:, i]] for i in range(3))
     n = np.cross(b - a, c - a)

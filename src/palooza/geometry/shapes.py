@@ -8,11 +8,13 @@ the cone's apex is at +height/2 along ``axis``). Used by the software renderer.
 """
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 _AXES = {"X": (2, 0, 1), "Y": (1, 2, 0), "Z": (0, 1, 2)}
+Mesh = tuple[np.ndarray, np.ndarray]  # (points (n, 3), triangles (m, 3))
 
 
-def fan_triangles(counts, indices):
+def fan_triangles(counts: ArrayLike, indices: ArrayLike) -> np.ndarray:
     """(t, 3) fan triangulation of polygons (face vertex ``counts``, ``indices``)."""
     counts = np.asarray(counts, dtype=np.int64)
     start = np.concatenate([[0], np.cumsum(counts)[:-1]])
@@ -22,7 +24,7 @@ def fan_triangles(counts, indices):
     return np.stack([indices[fan], indices[fan + k + 1], indices[fan + k + 2]], axis=1)
 
 
-def lathe(profile, segments=24, axis="Z"):
+def lathe(profile: ArrayLike, segments: int = 24, axis: str = "Z") -> Mesh:
     """Surface of revolution of ``profile`` ((k, 2) rows of (radius, height), from one
     end to the other) about ``axis``; rows of radius 0 become single poles."""
     profile = np.asarray(profile, dtype=float)
@@ -44,13 +46,14 @@ def lathe(profile, segments=24, axis="Z"):
     return points[:, _AXES[axis]], triangles
 
 
-def sphere(radius=1.0, rings=16, segments=24):
+def sphere(radius: float = 1.0, rings: int = 16, segments: int = 24) -> Mesh:
     """UV sphere; its local axes stay visible in the rings and segments (poles on Z)."""
     theta = np.linspace(np.pi, 0.0, rings + 1)
     return lathe(np.stack((radius * np.sin(theta), radius * np.cos(theta)), 1), segments)
 
 
-def capsule(radius=0.5, height=1.0, axis="Z", rings=8, segments=24):
+def capsule(radius: float = 0.5, height: float = 1.0, axis: str = "Z", rings: int = 8,
+            segments: int = 24) -> Mesh:
     """A cylinder of ``height`` with hemispherical caps of ``radius``."""
     theta = np.linspace(np.pi, np.pi / 2, rings + 1)
     bottom = np.stack((radius * np.sin(theta), radius * np.cos(theta) - height / 2), 1)
@@ -58,17 +61,18 @@ def capsule(radius=0.5, height=1.0, axis="Z", rings=8, segments=24):
     return lathe(np.vstack((bottom, top)), segments, axis)
 
 
-def cylinder(radius=1.0, height=2.0, axis="Z", segments=24):
+def cylinder(radius: float = 1.0, height: float = 2.0, axis: str = "Z",
+             segments: int = 24) -> Mesh:
     h = height / 2
     return lathe([(0, -h), (radius, -h), (radius, h), (0, h)], segments, axis)
 
 
-def cone(radius=1.0, height=2.0, axis="Z", segments=24):
+def cone(radius: float = 1.0, height: float = 2.0, axis: str = "Z", segments: int = 24) -> Mesh:
     h = height / 2
     return lathe([(0, -h), (radius, -h), (0, h)], segments, axis)
 
 
-def cube(size=2.0):
+def cube(size: float = 2.0) -> Mesh:
     corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
     quads = np.array([[0, 1, 3, 2], [4, 6, 7, 5], [0, 4, 5, 1],
                       [2, 3, 7, 6], [0, 2, 6, 4], [1, 5, 7, 3]])

@@ -10,6 +10,8 @@ sheet. The ground is drawn as its Catmull-Clark limit surface (the ptex faces' g
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
+from pxr import Usd
 
 from palooza.geometry import raster, shapes
 from palooza.shot.gaps import contact_targets, limit_gaps
@@ -46,7 +48,7 @@ class ShotPictures:
     camera: str | None
 
 
-def gap_colors(gap, scale):
+def gap_colors(gap: ArrayLike, scale: float) -> np.ndarray:
     """RGB in [0, 1] per gap: green touching, through yellow, to red at ``|gap| >= scale``
     (floating and sinking alike)."""
     s = np.clip(np.abs(np.asarray(gap, dtype=float)) / scale, 0.0, 1.0)[..., None]
@@ -186,8 +188,10 @@ def _framing_camera(parts, frames, up, aspect):
     return np.broadcast_to(matrix, (len(frames), 4, 4)), np.full(len(frames), tan_half)
 
 
-def render_stage(stage, frames, ground, ball=None, character=None, camera=None, contacts=None,
-                 width=400, height=300):
+def render_stage(stage: Usd.Stage, frames: ArrayLike, ground: str, ball: str | None = None,
+                 character: str | None = None, camera: str | None = None,
+                 contacts: list[str] | None = None, width: int = 400,
+                 height: int = 300) -> ShotPictures:
     """Draw ``frames`` of the shot on ``stage``; returns :class:`ShotPictures`.
 
     ground: path of the UsdGeom.Mesh drawn as its limit surface; ball (a UsdGeom.Sphere,

@@ -9,9 +9,13 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import ArrayLike, DTypeLike
 
 from palooza.errors import PaloozaError
 from palooza.subdiv.basis import gregory_weights, patch_weights
+from palooza.subdiv.patches import PatchTable
+
+Jets = tuple[np.ndarray, np.ndarray, np.ndarray]  # (P, dPdu, dPdv), each (N, 3)
 
 # Largest M * N * K of one GEMM call of the grid path: OpenBLAS takes products up to
 # this size to its small-matrix kernels (no packing, each output written once; an
@@ -137,7 +141,8 @@ class Evaluator:
     at a time.
     """
 
-    def __init__(self, table, face, u, v, dtype=np.float64, threads=1):
+    def __init__(self, table: PatchTable, face: ArrayLike, u: ArrayLike, v: ArrayLike,
+                 dtype: DTypeLike = np.float64, threads: int = 1) -> None:
         face = np.asarray(face, dtype=np.int64).ravel()
         u = np.asarray(u, dtype=float).ravel()
         v = np.asarray(v, dtype=float).ravel()
@@ -155,11 +160,11 @@ class Evaluator:
             self._cvs = cvs.reshape(-1, 20)
             self._weights = [w.astype(self.dtype) for w in weights]
 
-    def empty(self):
+    def empty(self) -> bool:
         """A (3, 3, N) output buffer for ``__call__(points, out=...)``."""
         return np.empty((3, 3, self.n), dtype=self.dtype)
 
-    def __call__(self, points, out=None):
+    def __call__(self, points: ArrayLike, out: Jets | None = None) -> Jets:
         """(P, dPdu, dPdv), each (N, 3), at the locations for ``points`` (n_points, 3).
 
         out: optional buffer from :meth:`empty` to write into (frame after frame,

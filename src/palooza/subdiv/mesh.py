@@ -9,11 +9,12 @@ import functools
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import ArrayLike, DTypeLike
 
 from palooza.errors import PaloozaError
 from palooza.subdiv.evaluate import Evaluator, evaluate_patches, locate
 from palooza.subdiv.patches import PatchTable, build_patch_table
-from palooza.subdiv.queries import LimitSurface
+from palooza.subdiv.queries import Hit, LimitSurface
 from palooza.subdiv.refine import base_level
 from palooza.subdiv.rules import SHARPNESS_INFINITE
 from palooza.subdiv.topology import build_topology, check_manifold_vertices, validate_mesh
@@ -44,12 +45,15 @@ class Mesh:
     any other polygon) with OpenSubdiv's (u, v).
     """
 
-    def __init__(self, points, face_vertex_counts, face_vertex_indices, *,
-                 crease_indices=(), crease_lengths=(), crease_sharpnesses=(),
-                 corner_indices=(), corner_sharpnesses=(), hole_indices=(),
-                 interpolate_boundary="edgeAndCorner",
-                 triangle_subdivision_rule="catmullClark",
-                 subdivision_scheme="catmullClark", orientation="rightHanded"):
+    def __init__(self, points: ArrayLike, face_vertex_counts: ArrayLike,
+                 face_vertex_indices: ArrayLike, *,
+                 crease_indices: ArrayLike = (), crease_lengths: ArrayLike = (),
+                 crease_sharpnesses: ArrayLike = (), corner_indices: ArrayLike = (),
+                 corner_sharpnesses: ArrayLike = (), hole_indices: ArrayLike = (),
+                 interpolate_boundary: str = "edgeAndCorner",
+                 triangle_subdivision_rule: str = "catmullClark",
+                 subdivision_scheme: str = "catmullClark",
+                 orientation: str = "rightHanded") -> None:
         if subdivision_scheme == "loop":
             raise PaloozaError("subdivisionScheme loop is unsupported (catmullClark, "
                                "bilinear and none are)")
@@ -82,16 +86,16 @@ class Mesh:
         self._tables = {}
 
     @property
-    def n_ptex_faces(self):
+    def n_ptex_faces(self) -> int:
         return int(self.ptex_count.sum())
 
     @property
-    def ptex_hole(self):
+    def ptex_hole(self) -> np.ndarray:
         """(n_ptex,) ptex faces without limit surface (holes, and with
         interpolateBoundary none the faces at the boundary)."""
         return np.repeat(self.hole, self.ptex_count)
 
-    def patch_table(self, level=EXACT_LEVEL):
+    def patch_table(self, level: int = EXACT_LEVEL) -> PatchTable:
         """The :class:`PatchTable` isolated to ``level`` (cached): 10 for exact
         evaluation, 4 to 6 for drawing (B-spline end caps approximate there)."""
         if level not in self._tables:
@@ -104,7 +108,8 @@ class Mesh:
                 self._tables[level] = bilinear_patch_table(self)
         return self._tables[level]
 
-    def evaluate(self, face, u, v, points=None):
+    def evaluate(self, face: ArrayLike, u: ArrayLike, v: ArrayLike,
+                 points: ArrayLike | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Limit position and ptex derivatives ``(P, dPdu, dPdv)``, each (N, 3), at
         ptex ``face`` (N,) and ``u``, ``v`` (N,) in [0, 1]; ``points`` replaces the
         mesh's points (same count)."""
@@ -113,11 +118,13 @@ class Mesh:
         cv = table.control_vertices(self._points(points))
         return evaluate_patches(table, cv, patch, s, t)
 
-    def evaluator(self, face, u, v, level=EXACT_LEVEL, dtype=np.float64, threads=1):
+    def evaluator(self, face: ArrayLike, u: ArrayLike, v: ArrayLike, level: int = EXACT_LEVEL,
+                  dtype: DTypeLike = np.float64, threads: int = 1) -> Evaluator:
         """An :class:`Evaluator` for these locations: ``ev(points)`` -> (P, dPdu, dPdv)."""
         return Evaluator(self.patch_table(level), face, u, v, dtype=dtype, threads=threads)
 
-    def tessellate(self, level):
+    def tessellate(self, level: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                              np.ndarray]:
         """Watertight triangle mesh of the limit surface: every ptex face cut into a
         ``2**level`` grid, samples on shared edges and corners computed once.
 
@@ -129,18 +136,18 @@ class Mesh:
         face, u, v, triangles = ptex_grid(self, int(level))
         return self.evaluate(face, u, v)[0], triangles, face, u, v
 
-    def closest_point(self, points):
+    def closest_point(self, points: ArrayLike) -> Hit:
         """Closest limit-surface points to ``points`` (n, 3): a
         :class:`~palooza.subdiv.queries.Hit` (see :mod:`palooza.subdiv.queries`)."""
         return self.limit_surface.closest_point(points)
 
-    def raycast(self, origins, directions):
+    def raycast(self, origins: ArrayLike, directions: ArrayLike) -> Hit:
         """First limit-surface hits of rays (n, 3) each: a
         :class:`~palooza.subdiv.queries.Hit` (see :mod:`palooza.subdiv.queries`)."""
         return self.limit_surface.raycast(origins, directions)
 
     @functools.cached_property
-    def limit_surface(self):
+    def limit_surface(self) -> LimitSurface:
         """The query structure over the exact patch table and the mesh's points, its
         normals facing the mesh's front."""
         table = self.patch_table()

@@ -13,6 +13,7 @@ from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import ArrayLike
 
 from palooza.subdiv.endcaps import end_cap_patches
 from palooza.subdiv.refine import face_regular, grow, refinement, same_structure, subdivide
@@ -47,7 +48,7 @@ class PatchTable:
     def __len__(self):
         return len(self.cvs)
 
-    def control_vertices(self, points):
+    def control_vertices(self, points: ArrayLike) -> np.ndarray:
         """(n_cv, 3) control vertices for mesh ``points`` (n_points, 3)."""
         return self.stencils @ np.asarray(points, dtype=float)
 

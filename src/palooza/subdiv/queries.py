@@ -7,6 +7,7 @@ patch refines; results are ptex locations, so they feed straight back into evalu
 from typing import NamedTuple
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
 
 from palooza.errors import PaloozaError
@@ -23,6 +24,7 @@ from palooza.subdiv.bvh import (
     morton_codes,
     ray_box_interval,
 )
+from palooza.subdiv.patches import PatchTable
 
 _SAMPLES = 5        # samples per patch side, for seeds and distance bounds
 _CELLS = 4          # sub-patches per patch side whose hulls seed the ray solver
@@ -50,7 +52,7 @@ class Hit(NamedTuple):
     normal: np.ndarray
 
 
-def closest_point(table, cv, points):
+def closest_point(table: PatchTable, cv: ArrayLike, points: ArrayLike) -> Hit:
     """Closest points on the limit surface of ``table`` with control vertices ``cv``.
 
     table: a :class:`palooza.subdiv.patches.PatchTable`; cv: (n_cv, 3) its control
@@ -60,7 +62,7 @@ def closest_point(table, cv, points):
     return LimitSurface(table, cv).closest_point(points)
 
 
-def raycast(table, cv, origins, directions):
+def raycast(table: PatchTable, cv: ArrayLike, origins: ArrayLike, directions: ArrayLike) -> Hit:
     """First hits of rays on the limit surface of ``table`` (see :func:`closest_point`).
 
     origins, directions: (n, 3); directions need not be unit length. Rays start at
@@ -87,7 +89,7 @@ class LimitSurface:
     reported normals (a left-handed mesh's front side is ``dP/dv x dP/du``).
     """
 
-    def __init__(self, table, cv, flip=False):
+    def __init__(self, table: PatchTable, cv: ArrayLike, flip: bool = False) -> None:
         cv = np.asarray(cv, dtype=float)
         if cv.ndim != 2 or cv.shape[1] != 3:
             raise PaloozaError(f"control vertices have shape {cv.shape}, expected (n, 3)")
@@ -110,7 +112,7 @@ class LimitSurface:
         self.diagonal = float(np.linalg.norm(self.hi.max(0) - self.lo.min(0))) if len(
             table) else 0.0
 
-    def closest_point(self, points):
+    def closest_point(self, points: ArrayLike) -> Hit:
         """Closest limit-surface point to each of ``points`` (n, 3), as a :class:`Hit`.
 
         Branch and bound: Newton's method on ``|P(s, t) - x|^2`` over the unit square
@@ -122,7 +124,7 @@ class LimitSurface:
         x = _points(points, "points")
         return self._batched(x, None, self._closest_chunk)
 
-    def raycast(self, origins, directions):
+    def raycast(self, origins: ArrayLike, directions: ArrayLike) -> Hit:
         """First intersection of each ray with the limit surface, as a :class:`Hit`.
 
         Rays are culled with the BVH's slab test, then with the patches' cell boxes;

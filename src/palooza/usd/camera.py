@@ -5,18 +5,20 @@ camera; the viewer lists the same prims in its camera menu.
 """
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pxr import Usd, UsdGeom
 
 from palooza.errors import PaloozaError
 from palooza.usd.stage import require_prim, world_matrices
 
 
-def shot_cameras(stage):
+def shot_cameras(stage: Usd.Stage) -> list[str]:
     """Paths of the stage's ``UsdGeom.Camera`` prims, in stage order."""
     return [str(p.GetPath()) for p in stage.Traverse() if p.IsA(UsdGeom.Camera)]
 
 
-def camera_views(stage, path, frames):
+def camera_views(stage: Usd.Stage, path: str, frames: ArrayLike
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The camera at ``path`` over ``frames``: ``(camera_to_world (F, 4, 4), tan_half_width
     (F,), aspect (F,))``, matrices in USD's row-vector convention with the camera looking
     down its local -Z, ``tan_half_width`` the tangent of half the horizontal field of

@@ -11,10 +11,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import ListedColormap, Normalize  # noqa: E402
+from numpy.typing import ArrayLike  # noqa: E402
+from pxr import Usd  # noqa: E402
 
 from palooza.errors import PaloozaError  # noqa: E402
 from palooza.io.atomic import atomic_path  # noqa: E402
-from palooza.shot.render import gap_colors, render_stage  # noqa: E402
+from palooza.shot.render import ShotPictures, gap_colors, render_stage  # noqa: E402
 from palooza.usd.stage import open_stage, stage_info, transform_times  # noqa: E402
 
 SHEET_FRAMES = 12
@@ -22,7 +24,7 @@ _NUMBER = r"(-?\d+(?:\.\d+)?)"
 _SPEC = re.compile(rf"\s*{_NUMBER}\s*(?:-\s*{_NUMBER}\s*(?:x\s*{_NUMBER})?)?\s*")
 
 
-def parse_frames(text):
+def parse_frames(text: str) -> np.ndarray:
     """Frames of ``"A"``, ``"A-B"`` (every frame) or ``"A-BxSTEP"``."""
     match = _SPEC.fullmatch(text or "")
     if not match:
@@ -37,7 +39,7 @@ def parse_frames(text):
     return np.arange(first, last + step / 2, step)
 
 
-def shot_range(stage, prims):
+def shot_range(stage: Usd.Stage, prims: list[Usd.Prim]) -> tuple[float, float]:
     """(first, last): the stage's time range if authored, else the prims' transform
     samples, else (0, 0)."""
     if stage.HasAuthoredTimeCodeRange():
@@ -46,8 +48,11 @@ def shot_range(stage, prims):
     return (times[0], times[-1]) if times else (0.0, 0.0)
 
 
-def render_sheet(shot, output, ground, ball=None, character=None, frames=None, camera=None,
-                 contacts=None, columns=4, frame_dir=None, tile=(400, 300)):
+def render_sheet(shot: str | Path, output: str | Path, ground: str, ball: str | None = None,
+                 character: str | None = None, frames: ArrayLike | None = None,
+                 camera: str | None = None, contacts: list[str] | None = None,
+                 columns: int = 4, frame_dir: str | Path | None = None,
+                 tile: tuple[int, int] = (400, 300)) -> ShotPictures:
     """Draw ``frames`` of SHOT (default: 12 spread over the shot) and write the contact
     sheet PNG to ``output``, and each frame as ``frame_dir/NAME.####.png`` if given.
 
@@ -71,7 +76,8 @@ def render_sheet(shot, output, ground, ball=None, character=None, frames=None, c
     return pictures
 
 
-def write_sheet(pictures, path, title, columns, meters_per_unit):
+def write_sheet(pictures: ShotPictures, path: str | Path, title: str, columns: int,
+                meters_per_unit: float) -> str | Path:
     """Lay the pictures out ``columns`` wide, each titled with its frame and largest gap."""
     n = len(pictures.frames)
     columns = max(1, min(columns, n))
