@@ -9,7 +9,9 @@ import pytest
 
 PUBLIC = ["palooza.rolling", "palooza.rig", "palooza.orient", "palooza.cycle",
           "palooza.walkcycle", "palooza.subdiv", "palooza.apps.render", "palooza.shot.render",
-          "palooza.geometry.raster", "palooza.geometry.shapes", "palooza.usd.camera"]
+          "palooza.geometry.raster", "palooza.geometry.shapes", "palooza.usd.camera",
+          "palooza.shot.roll", "palooza.shot.orient", "palooza.shot.rig", "palooza.shot.cycle",
+          "palooza.shot.contact", "palooza.shot.float_report"]
 
 
 def public_callables(module_name):

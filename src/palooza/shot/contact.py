@@ -5,9 +5,13 @@ sinks into it where the ground is concave (the talk, section 3). This job moves 
 ball and the named contact points (feet) onto the limit surface and reports the gap.
 """
 
+import os
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from pxr import Usd
 
 from palooza.errors import PaloozaError
 from palooza.usd import layer, stage
@@ -26,12 +30,12 @@ class Correction:
     moved: np.ndarray
 
     @property
-    def largest_float(self):
+    def largest_float(self) -> tuple[float, float]:
         """(gap, frame) of the largest float corrected (0, nan when none)."""
         return _extreme(self, np.argmax, lambda g: g > 0)
 
     @property
-    def largest_sink(self):
+    def largest_sink(self) -> tuple[float, float]:
         """(gap, frame) of the deepest penetration corrected (0, nan when none)."""
         return _extreme(self, np.argmin, lambda g: g < 0)
 
@@ -44,8 +48,9 @@ def _extreme(c, pick, sign):
     return float(c.gap[i]), float(c.frames[i])
 
 
-def contact_stage(shot_stage, ground_path, ball_path=None, feet=(), radius=None,
-                  tolerance=None):
+def contact_stage(shot_stage: Usd.Stage, ground_path: str, ball_path: str | None = None,
+                  feet: Sequence[str] = (), radius: float | None = None,
+                  tolerance: float | None = None) -> list[Correction]:
     """Put the ball and the feet of a shot on the ground's limit surface, authored into
     the stage's edit target.
 
@@ -85,7 +90,8 @@ def contact_stage(shot_stage, ground_path, ball_path=None, feet=(), radius=None,
     return corrections
 
 
-def contact_shot(input_path, ground_path, output_path, **options):
+def contact_shot(input_path: str | os.PathLike, ground_path: str, output_path: str | os.PathLike,
+                 **options: Any) -> list[Correction]:
     """:func:`contact_stage` on the shot at ``input_path``, written as a layer over it."""
     return layer.write_over(input_path, output_path, contact_stage, ground_path, **options)
 

@@ -5,10 +5,13 @@ referenced on the character is played with value clips; otherwise the cycle fram
 authored as ``palooza:cycleFrame`` for the rig to read.
 """
 
+import os
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pxr import Sdf, Usd, Vt
 
 from palooza import cycle
@@ -42,7 +45,7 @@ def _animated(layer_handle):
     return bool(found)
 
 
-def cycle_asset(path, prim_path=None):
+def cycle_asset(path: str | os.PathLike, prim_path: str | None = None) -> CycleAsset:
     """The cycle in the USD file at ``path``: its ``prim_path``, else its defaultPrim."""
     asset = Sdf.Layer.FindOrOpen(str(path)) if Path(path).is_file() else None
     if asset is None:
@@ -57,7 +60,7 @@ def cycle_asset(path, prim_path=None):
     return CycleAsset(Path(asset.realPath).resolve(), prim_path, float(start))
 
 
-def referenced_cycle(prim):
+def referenced_cycle(prim: Usd.Prim) -> tuple[Sdf.Path, CycleAsset] | None:
     """``(holder path, CycleAsset)`` of the animated asset referenced on ``prim`` or on
     one of its children, or None; two such references are ambiguous and rejected."""
     found = {}
@@ -75,7 +78,8 @@ def referenced_cycle(prim):
     return next(((h, a) for (h, _), a in found.items()), None)
 
 
-def clip_times(frames, phase, cycle_length, start):
+def clip_times(frames: ArrayLike, phase: ArrayLike, cycle_length: float,
+               start: float) -> list[tuple[float, float]]:
     """(stage time, clip time) pairs playing a looping cycle at the unwrapped ``phase``.
 
     Each frame maps to ``start + phase mod cycle_length``. Where the phase crosses a
@@ -99,7 +103,8 @@ def clip_times(frames, phase, cycle_length, start):
     return [p for i, p in enumerate(pairs) if i == 0 or p != pairs[i - 1]]
 
 
-def author_clips(prim, asset, asset_path, times):
+def author_clips(prim: Usd.Prim, asset: CycleAsset, asset_path: str,
+                 times: list[tuple[float, float]]) -> None:
     """Play ``asset`` on ``prim`` through value clips with the given ``times`` pairs;
     ``asset_path`` is its path as written (relative to the output layer)."""
     clips = Usd.ClipsAPI(prim)
@@ -109,8 +114,10 @@ def author_clips(prim, asset, asset_path, times):
     clips.SetClipTimes(Vt.Vec2dArray([(float(t), float(c)) for t, c in times]))
 
 
-def cycle_stage(shot_stage, prim_path, stride, cycle_length, forward=(0, 0, 1), start=0.0,
-                asset=None):
+def cycle_stage(shot_stage: Usd.Stage, prim_path: str, stride: float, cycle_length: float,
+                forward: ArrayLike = (0, 0, 1), start: float = 0.0,
+                asset: str | os.PathLike | None = None
+                ) -> tuple[np.ndarray, np.ndarray, tuple[Usd.Prim, CycleAsset] | None]:
     """Link a walk cycle to the character at ``prim_path``; author it into the edit target.
 
     The cycle advances with the distance the character travels along the ground
@@ -149,13 +156,17 @@ def cycle_stage(shot_stage, prim_path, stride, cycle_length, forward=(0, 0, 1), 
     return track.frames, phase, found
 
 
-def cycle_shot(input_path, prim_path, output_path, stride, cycle_length, **options):
+def cycle_shot(input_path: str | os.PathLike, prim_path: str, output_path: str | os.PathLike,
+               stride: float, cycle_length: float, **options: Any
+               ) -> tuple[np.ndarray, np.ndarray, tuple[Usd.Prim, CycleAsset] | None]:
     """:func:`cycle_stage` on the shot at ``input_path``, written as a layer over it."""
     return layer.write_over(input_path, output_path, cycle_stage, prim_path, stride,
                             cycle_length, **options)
 
 
-def retime_stage(shot_stage, prim_path, stride, cycle_length, ease=0.0, min_speed=None):
+def retime_stage(shot_stage: Usd.Stage, prim_path: str, stride: float, cycle_length: float,
+                 ease: float = 0.0,
+                 min_speed: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Retime the blocking of ``prim_path`` to the cycle's speed; author it into the edit
     target.
 
@@ -184,7 +195,9 @@ def retime_stage(shot_stage, prim_path, stride, cycle_length, ease=0.0, min_spee
     return frames, first + source
 
 
-def retime_shot(input_path, prim_path, output_path, stride, cycle_length, **options):
+def retime_shot(input_path: str | os.PathLike, prim_path: str, output_path: str | os.PathLike,
+                stride: float, cycle_length: float,
+                **options: Any) -> tuple[np.ndarray, np.ndarray]:
     """:func:`retime_stage` on the shot at ``input_path``, written as a layer over it."""
     return layer.write_over(input_path, output_path, retime_stage, prim_path, stride,
                             cycle_length, **options)

@@ -4,6 +4,13 @@ Characters placed on the stand-in float by these heights in the render (the talk
 section 3); the report gives the numbers and a height map of where.
 """
 
+import os
+from typing import TYPE_CHECKING, Any
+
+from pxr import Usd
+
+if TYPE_CHECKING:
+    import matplotlib.figure
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,21 +41,22 @@ class FloatReport:
     meters_per_unit: float = 1.0
 
     @property
-    def highest(self):
+    def highest(self) -> int:
         return int(np.argmax(self.heights))
 
     @property
-    def lowest(self):
+    def lowest(self) -> int:
         return int(np.argmin(self.heights))
 
     @property
-    def mean(self):
+    def mean(self) -> float:
         """Area-weighted mean height over the stand-in."""
         return float(np.average(self.heights, weights=self.weight)) if self.weight.sum() > 0 \
             else float(self.heights.mean())
 
 
-def float_report_stage(shot_stage, ground_path, frame=None, density=3):
+def float_report_stage(shot_stage: Usd.Stage, ground_path: str, frame: float | None = None,
+                       density: int = 3) -> FloatReport:
     """Measure the stand-in of ``ground_path`` against its limit surface at ``frame``
     on an open stage (nothing is authored).
 
@@ -67,7 +75,7 @@ def float_report_stage(shot_stage, ground_path, frame=None, density=3):
                        info.meters_per_unit)
 
 
-def float_report(input_path, ground_path, **options):
+def float_report(input_path: str | os.PathLike, ground_path: str, **options: Any) -> FloatReport:
     """:func:`float_report_stage` on the shot at ``input_path``."""
     return float_report_stage(stage.open_stage(input_path), ground_path, **options)
 
@@ -75,7 +83,7 @@ def float_report(input_path, ground_path, **options):
 UNIT_NAMES = {1.0: "m", 0.1: "dm", 0.01: "cm", 0.001: "mm"}
 
 
-def unit_name(meters_per_unit):
+def unit_name(meters_per_unit: float) -> str:
     """How axis labels name the stage's unit: m, cm, ... or "units of 0.3048 m"."""
     for mpu, name in UNIT_NAMES.items():
         if np.isclose(meters_per_unit, mpu, rtol=1e-9):
@@ -83,7 +91,7 @@ def unit_name(meters_per_unit):
     return f"units of {meters_per_unit:g} m"
 
 
-def height_map_figure(report):
+def height_map_figure(report: FloatReport) -> "matplotlib.figure.Figure":
     """A matplotlib figure of the stand-in's height over the limit surface, seen from
     above (from +up) with the scene's own axes and coordinates: for Y up, x to the right
     and +z downward (as a camera looking down -Y sees them); for Z up, x to the right
@@ -121,7 +129,7 @@ def height_map_figure(report):
     return fig
 
 
-def write_height_map(report, path):
+def write_height_map(report: FloatReport, path: str | os.PathLike) -> None:
     """Write :func:`height_map_figure` to a PNG at ``path``."""
     import matplotlib.pyplot as plt
 

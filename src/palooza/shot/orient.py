@@ -1,12 +1,20 @@
 """Orient a shot's character along its path: ``palooza orient`` as a job."""
 
+import os
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+from pxr import Usd
+
 from palooza import orient
 from palooza.usd import layer, stage
-from palooza.usd.track import author_track, read_track
+from palooza.usd.track import Track, author_track, read_track
 
 
-def orient_stage(shot_stage, prim_path, forward=(0, 0, 1), ball=None, min_speed=None,
-                 smoothing=0.0):
+def orient_stage(shot_stage: Usd.Stage, prim_path: str, forward: ArrayLike = (0, 0, 1),
+                 ball: str | None = None, min_speed: float | None = None,
+                 smoothing: float = 0.0) -> tuple[Track, np.ndarray]:
     """Aim the character at ``prim_path`` along its motion; author it into the edit target.
 
     forward: the character's forward axis at rest; its up axis is the stage's up axis,
@@ -25,6 +33,7 @@ def orient_stage(shot_stage, prim_path, forward=(0, 0, 1), ball=None, min_speed=
     return track, q
 
 
-def orient_shot(input_path, prim_path, output_path, **options):
+def orient_shot(input_path: str | os.PathLike, prim_path: str, output_path: str | os.PathLike,
+                **options: Any) -> tuple[Track, np.ndarray]:
     """:func:`orient_stage` on the shot at ``input_path``, written as a layer over it."""
     return layer.write_over(input_path, output_path, orient_stage, prim_path, **options)

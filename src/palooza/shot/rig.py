@@ -5,9 +5,13 @@ makes the character follow its centre and solves the hand/foot guides on the inn
 shell, then authors all of it into the stage's edit target.
 """
 
+import os
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pxr import Sdf, Usd
 
 from palooza import rig
@@ -30,8 +34,10 @@ class GuideSpec:
     rolls: object = field(default=None, repr=False)
 
 
-def rig_stage(shot_stage, ball_path, character_path, guides=(), offset=None, thickness=None,
-              radius=None, forward=(0.0, 0.0, 1.0)):
+def rig_stage(shot_stage: Usd.Stage, ball_path: str, character_path: str,
+              guides: Sequence[GuideSpec] = (), offset: ArrayLike | None = None,
+              thickness: float | None = None, radius: float | None = None,
+              forward: ArrayLike = (0.0, 0.0, 1.0)) -> dict[str, rig.GuideTrack]:
     """Make the character ride the ball and keep its guides on the inner shell.
 
     offset: character root minus ball centre, (3,) stage units; default the offset at
@@ -68,7 +74,9 @@ def rig_stage(shot_stage, ball_path, character_path, guides=(), offset=None, thi
     return tracks
 
 
-def rig_shot(input_path, ball_path, character_path, output_path, guides=(), **options):
+def rig_shot(input_path: str | os.PathLike, ball_path: str, character_path: str,
+             output_path: str | os.PathLike, guides: Sequence[GuideSpec] = (),
+             **options: Any) -> dict[str, rig.GuideTrack]:
     """:func:`rig_stage` on the shot at ``input_path``, written as a layer over it."""
     return layer.write_over(input_path, output_path, rig_stage, ball_path, character_path,
                             guides, **options)

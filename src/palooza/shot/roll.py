@@ -1,13 +1,24 @@
 """Roll a shot's ball: ``palooza roll`` as a job on an open stage or on files."""
 
+import os
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+from pxr import Usd
+
 from palooza import rolling
 from palooza.usd import layer, stage
 from palooza.usd.ground import Ground, ball_contact
-from palooza.usd.track import author_track, read_ball
+from palooza.usd.track import Track, author_track, read_ball
 
 
-def roll_stage(shot_stage, ball_path, radius=None, disabled=None, contact=None, normals=None,
-               ground=None, tolerance=None):
+def roll_stage(shot_stage: Usd.Stage, ball_path: str, radius: float | None = None,
+               disabled: Callable[[np.ndarray], np.ndarray] | None = None,
+               contact: ArrayLike | None = None, normals: ArrayLike | None = None,
+               ground: str | None = None,
+               tolerance: float | None = None) -> tuple[Track, np.ndarray]:
     """Roll the ball at ``ball_path`` and author its transform into the stage's edit target.
 
     radius: stage units, or None to read a ``UsdGeom.Sphere``'s radius. disabled: a
@@ -30,6 +41,7 @@ def roll_stage(shot_stage, ball_path, radius=None, disabled=None, contact=None, 
     return track, q
 
 
-def roll_shot(input_path, ball_path, output_path, **options):
+def roll_shot(input_path: str | os.PathLike, ball_path: str, output_path: str | os.PathLike,
+              **options: Any) -> tuple[Track, np.ndarray]:
     """:func:`roll_stage` on the shot at ``input_path``, written as a layer over it."""
     return layer.write_over(input_path, output_path, roll_stage, ball_path, **options)
