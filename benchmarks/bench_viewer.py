@@ -58,7 +58,9 @@ def measure_view(page, camera):
     page.evaluate("palooza.setCulling('flat')")
     flat = page.evaluate("palooza.cpuBenchmark(50)")
     page.evaluate("palooza.setCulling('hierarchy')")
-    adaptive, cpu, fps = measure(page)
+    # Fewer repetitions where one takes a large part of a second (500k patches).
+    adaptive, cpu, fps = measure(page, cpu_runs=300 if flat["meanMs"] < 20 else 30,
+                                 frames=10 if flat["meanMs"] < 20 else 3)
     level = adaptive["uniformLevel"]
     uniform = uniform_fps = None
     if adaptive["uniformTriangles"] <= UNIFORM_DRAW_LIMIT:

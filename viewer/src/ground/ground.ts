@@ -119,7 +119,7 @@ export class Ground {
       counts = cullPatches(bounds, cones, view.eye, view.planes, this.mask);
       visibleCount = patchNeeds(curvature, bounds, this.mask, view, h.visible, h.need);
     } else {
-      counts = h.cull(view, bounds, cones, curvature);
+      counts = h.cull(view);
       visibleCount = h.visibleCount;
     }
     const need = this.solver.stitch(h.visible, visibleCount, h.need);

@@ -57,8 +57,9 @@ export class PatchHierarchy {
   private readonly stack: Int32Array;
   private readonly coneCos: Float64Array;
   private readonly coneSin: Float64Array;
-  private readonly patchCos: Float64Array;
-  private readonly patchSin: Float64Array;
+  /** Per patch in leaf order, so the leaves read memory in sequence: sphere (4), cone
+   * axis (3), curvature bound, and the cosine and sine of the cone's half-angle. */
+  private readonly leafData: Float64Array;
 
   constructor(bounds: Float32Array) {
     const n = bounds.length / 4;
@@ -96,8 +97,7 @@ export class PatchHierarchy {
     this.coneCos = new Float64Array(this.nodes);
     this.coneSin = new Float64Array(this.nodes);
     this.stack = new Int32Array(64);
-    this.patchCos = new Float64Array(n);
-    this.patchSin = new Float64Array(n);
+    this.leafData = new Float64Array(10 * n);
     this.visible = new Int32Array(n);
     this.need = new Int32Array(n);
   }
@@ -105,11 +105,12 @@ export class PatchHierarchy {
   /** Fit every node to this frame's patch spheres, cones and curvature bounds (once per
    * frame of an animated ground; the camera moving needs none of it). */
   refit(bounds: Float32Array, cones: Float32Array, curvature: Float32Array): void {
-    const { first, last, sphere, cone, patchCos, patchSin } = this;
-    for (let p = 0; p < patchCos.length; p++) {
-      const a = cones[4 * p + 3];
-      patchCos[p] = a >= Math.PI / 2 ? 0 : Math.cos(a);
-      patchSin[p] = Math.sin(Math.min(a, Math.PI / 2));
+    const { first, last, sphere, cone, leafData, order } = this;
+    for (let i = 0; i < order.length; i++) {
+      const p = order[i], a = cones[4 * p + 3];
+      leafData.set([bounds[4 * p], bounds[4 * p + 1], bounds[4 * p + 2], bounds[4 * p + 3],
+        cones[4 * p], cones[4 * p + 1], cones[4 * p + 2], curvature[p],
+        a >= Math.PI / 2 ? 0 : Math.cos(a), Math.sin(Math.min(a, Math.PI / 2))], 10 * i);
     }
     for (let k = this.nodes - 1; k >= 0; k--) {
       if (first[k] >= last[k]) {
@@ -208,7 +209,7 @@ export class PatchHierarchy {
    * the same patches and levels as testing every patch, with work only where the view
    * changes across the ground.
    */
-  cull(view: HierarchyView, bounds: Float32Array, cones: Float32Array, curvature: Float32Array): CullCounts {
+  cull(view: HierarchyView): CullCounts {
     const { order, first, last, sphere, cone, stack, visible, need, coneCos, coneSin } = this;
     const planes = view.planes;
     this.leafOutside = 0;
@@ -269,7 +270,7 @@ export class PatchHierarchy {
         stack[top++] = (2 * k + 1) * 2 + inside;
         continue;
       }
-      count = this.leafPatches(k, inside === 1, view, bounds, cones, curvature, count);
+      count = this.leafPatches(k, inside === 1, view, count);
     }
     this.visibleCount = count;
     this.nodesVisited = visited;
@@ -280,15 +281,16 @@ export class PatchHierarchy {
   private leafBack = 0;
 
   /** The patches of leaf k one by one, as culling.ts's cullPatches and lod.ts test them. */
-  private leafPatches(k: number, inside: boolean, view: HierarchyView, bounds: Float32Array,
-    cones: Float32Array, curvature: Float32Array, count: number): number {
-    const { order, first, last, visible, need, patchCos, patchSin } = this;
+  private leafPatches(k: number, inside: boolean, view: HierarchyView, count: number): number {
+    const { order, first, last, visible, need, leafData: d } = this;
     const planes = view.planes;
     const ex = view.eye.x, ey = view.eye.y, ez = view.eye.z;
     const fx = view.forward.x, fy = view.forward.y, fz = view.forward.z;
+    const { near, focal, errorPx } = view;
+    let outside = 0, back = 0;
     for (let i = first[k]; i < last[k]; i++) {
-      const p = order[i];
-      const cx = bounds[4 * p], cy = bounds[4 * p + 1], cz = bounds[4 * p + 2], r = bounds[4 * p + 3];
+      const o = 10 * i;
+      const cx = d[o], cy = d[o + 1], cz = d[o + 2], r = d[o + 3];
       if (!inside) {
         let out = false;
         for (let j = 0; j < 24; j += 4) {
@@ -298,26 +300,29 @@ export class PatchHierarchy {
           }
         }
         if (out) {
-          this.leafOutside++;
+          outside++;
           continue;
         }
       }
-      const cosA = patchCos[p];
+      const cosA = d[o + 8];
       const dx = cx - ex, dy = cy - ey, dz = cz - ez;
       const dist = Math.sqrt(dx * dx + dy * dy + dz * dz);
       if (cosA > 0 && dist > r) {
-        const sinA = patchSin[p], sinB = r / dist, cosB = Math.sqrt(1 - sinB * sinB);
+        const sinA = d[o + 9], sinB = r / dist, cosB = Math.sqrt(1 - sinB * sinB);
         const cosSum = cosA * cosB - sinA * sinB, sinSum = sinA * cosB + cosA * sinB;
-        const cosG = (cones[4 * p] * dx + cones[4 * p + 1] * dy + cones[4 * p + 2] * dz) / dist;
+        const cosG = (d[o + 4] * dx + d[o + 5] * dy + d[o + 6] * dz) / dist;
         if (cosSum > 0 && cosG > sinSum) {
-          this.leafBack++;
+          back++;
           continue;
         }
       }
       const depth = dx * fx + dy * fy + dz * fz - r;
-      need[p] = patchLevel(curvature[p], depth > view.near ? depth : view.near, view.focal, view.errorPx);
+      const p = order[i];
+      need[p] = patchLevel(d[o + 7], depth > near ? depth : near, focal, errorPx);
       visible[count++] = p;
     }
+    this.leafOutside += outside;
+    this.leafBack += back;
     return count;
   }
 }
