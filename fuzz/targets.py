@@ -11,7 +11,7 @@ import tempfile
 from pathlib import Path
 
 from palooza import limits
-from palooza.apps.viewer.server import _content_type, _handler
+from palooza.apps.viewer.server import _content_type, _handler, host_allowed
 from palooza.errors import PaloozaError
 from palooza.io import meshio
 from palooza.usd import layer, mesh, stage, track
@@ -75,7 +75,7 @@ def usda(data):
 
 ROUTES = {"/": (b"page", _content_type("/")),
           "/scene/scene.json": (b"{}", _content_type("/scene/scene.json"))}
-HANDLER = _handler(ROUTES, lambda: {"127.0.0.1:9", "localhost:9"}, 0.2)
+HANDLER = _handler(ROUTES, lambda header: host_allowed(header, "127.0.0.1"), 0.2)
 
 
 def request(data):

@@ -63,8 +63,10 @@ def handle_signals():
         _Signals.active = _Signals.holding = False
 
 
-def _deliver_held():
-    """Stop holding signals back; raise the one that arrived meanwhile."""
+def deliver_held():
+    """Stop holding signals back; raise the one that arrived meanwhile. A command that
+    goes on after its writes (the viewer's server) calls it before it waits, so that a
+    signal ends it again."""
     _Signals.holding = False
     pending, _Signals.pending = _Signals.pending, None
     if pending is not None:
@@ -109,7 +111,7 @@ def atomic_path(target, inputs=()):
     """
     target = Path(target)
     refuse_inputs(target, inputs)
-    _deliver_held()
+    deliver_held()
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(
@@ -132,5 +134,5 @@ def atomic_path(target, inputs=()):
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         if _Signals.holding:
-            _deliver_held()
+            deliver_held()
         raise

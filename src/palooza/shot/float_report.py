@@ -4,14 +4,21 @@ Characters placed on the stand-in float by these heights in the render (the talk
 section 3); the report gives the numbers and a height map of where.
 """
 
+import os
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from pxr import Usd
 
 from palooza.errors import PaloozaError
 from palooza.io.atomic import atomic_path, refuse_inputs
 from palooza.usd import layer, stage
 from palooza.usd.ground import Ground
+
+if TYPE_CHECKING:
+    import matplotlib.figure
 
 
 @dataclass
@@ -20,7 +27,8 @@ class FloatReport:
 
     points (n, 3) world samples on the polygons; heights (n,) positive where the
     stand-in is above the limit surface; face (n,) USD face index; weight (n,) the
-    area each sample stands for; up (3,) the stage's up axis.
+    area each sample stands for; up (3,) the stage's up axis; meters_per_unit: the
+    stage's unit.
     """
 
     ground: str
@@ -30,23 +38,25 @@ class FloatReport:
     face: np.ndarray
     weight: np.ndarray
     up: np.ndarray
+    meters_per_unit: float = 1.0
 
     @property
-    def highest(self):
+    def highest(self) -> int:
         return int(np.argmax(self.heights))
 
     @property
-    def lowest(self):
+    def lowest(self) -> int:
         return int(np.argmin(self.heights))
 
     @property
-    def mean(self):
+    def mean(self) -> float:
         """Area-weighted mean height over the stand-in."""
         return float(np.average(self.heights, weights=self.weight)) if self.weight.sum() > 0 \
             else float(self.heights.mean())
 
 
-def float_report_stage(shot_stage, ground_path, frame=None, density=3):
+def float_report_stage(shot_stage: Usd.Stage, ground_path: str, frame: float | None = None,
+                       density: int = 3) -> FloatReport:
     """Measure the stand-in of ``ground_path`` against its limit surface at ``frame``
     on an open stage (nothing is authored).
 
@@ -60,11 +70,13 @@ def float_report_stage(shot_stage, ground_path, frame=None, density=3):
     if not np.isfinite(frame):
         raise PaloozaError(f"frame must be finite (got {frame})")
     points, heights, face, weight = ground.stand_in_heights(frame, int(density))
-    return FloatReport(ground_path, frame, points, heights, face, weight,
-                       stage.stage_info(shot_stage).up)
+    info = stage.stage_info(shot_stage)
+    return FloatReport(ground_path, frame, points, heights, face, weight, info.up,
+                       info.meters_per_unit)
 
 
-def float_report(input_path, ground_path, png=None, **options):
+def float_report(input_path: str | os.PathLike, ground_path: str,
+                 png: str | os.PathLike | None = None, **options: Any) -> FloatReport:
     """:func:`float_report_stage` on the shot at ``input_path``; with ``png``, its height
     map written there too (refused before any work if that would overwrite an input)."""
     inputs = layer.input_files(input_path)
@@ -76,9 +88,23 @@ def float_report(input_path, ground_path, png=None, **options):
     return report
 
 
-def write_height_map(report, path, inputs=()):
-    """A PNG, seen from above, of the stand-in's height over the limit surface, at
-    ``path``, which may be none of ``inputs``."""
+UNIT_NAMES = {1.0: "m", 0.1: "dm", 0.01: "cm", 0.001: "mm"}
+
+
+def unit_name(meters_per_unit: float) -> str:
+    """How axis labels name the stage's unit: m, cm, ... or "units of 0.3048 m"."""
+    for mpu, name in UNIT_NAMES.items():
+        if np.isclose(meters_per_unit, mpu, rtol=1e-9):
+            return name
+    return f"units of {meters_per_unit:g} m"
+
+
+def height_map_figure(report: FloatReport) -> "matplotlib.figure.Figure":
+    """A matplotlib figure of the stand-in's height over the limit surface, seen from
+    above (from +up) with the scene's own axes and coordinates: for Y up, x to the right
+    and +z downward (as a camera looking down -Y sees them); for Z up, x to the right
+    and +y upward. The highest point is marked and labelled; the colour bar is in the
+    stage's unit."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -86,8 +112,7 @@ def write_height_map(report, path, inputs=()):
 
     axes = [i for i in range(3) if report.up[i] == 0.0]
     flat = report.points[:, axes]
-    if int(np.argmax(report.up)) == 1:
-        flat = flat * [1.0, -1.0]  # Y up, seen from above: x to the right, -z upward
+    unit = unit_name(report.meters_per_unit)
     limit = max(float(np.abs(report.heights).max()), 1e-12)
     fig, ax = plt.subplots(figsize=(7, 6), dpi=110)
     # Samples shared by neighbouring triangles appear once in the triangulation.
@@ -96,10 +121,29 @@ def write_height_map(report, path, inputs=()):
                        shading="gouraud", cmap="RdBu_r", vmin=-limit, vmax=limit)
     top = report.highest
     ax.plot(*flat[top], marker="x", color="k", markersize=10)
+    names = "xyz"
+    where = ", ".join(f"{names[k]} = {report.points[top, k]:.4g}" for k in axes)
+    ax.annotate(f"max {report.heights[top]:.3g} {unit} at {where}", flat[top],
+                xytext=(8, 8), textcoords="offset points", fontsize=8)
+    ax.set_xlabel(f"{names[axes[0]]} ({unit})")
+    ax.set_ylabel(f"{names[axes[1]]} ({unit})")
+    if int(np.argmax(report.up)) == 1:
+        ax.invert_yaxis()  # Y up, seen from above: +z points down the page
     ax.set_aspect("equal")
     ax.set_title(f"{report.ground}: stand-in height above the limit surface "
-                 f"(frame {report.frame:g})", fontsize=9)
-    fig.colorbar(art, ax=ax, label="height (stage units)")
+                 f"(frame {report.frame:g}, seen from +{names[int(np.argmax(report.up))]})",
+                 fontsize=9)
+    fig.colorbar(art, ax=ax, label=f"height above the limit surface ({unit})")
+    return fig
+
+
+def write_height_map(report: FloatReport, path: str | os.PathLike,
+                     inputs: Sequence[str | os.PathLike] = ()) -> None:
+    """Write :func:`height_map_figure` to a PNG at ``path``, which may be none of
+    ``inputs``."""
+    import matplotlib.pyplot as plt
+
+    fig = height_map_figure(report)
     with atomic_path(path, inputs) as tmp:
         fig.savefig(tmp, format="png")
     plt.close(fig)

@@ -74,6 +74,10 @@ def usd_reader(read):
             raise PaloozaError(f"{prim.GetPath()}: {first_line(exc)}") from None
 
     return reading
+def layer_files(stage):
+    """Paths of the files of the layers the stage is composed of (what to watch for
+    changes); anonymous layers have none."""
+    return sorted({layer.realPath for layer in stage.GetUsedLayers() if layer.realPath})
 
 
 def stage_info(stage):

@@ -40,12 +40,18 @@ export class LimitSurface {
   private readonly uniforms: Record<string, THREE.IUniform>;
   private readonly counts = new Int32Array(MAX_LEVEL + 1);
 
+  /** The side of the patch triangles drawn: their front is dP/ds x dP/dt, the mesh's front
+   * for rightHanded orientation, its back for leftHanded; both for a doubleSided mesh. */
+  private readonly side: THREE.Side;
+
   constructor(cvTexture: THREE.DataTexture, patchTexture: THREE.DataTexture,
-    private readonly patchCount: number, normalSign: number) {
+    private readonly patchCount: number, normalSign: number, doubleSided: boolean) {
+    this.side = doubleSided ? THREE.DoubleSide : normalSign < 0 ? THREE.BackSide : THREE.FrontSide;
     this.uniforms = {
       cvTexture: { value: cvTexture },
       patchTexture: { value: patchTexture },
       normalSign: { value: normalSign },
+      doubleSided: { value: doubleSided ? 1 : 0 },
       shading: { value: 0 },
       baseColor: { value: new THREE.Color(0.55, 0.62, 0.45) },
       lightDir: { value: new THREE.Vector3(0.4, 0.8, 0.45).normalize() },
@@ -79,6 +85,7 @@ export class LimitSurface {
       vertexShader: surfaceVertexShader,
       fragmentShader: surfaceFragmentShader,
       uniforms: { ...this.uniforms, tessLevel: { value: n } },
+      side: this.side,
     });
     const mesh = new THREE.Mesh(geometry, material);
     mesh.frustumCulled = false;
@@ -89,15 +96,24 @@ export class LimitSurface {
     return b;
   }
 
-  /** Draw each patch p with tessLevel[p] > 0 at that level; returns triangles drawn. */
-  update(tessLevel: Int32Array, edgeLevel: Int32Array): number {
+  /** Free the GPU buffers and programs of every draw. */
+  dispose(): void {
+    for (const b of this.buckets.values()) {
+      b.mesh.geometry.dispose();
+      b.mesh.material.dispose();
+    }
+  }
+
+  /** Draw the `count` patches listed in `visible`, each p at tessLevel[p]; returns
+   * triangles drawn. */
+  update(visible: Int32Array, count: number, tessLevel: Int32Array, edgeLevel: Int32Array): number {
     const counts = this.counts;
     counts.fill(0);
     for (const b of this.buckets.values()) b.mesh.visible = false;
     let triangles = 0;
-    for (let p = 0; p < tessLevel.length; p++) {
+    for (let i = 0; i < count; i++) {
+      const p = visible[i];
       const n = tessLevel[p];
-      if (!n) continue;
       const b = this.byLevel[n] ?? this.bucket(n);
       const slot = counts[n]++;
       (b.patchIndex.array as Float32Array)[slot] = p;

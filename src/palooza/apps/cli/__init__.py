@@ -15,7 +15,7 @@ import warnings
 import click
 from pxr import Tf, UsdUtils
 
-from palooza import limits
+from palooza import __version__, limits
 from palooza.apps.cli.output import error, warning
 from palooza.errors import PaloozaError
 from palooza.io import atomic
@@ -32,7 +32,7 @@ def _set_budget(ctx, param, value):
 
 
 @click.group()
-@click.version_option(package_name="palooza")
+@click.version_option(__version__, package_name="palooza")
 @click.option("--max-memory", metavar="SIZE", callback=_set_budget, expose_value=False,
               help=f"Memory budget for one command, e.g. 8G (default "
                    f"{limits.format_size(limits.DEFAULT_BUDGET)}, or ${limits.ENVIRONMENT}); "

@@ -29,14 +29,16 @@ from palooza.apps.cli.options import (
     parse_ranges,
     parse_vector,
 )
-from palooza.apps.cli.output import say
+from palooza.apps.cli.output import say, warning
 from palooza.apps.demo import scene as demo
 from palooza.apps.demo.run import run as run_demo
+from palooza.apps.render import parse_frames, render_sheet
 from palooza.apps.viewer.scene import export_scene
-from palooza.apps.viewer.server import ViewerServer, bundle_files
+from palooza.apps.viewer.server import HOST, ViewerServer, bundle_files, is_loopback
+from palooza.apps.viewer.watch import ShotWatcher, version_file
 from palooza.dent import DEFAULT, METHODS
 from palooza.errors import PaloozaError
-from palooza.io.atomic import Interrupted
+from palooza.io.atomic import Interrupted, deliver_held
 from palooza.shot.contact import contact_shot
 from palooza.shot.cycle import cycle_shot, retime_shot
 from palooza.shot.dent import dent_file
@@ -284,17 +286,32 @@ def _prim_option(name, default, what):
     "default: the character's prims named like feet.",
 )
 @click.option("--port", type=click.IntRange(0, 65535), default=0, help="Port; default: a free one.")
+@click.option("--host", default=HOST, show_default=True,
+              help="Address to listen on; anything but loopback is reachable from the network.")
 @click.option("--no-browser", is_flag=True, help="Print the URL instead of opening a browser.")
-def view_command(shot, ground, ball, character, contacts, port, no_browser):
+@click.option("--watch", is_flag=True,
+              help="Reload the page by itself when the shot changes on disk (else its reload "
+                   "button says so).")
+def view_command(shot, ground, ball, character, contacts, port, host, no_browser, watch):
     """Show SHOT's ground as its Catmull-Clark limit surface (default: the demo scene)."""
     bundle = bundle_files()
+
+    def export(path):
+        return export_scene(path, ground=ground, ball=ball, character=character,
+                            contacts=list(contacts)).files()
+
     with tempfile.TemporaryDirectory(prefix="palooza-view-") as tmp:
         path = shot if shot else _demo_shot(tmp)
-        scene = export_scene(
-            path, ground=ground, ball=ball, character=character, contacts=list(contacts)
-        ).files()
-    server = ViewerServer(bundle, scene, port=port)
+        scene = export(path)
+    scene["version.json"] = version_file(0, watch)
+    if not is_loopback(host):
+        warning(f"listening on {host}: anyone who can reach this machine can see the shot "
+                "(over SSH, tunnel to 127.0.0.1 instead)")
+    server = ViewerServer(bundle, scene, port=port, host=host)
+    watcher = ShotWatcher(shot, lambda: export(shot), server, auto=watch,
+                          report=lambda m: say(f"palooza view: {m}")).start() if shot else None
     try:
+        deliver_held()  # the demo shot written above held signals back
         where = path if shot else "the demo scene"
         say(f"palooza view: serving {where} at {server.url} (Ctrl-C to stop)")
         if not no_browser:
@@ -303,8 +320,41 @@ def view_command(shot, ground, ball, character, contacts, port, no_browser):
     except (KeyboardInterrupt, Interrupted):
         say("palooza view: stopped")
     finally:
+        if watcher is not None:
+            watcher.stop()
         server.close()
 
 
+@click.command("render")
+@SHOT
+@_prim_option("ground", demo.GROUND, "the ground UsdGeom.Mesh, drawn as its limit surface")
+@_prim_option("ball", demo.BALL, "the ball (skipped if the stage has none)")
+@_prim_option("character", demo.CHARACTER, "the character (skipped if the stage has none)")
+@click.option("--frames", default=None,
+              help="A-B[xSTEP] (e.g. 1001-1096x8); default: 12 frames across the shot.")
+@click.option("--camera", default=None,
+              help="UsdGeom.Camera prim to look through; default: the shot's first camera, "
+                   "else a framing camera.")
+@click.option("--contact", "contacts", multiple=True,
+              help="Prim whose lowest point should touch the ground (repeatable); "
+                   "default: the character's prims named like feet.")
+@click.option("--columns", type=click.IntRange(min=1), default=4, show_default=True)
+@click.option("--frame-dir", type=click.Path(file_okay=False), default=None,
+              help="Also write each frame as a numbered PNG into this folder.")
+@click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
+              help="The contact sheet PNG to write.")
+def render_command(shot, ground, ball, character, frames, camera, contacts, columns,
+                   frame_dir, output):
+    """Draw a contact sheet of SHOT in software: limit surface, ball, character, gaps."""
+    pictures = render_sheet(shot, output, ground, ball=ball, character=character,
+                            frames=None if frames is None else parse_frames(frames),
+                            camera=camera, contacts=list(contacts) or None, columns=columns,
+                            frame_dir=frame_dir)
+    f = pictures.frames
+    say(f"drew {len(f)} frames ({f[0]:g}-{f[-1]:g}) through "
+        f"{pictures.camera or 'a framing camera'} -> {output}")
+
+
 COMMANDS = (roll_command, rig_command, orient_command, cycle_command, retime_command,
-            contact_command, float_report_command, dent_command, demo_command, view_command)
+            contact_command, float_report_command, dent_command, demo_command, view_command,
+            render_command)
