@@ -31,7 +31,7 @@ WRITER = textwrap.dedent("""
             print(name, flush=True)
             # A handled signal ends the wait by raising; one held back after the rename
             # does not, so that wait is short.
-            time.sleep(2 if name == "after-rename" else 60)
+            time.sleep(0.5 if name == "after-rename" else 60)
 
     with atomic.handle_signals():
         try:

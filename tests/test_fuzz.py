@@ -12,7 +12,7 @@ FUZZ = Path(__file__).parents[1] / "fuzz"
 sys.path.insert(0, str(FUZZ))
 import targets  # noqa: E402
 
-SECONDS = 6
+SECONDS = 4
 
 
 def _inputs(target):

@@ -14,7 +14,8 @@ from palooza.usd import stage
 from palooza.usd.mesh import is_deforming, subdiv_mesh
 
 _REST_ITERATIONS = 16
-# Peak memory of one closest-point query, per point (measured on the demo ground).
+# A generous bound on a closest-point query's working memory per point (the point, its
+# candidate patches, Newton iterates and the hit), for the float report's estimate.
 BYTES_PER_SAMPLE = 4096
 
 
