@@ -148,3 +148,19 @@ def test_limit_points_lie_on_the_limit_surface(face, u, v):
     P = SURFACE.evaluate(face, u, v)[0]
     hit = SURFACE.closest_point(P)
     assert np.all(hit.distance < 1e-7), hit.distance.max()
+
+
+@SETTINGS
+@given(p=hnp.arrays(float, st.tuples(st.integers(0, 5), st.integers(0, 4)),
+                    elements=st.floats(allow_nan=True, allow_infinity=True)),
+       x=st.floats(allow_nan=True, allow_infinity=True),
+       tool=st.sampled_from(["aim", "cycle_frames", "retime"]))
+def test_path_tools_reject_bad_input_with_palooza_error_only(p, x, tool):
+    call = {"aim": lambda: orient.aim(p, smoothing=abs(x)),
+            "cycle_frames": lambda: cycle.cycle_frames(p, x, 8.0, start=x),
+            "retime": lambda: cycle.retime(p, x, 8.0, ease=abs(x))}[tool]
+    try:
+        out = call()
+    except PaloozaError:
+        return
+    assert np.all(np.isfinite(out))

@@ -41,8 +41,16 @@ def _code(time):
 
 
 def _read(attr, code, dtype):
+    """``attr``'s value at ``code`` as an array (empty if it has none); bad input when
+    the file gave it a type that is not numbers."""
     value = attr.Get(code)
-    return np.zeros(0, dtype) if value is None else np.asarray(value, dtype=dtype)
+    if value is None:
+        return np.zeros(0, dtype)
+    try:
+        return np.asarray(value, dtype=dtype)
+    except (TypeError, ValueError):
+        raise PaloozaError(f"{attr.GetPath()} holds {attr.GetTypeName() or 'an unknown type'}"
+                           f", not numbers") from None
 
 
 def _points(mesh, code):
@@ -119,11 +127,11 @@ def point_samples(prim):
     times = attr.GetTimeSamples() or [None]
     points = []
     for t in times:
-        value = attr.Get(_code(t))
-        if value is None:
+        value = _read(attr, _code(t), np.float64)
+        if not value.size:
             raise PaloozaError(f"{prim.GetPath()} has no points")
-        points.append(limits.check_coordinates(np.asarray(value, dtype=np.float64),
-                                               prim.GetPath(), f"point at time {t}"))
+        points.append(limits.check_coordinates(value.reshape(-1, 3), prim.GetPath(),
+                                               f"point at time {t}"))
     if any(len(p) != len(points[0]) for p in points):
         raise PaloozaError(f"{prim.GetPath()}: the point count changes over time")
     return times, points
