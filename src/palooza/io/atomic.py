@@ -51,12 +51,12 @@ def _on_signal(signum, frame):
 @contextlib.contextmanager
 def handle_signals():
     """Turn SIGINT, SIGTERM and SIGHUP into :class:`Interrupted` for the body (main
-    thread only); returns the signal held back after the last write, if any, as the
-    ``pending`` attribute of the yielded object once the body is done."""
+    thread only). A signal held back after the body's last write is dropped: the body
+    finished, and its outputs are complete."""
     previous = {s: signal.signal(s, _on_signal) for s in SIGNALS}
     _Signals.active, _Signals.holding, _Signals.pending = True, False, None
     try:
-        yield _Signals
+        yield
     finally:
         for s, handler in previous.items():
             signal.signal(s, handler)
