@@ -74,8 +74,12 @@ def run_method(case, patch, method, ladder, rest):
     return best
 
 
-def evaluate(cases, methods, geodesic_every=40):
+def evaluate(cases, methods, geodesic_every=40, csv_path=None):
+    """Rows per case: the dent's RMS, the reference's, and each method's results; with
+    ``csv_path`` each case's rows are appended there as soon as it is done."""
     rows = []
+    if csv_path:
+        write_csv([], csv_path)
     for i, case in enumerate(cases):
         weights = case.weights if case.weights is not None else case.region
         rms0, _ = measure(case, case.dented)
@@ -111,6 +115,8 @@ def evaluate(cases, methods, geodesic_every=40):
                                        ratio=np.nan, error=f"{type(error).__name__}: {error}")
         rows.append(dict(case=case, rms0=rms0, ref_rms=ref_rms, ref_width=ref_width,
                          results=results))
+        if csv_path:
+            write_csv(rows[-1:], csv_path, append=True)
         print(f"{case.name:60s} n={len(case.truth):6d} region={int(case.region.sum()):5d} "
               f"ref {ref_rms / rms0:.3f} " + " ".join(
                   f"{m} {r['ratio']:.2f}" + ("!" if r["error"] else "")
@@ -159,13 +165,14 @@ def print_summary(table, rows, markdown):
             print("  ".join(f"{x:>14}" for x in c))
 
 
-def write_csv(rows, path):
-    with open(path, "w", newline="") as f:
+def write_csv(rows, path, append=False):
+    """One row per case and method; a new file starts with the header."""
+    with open(path, "a" if append else "w", newline="") as f:
         out = csv.writer(f)
-        out.writerow(["case", "surface", "tessellation", "dent", "vertices", "region",
-                      "dent_rms", "reference_rms", "reference_width", "method", "rms", "ratio",
-                      "width",
-                      "iterations", "seconds", "error"])
+        if not append:
+            out.writerow(["case", "surface", "tessellation", "dent", "vertices", "region",
+                          "dent_rms", "reference_rms", "reference_width", "method", "rms",
+                          "ratio", "width", "iterations", "seconds", "error"])
         for r in rows:
             c = r["case"]
             for m, g in r["results"].items():
@@ -175,18 +182,18 @@ def write_csv(rows, path):
                               g["error"]])
 
 
-def read_csv(path):
-    """Rows as :func:`evaluate` returns them, from a ``--csv`` file (no cases, names only)."""
+def read_csv(paths):
+    """Rows as :func:`evaluate` returns them, from ``--csv`` files (no cases, names only)."""
     rows = {}
-    with open(path, newline="") as f:
-        for r in csv.DictReader(f):
+    for path in paths:
+        with open(path, newline="") as f:
+            records = list(csv.DictReader(f))
+        for r in records:
             case = argparse.Namespace(name=r["case"], surface=r["surface"], dent=r["dent"],
                                       tessellation=r["tessellation"])
-            row = rows.setdefault(r["case"], dict(case=case, rms0=float(r["dent_rms"]),
-                                                  ref_rms=float(r["reference_rms"]),
-                                                  ref_width=float(r.get("reference_width",
-                                                                        "nan")),
-                                                  results={}))
+            row = rows.setdefault(r["case"], dict(
+                case=case, rms0=float(r["dent_rms"]), ref_rms=float(r["reference_rms"]),
+                ref_width=float(r.get("reference_width", "nan")), results={}))
             row["results"][r["method"]] = dict(
                 rms=float(r["rms"]), ratio=float(r["ratio"]), width=float(r["width"]),
                 iterations=int(r["iterations"]), seconds=float(r["seconds"]), error=r["error"])
@@ -207,18 +214,19 @@ def print_breakdown(rows, method, against, markdown):
         groups = {}
         for r in rows:
             groups.setdefault(getattr(r["case"], key), []).append(ratio(r))
-        header = [key, "cases", f"median {method} / {against}", "worst", "share below 0.99"]
+        header = [key, "cases", f"median {method} / {against}", "worst", "share below 0.99",
+                  "share at or below 0.5"]
         lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)] if markdown else []
         for name, values in sorted(groups.items()):
             v = np.array(values)
             v = v[np.isfinite(v)]
             cells = [name, str(len(v)), f"{np.median(v):.3f}", f"{v.max():.3f}",
-                     f"{100 * np.mean(v < 0.99):.0f}%"]
+                     f"{100 * np.mean(v < 0.99):.0f}%", f"{100 * np.mean(v <= 0.5):.0f}%"]
             lines.append("| " + " | ".join(cells) + " |" if markdown else "  ".join(cells))
         v = np.array([ratio(r) for r in rows])
         v = v[np.isfinite(v)]
         cells = ["all", str(len(v)), f"{np.median(v):.3f}", f"{v.max():.3f}",
-                 f"{100 * np.mean(v < 0.99):.0f}%"]
+                 f"{100 * np.mean(v < 0.99):.0f}%", f"{100 * np.mean(v <= 0.5):.0f}%"]
         lines.append("| " + " | ".join(cells) + " |" if markdown else "  ".join(cells))
         print("\n".join(lines) + "\n")
 
@@ -261,7 +269,8 @@ def main():
     parser.add_argument("--markdown", action="store_true")
     parser.add_argument("--csv")
     parser.add_argument("--plot")
-    parser.add_argument("--from-csv", help="re-print the tables (and plot) of a --csv run")
+    parser.add_argument("--from-csv", nargs="+",
+                        help="re-print the tables (and plot) of --csv runs")
     parser.add_argument("--against", default="reference",
                         help="breakdown of fair against this method (or the reference)")
     args = parser.parse_args()
@@ -282,10 +291,8 @@ def main():
         cases += legacy_cases()
     if args.knight:
         cases += knight_cases(args.knight, posed=args.posed)
-    rows = evaluate(cases, methods)
+    rows = evaluate(cases, methods, csv_path=args.csv)
     print_summary(summary(rows, methods), rows, args.markdown)
-    if args.csv:
-        write_csv(rows, args.csv)
     if args.plot:
         plot(rows, methods, args.plot)
 

@@ -64,6 +64,9 @@ def main():
         cells = [name, f"{setup:.3f}", f"{1e3 * median:.2f}", f"{1e3 * worst:.2f}"]
         print(("| " + " | ".join(cells) + " |") if args.markdown
               else "  ".join(f"{c:>26}" for c in cells))
+    _, setup, median, _ = rows[0]
+    print(f"\nA 200-frame shot with the default: {setup + 200 * median:.2f} s of pulling "
+          f"(set-up + 200 median frames), before USD reading and writing.")
 
 
 if __name__ == "__main__":
