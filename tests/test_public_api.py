@@ -11,7 +11,8 @@ PUBLIC = ["palooza.rolling", "palooza.rig", "palooza.orient", "palooza.cycle",
           "palooza.walkcycle", "palooza.subdiv", "palooza.apps.render", "palooza.shot.render",
           "palooza.geometry.raster", "palooza.geometry.shapes", "palooza.usd.camera",
           "palooza.shot.roll", "palooza.shot.orient", "palooza.shot.rig", "palooza.shot.cycle",
-          "palooza.shot.contact", "palooza.shot.float_report"]
+          "palooza.shot.contact", "palooza.shot.float_report", "palooza.geometry.quaternion",
+          "palooza.geometry.sphere", "palooza.apps.viewer.scene", "palooza.apps.demo"]
 
 
 def public_callables(module_name):

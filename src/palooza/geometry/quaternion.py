@@ -5,6 +5,7 @@ then ``a`` (as with rotation matrices, ``R(a) @ R(b)``).
 """
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
 
@@ -22,19 +23,19 @@ def _product(a, b):
     )
 
 
-def multiply(a, b):
+def multiply(a: ArrayLike, b: ArrayLike) -> np.ndarray:
     """Hamilton product ``a * b`` of broadcastable (..., 4) arrays."""
     a = np.moveaxis(np.asarray(a, dtype=float), -1, 0)
     b = np.moveaxis(np.asarray(b, dtype=float), -1, 0)
     return np.stack(_product(a, b), axis=-1)
 
 
-def conjugate(q):
+def conjugate(q: ArrayLike) -> np.ndarray:
     """Inverse of a unit quaternion."""
     return np.asarray(q, dtype=float) * np.array([1.0, -1.0, -1.0, -1.0])
 
 
-def normalize(q):
+def normalize(q: ArrayLike) -> np.ndarray:
     """Scale quaternions to unit length; zero quaternions become the identity."""
     q = np.asarray(q, dtype=float)
     n = np.linalg.norm(q, axis=-1, keepdims=True)
@@ -42,7 +43,7 @@ def normalize(q):
     return np.where(n > 0.0, q / safe, IDENTITY)
 
 
-def from_axis_angle(axis, angle):
+def from_axis_angle(axis: ArrayLike, angle: ArrayLike) -> np.ndarray:
     """Rotation of ``angle`` radians about the unit ``axis`` (right-hand rule).
 
     axis: (..., 3) unit vectors; angle: (...) radians. A zero axis gives the identity.
@@ -52,7 +53,7 @@ def from_axis_angle(axis, angle):
     return np.concatenate((np.cos(half)[..., None], np.sin(half)[..., None] * axis), axis=-1)
 
 
-def rotate(q, v):
+def rotate(q: ArrayLike, v: ArrayLike) -> np.ndarray:
     """Rotate (..., 3) vectors ``v`` by unit quaternions ``q`` (broadcast)."""
     q = np.asarray(q, dtype=float)
     v = np.asarray(v, dtype=float)
@@ -62,7 +63,7 @@ def rotate(q, v):
     return v + w * t + np.cross(u, t)
 
 
-def between(a, b):
+def between(a: ArrayLike, b: ArrayLike) -> np.ndarray:
     """Shortest rotation taking unit vector ``a`` onto unit vector ``b``.
 
     Opposite vectors rotate by pi about any axis perpendicular to ``a``.
@@ -82,7 +83,7 @@ def between(a, b):
     return normalize(np.concatenate((w[..., None], xyz), axis=-1))
 
 
-def to_matrix(q):
+def to_matrix(q: ArrayLike) -> np.ndarray:
     """(..., 3, 3) rotation matrices of unit quaternions (column vectors: ``R @ v``)."""
     w, x, y, z = np.moveaxis(np.asarray(q, dtype=float), -1, 0)
     return np.stack(
@@ -95,7 +96,7 @@ def to_matrix(q):
     )
 
 
-def from_matrix(m):
+def from_matrix(m: ArrayLike) -> np.ndarray:
     """Unit quaternion of a (3, 3) column-vector rotation matrix (Shepperd's method)."""
     m = np.asarray(m, dtype=float)
     trace = np.trace(m)
@@ -117,7 +118,7 @@ def from_matrix(m):
     return normalize(q if q[0] >= 0 else -q)
 
 
-def angle(q):
+def angle(q: ArrayLike) -> np.ndarray:
     """Rotation angle in [0, pi] of unit quaternions."""
     q = np.asarray(q, dtype=float)
     return 2.0 * np.arctan2(np.linalg.norm(q[..., 1:], axis=-1), np.abs(q[..., 0]))
@@ -126,13 +127,13 @@ def angle(q):
 MAX_BLOCK = 1024
 
 
-def block_size(n):
+def block_size(n: int) -> int:
     """Scan block size for n frames: a fixed function of n, so every solve of the same
     length associates its products identically."""
     return max(1, min(MAX_BLOCK, int(np.ceil(np.sqrt(n)))))
 
 
-def chain(steps, start=IDENTITY):
+def chain(steps: ArrayLike, start: ArrayLike = IDENTITY) -> np.ndarray:
     """Orientations (N, 4) from world-space per-step rotations: ``q_i = steps[i] * q_{i-1}``,
     ``q_0 = steps[0] * start``."""
     block = block_size(len(steps))
@@ -140,7 +141,8 @@ def chain(steps, start=IDENTITY):
     return resolve(local, anchors, block)
 
 
-def chain_blocks(steps, start, block):
+def chain_blocks(steps: ArrayLike, start: ArrayLike, block: int
+                 ) -> tuple[np.ndarray, np.ndarray]:
     """World-space running product of per-step rotations, vectorised in blocks.
 
     Returns ``(local, anchors)``. ``local`` is (4, N), component-major: column i is the
@@ -186,7 +188,7 @@ def _unit(q):
 CHUNK = 1 << 15
 
 
-def resolve(local, anchors, block):
+def resolve(local: np.ndarray, anchors: np.ndarray, block: int) -> np.ndarray:
     """(N, 4) orientations of :func:`chain_blocks` output.
 
     Works through cache-sized chunks of whole blocks: on large inputs, temporaries the
@@ -202,12 +204,13 @@ def resolve(local, anchors, block):
     return out
 
 
-def resolve_one(local, anchors, block, i):
+def resolve_one(local: np.ndarray, anchors: np.ndarray, block: int, i: int) -> np.ndarray:
     """Orientation (4,) of frame i of :func:`chain_blocks` output, in O(1)."""
     return _unit(np.array(_product(local[:, i], anchors[i // block])))
 
 
-def chain_blocks_from(steps, local, anchors, block, k):
+def chain_blocks_from(steps: ArrayLike, local: np.ndarray, anchors: np.ndarray, block: int,
+                      k: int) -> tuple[np.ndarray, np.ndarray]:
     """Recompute :func:`chain_blocks` results in place for frames >= k after ``steps`` changed.
 
     Work is proportional to the frames from k on; results are bit-identical to a full

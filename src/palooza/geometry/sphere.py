@@ -1,11 +1,13 @@
 """Points on spheres: two-angle coordinates in a frame, and projection onto a sphere."""
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from palooza.errors import PaloozaError
 
 
-def frame_axes(up, forward):
+def frame_axes(up: ArrayLike, forward: ArrayLike
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Right-handed orthonormal (right, up, forward) from an up axis and a forward hint."""
     up = np.asarray(up, dtype=float)
     up = up / np.linalg.norm(up)
@@ -18,7 +20,8 @@ def frame_axes(up, forward):
     return np.cross(up, forward), up, forward
 
 
-def direction(azimuth, elevation, up=(0, 1, 0), forward=(0, 0, 1)):
+def direction(azimuth: ArrayLike, elevation: ArrayLike, up: ArrayLike = (0, 1, 0),
+              forward: ArrayLike = (0, 0, 1)) -> np.ndarray:
     """Unit vectors (..., 3) at ``azimuth`` (about ``up``, from ``forward`` toward the
     right-handed side axis ``up x forward``) and ``elevation`` (from the equator toward
     ``up``), radians."""
@@ -28,7 +31,8 @@ def direction(azimuth, elevation, up=(0, 1, 0), forward=(0, 0, 1)):
     return np.cos(el) * (np.cos(az) * fwd + np.sin(az) * right) + np.sin(el) * up
 
 
-def angles(vectors, up=(0, 1, 0), forward=(0, 0, 1)):
+def angles(vectors: ArrayLike, up: ArrayLike = (0, 1, 0),
+           forward: ArrayLike = (0, 0, 1)) -> tuple[np.ndarray, np.ndarray]:
     """(azimuth, elevation) of (..., 3) vectors; the inverse of :func:`direction`."""
     right, up, fwd = frame_axes(up, forward)
     v = np.asarray(vectors, dtype=float)
@@ -38,7 +42,7 @@ def angles(vectors, up=(0, 1, 0), forward=(0, 0, 1)):
     return azimuth, elevation
 
 
-def project(points, centres, radius):
+def project(points: ArrayLike, centres: ArrayLike, radius: ArrayLike) -> np.ndarray:
     """Closest points on spheres (``centres``, ``radius``) to ``points`` (broadcast)."""
     offset = np.asarray(points, dtype=float) - np.asarray(centres, dtype=float)
     length = np.linalg.norm(offset, axis=-1, keepdims=True)

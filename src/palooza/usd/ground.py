@@ -4,9 +4,14 @@ Shared by the contact, float-report and rolling jobs and by the viewer's export.
 The stand-in polygons are what the animator sees; the limit surface is what renders.
 """
 
+from collections.abc import Iterator
+
 import numpy as np
+from numpy.typing import ArrayLike
+from pxr import Usd
 
 from palooza.errors import PaloozaError
+from palooza.subdiv.mesh import Mesh
 from palooza.subdiv.queries import Hit, LimitSurface
 from palooza.usd import stage
 from palooza.usd.mesh import is_deforming, subdiv_mesh
@@ -27,7 +32,7 @@ class Ground:
     leftHanded and for a mirroring transform.
     """
 
-    def __init__(self, shot_stage, path):
+    def __init__(self, shot_stage: Usd.Stage, path: str) -> None:
         self.prim = stage.require_prim(shot_stage, path, "Mesh", "a UsdGeom.Mesh")
         self.deforming = is_deforming(self.prim)
         self.moving = len(stage.transform_times(self.prim)) > 1
@@ -36,13 +41,13 @@ class Ground:
     def _key_of(self, frame):
         return float(frame) if (self.deforming or self.moving) else None
 
-    def mesh(self, frame):
+    def mesh(self, frame: float) -> Mesh:
         """The :class:`Mesh` at ``frame`` (object space)."""
         if self._mesh is None or self.deforming:
             self._mesh = subdiv_mesh(self.prim, float(frame))
         return self._mesh
 
-    def surface(self, frame):
+    def surface(self, frame: float) -> tuple["LimitSurface | PlacedSurface", Mesh, np.ndarray]:
         """(surface, mesh, world points) at ``frame``; cached while valid. The surface
         is a world-space :class:`LimitSurface` or, for a rigid ground moved by a
         similarity, a :class:`PlacedSurface`; both answer ``closest_point``."""
@@ -64,7 +69,8 @@ class Ground:
             self._key = key
         return self._surface
 
-    def groups(self, frames):
+    def groups(self, frames: ArrayLike
+               ) -> Iterator[tuple[np.ndarray, "LimitSurface | PlacedSurface"]]:
         """(rows, surface) for each distinct surface over ``frames`` (one if static)."""
         frames = np.asarray(frames, dtype=float)
         keys = frames if (self.deforming or self.moving) else np.zeros(len(frames))
@@ -72,7 +78,7 @@ class Ground:
             rows = np.flatnonzero(keys == key)
             yield rows, self.surface(frames[rows[0]])[0]
 
-    def closest_point(self, frames, points):
+    def closest_point(self, frames: ArrayLike, points: ArrayLike) -> Hit:
         """Closest limit-surface points to ``points`` (n, 3), row i at ``frames[i]``.
 
         One batched query per distinct surface (a single one for a static ground).
@@ -93,7 +99,8 @@ class Ground:
                                "a hole)")
         return hit
 
-    def stand_in_heights(self, frame, density=3):
+    def stand_in_heights(self, frame: float, density: int = 3
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Signed heights of the stand-in polygons above the limit surface at ``frame``.
 
         Each (non-hole) polygon is fanned into triangles, each sampled on a barycentric
@@ -121,11 +128,11 @@ class Ground:
         hit = self.closest_point(np.full(len(points), float(frame)), points)
         return points, signed_distance(hit, points), np.repeat(fan, len(bary)), weight
 
-    def stand_in_float(self, frame, density=2):
+    def stand_in_float(self, frame: float, density: int = 2) -> float:
         """The stand-in's largest height above the limit surface (0 if nowhere above)."""
         return max(float(self.stand_in_heights(frame, density)[1].max()), 0.0)
 
-    def air_tolerance(self, frame):
+    def air_tolerance(self, frame: float) -> float:
         """Default air-time gap: the stand-in's largest float, sampled, with a margin
         of half of it for the float between samples, so anything resting on the
         polygons counts as touching the ground."""

@@ -44,7 +44,7 @@ def _read(attr, code, dtype):
     return np.zeros(0, dtype) if value is None else np.asarray(value, dtype=dtype)
 
 
-def polygons(prim, time=None):
+def polygons(prim: Usd.Prim, time: float | Usd.TimeCode | None = None) -> Polygons:
     """The :class:`Polygons` of a UsdGeomMesh ``prim`` at ``time`` (a time code or
     number; None: the default time). Bad input when it has no points or its counts
     and indices disagree."""
@@ -84,7 +84,7 @@ def mesh_arguments(prim, time=None):
     )
 
 
-def subdiv_mesh(prim, time=None):
+def subdiv_mesh(prim: Usd.Prim, time: float | Usd.TimeCode | None = None) -> Mesh:
     """The :class:`palooza.subdiv.Mesh` (limit surface) of a UsdGeomMesh ``prim`` at ``time``."""
     return Mesh(**mesh_arguments(prim, time))
 

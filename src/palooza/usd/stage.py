@@ -5,6 +5,7 @@ own metadata (``upAxis``, ``timeCodesPerSecond``, ``metersPerUnit``).
 """
 
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,7 +27,7 @@ class StageInfo:
     meters_per_unit: float
 
 
-def open_stage(path):
+def open_stage(path: str | os.PathLike) -> Usd.Stage:
     """Open a USD file read-only in spirit (nothing is ever saved back to it)."""
     path = Path(path)
     if not path.is_file():
@@ -57,7 +58,7 @@ def layer_files(stage):
     return sorted({layer.realPath for layer in stage.GetUsedLayers() if layer.realPath})
 
 
-def stage_info(stage):
+def stage_info(stage: Usd.Stage) -> StageInfo:
     """Up vector, time codes per second and meters per unit of a stage."""
     axis = UsdGeom.GetStageUpAxis(stage)
     up = np.array([0.0, 0.0, 1.0]) if axis == UsdGeom.Tokens.z else np.array([0.0, 1.0, 0.0])

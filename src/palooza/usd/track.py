@@ -8,7 +8,8 @@ and kept on top when authoring. A ball is a track with a radius.
 from dataclasses import dataclass
 
 import numpy as np
-from pxr import UsdGeom
+from numpy.typing import ArrayLike
+from pxr import Usd, UsdGeom
 
 from palooza.errors import PaloozaError
 from palooza.usd import layer, stage
@@ -28,7 +29,7 @@ class Track:
     custom: list[str]
 
 
-def read_track(shot_stage, prim_path, frames=None):
+def read_track(shot_stage: Usd.Stage, prim_path: str, frames: ArrayLike | None = None) -> Track:
     """Sample the prim at ``prim_path`` on ``frames`` (default: every frame it is animated)."""
     prim = stage.require_prim(shot_stage, prim_path)
     if frames is None:
@@ -41,7 +42,8 @@ def read_track(shot_stage, prim_path, frames=None):
                  None if np.allclose(scale, 1.0) else scale, stage.custom_ops(prim))
 
 
-def read_ball(shot_stage, ball_path, radius=None):
+def read_ball(shot_stage: Usd.Stage, ball_path: str,
+              radius: float | None = None) -> tuple[Track, np.ndarray]:
     """The ball's :class:`Track` on every frame of its animation and its (N,) radius:
     ``radius`` if given, else the ``UsdGeom.Sphere``'s world radius."""
     track = read_track(shot_stage, ball_path)

@@ -1,6 +1,7 @@
 """The demo job: build the embedded shot, roll the ball, aim and rig the character, link
 its walk cycle, draw it (a plot of the path and a contact sheet of the shot)."""
 
+import os
 from pathlib import Path
 
 from palooza.apps.demo import picture, scene
@@ -17,7 +18,7 @@ from palooza.usd.walkcycle import write_walk_cycle
 WALK = {"stride": 2 * scene.BALL_RADIUS, "cycle_length": 8}
 
 
-def run(out_dir):
+def run(out_dir: str | os.PathLike) -> dict[str, Path]:
     """Run every tool on the demo shot; returns {what: path} of the files written."""
     out = Path(out_dir)
     files = {"shot": scene.build(out / "shot.usda")}

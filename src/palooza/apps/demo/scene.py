@@ -7,6 +7,8 @@ the character stand-in has hand and foot locators for the rig's guides, and the 
 tracks the ball from behind and above.
 """
 
+import os
+
 import numpy as np
 from pxr import Gf, Sdf, Usd, UsdGeom
 
@@ -50,7 +52,7 @@ def ball_keys(every=8):
     return frames, np.stack((x, y, z), axis=1)
 
 
-def build(path):
+def build(path: str | os.PathLike) -> str | os.PathLike:
     """Write the demo shot to ``path`` (atomically) and return the path."""
     stage = Usd.Stage.CreateInMemory()
     UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)

@@ -3,7 +3,10 @@ its polygon stand-in, the ball and character prims with their world matrices, an
 contact gaps between them and the ground's limit surface.
 """
 
+import os
+
 import numpy as np
+from pxr import Usd
 
 from palooza.apps.viewer.package import ScenePackage
 from palooza.apps.viewer.stitching import edge_tables
@@ -17,6 +20,8 @@ from palooza.subdiv.bounds import (
     normal_cones,
     patch_controls,
 )
+from palooza.subdiv.mesh import Mesh
+from palooza.subdiv.patches import PatchTable
 from palooza.usd import gprims
 from palooza.usd.camera import camera_views, shot_cameras
 from palooza.usd.ground import Ground
@@ -36,7 +41,7 @@ GPRIMS = {
 }
 
 
-def shot_frames(stage, prims):
+def shot_frames(stage: Usd.Stage, prims: list[Usd.Prim]) -> np.ndarray:
     """Whole frames of the stage's time range (startTimeCode to endTimeCode) where it
     authors one, else those spanned by the prims' transform samples, else frame 0."""
     if stage.HasAuthoredTimeCodeRange():
@@ -48,7 +53,7 @@ def shot_frames(stage, prims):
     return np.array([0.0])
 
 
-def drawing_table(mesh, tolerance=TOLERANCE):
+def drawing_table(mesh: Mesh, tolerance: float = TOLERANCE) -> PatchTable:
     """The shallowest patch table whose B-spline end caps are within ``tolerance`` of the
     diagonal from the exact limit surface (checked on 4 x 4 samples of the deepest patches).
 
@@ -164,7 +169,9 @@ def _export_cameras(pkg, stage, frames):
     return specs
 
 
-def export_scene(shot, ground, ball=None, character=None, contacts=None):
+def export_scene(shot: str | os.PathLike, ground: str, ball: str | None = None,
+                 character: str | None = None,
+                 contacts: list[str] | None = None) -> ScenePackage:
     """Everything the viewer draws for SHOT, as a :class:`ScenePackage`.
 
     ground: path of the UsdGeom.Mesh drawn as its Catmull-Clark limit surface.
