@@ -218,21 +218,25 @@ def test_animated_ground_moves_on_screen_with_its_frame(chromium, tmp_path):
     assert tops[0] - tops[1] > 0.5 * 0.0375 / np.tan(np.radians(22.5)) * 160
 
 
-@pytest.mark.parametrize("eye, target", [
+CAMERAS = [
     ([0, 30, 0.01], [0, 0, 0]),        # overview: nothing culled
     ([-9, 1.5, -9], [-12, 0, -12]),    # looking out of a corner: most outside the frustum
     ([-9.5, 2.6, -9.5], [4, -0.5, 4]),  # grazing across: levels from 1 to many
     ([0, -30, 0.01], [0, 0, 0]),       # from below: back faces
-])
-def test_hierarchical_culling_draws_what_culling_every_patch_draws(chromium, hills, eye, target):
+]
+
+
+def test_hierarchical_culling_draws_what_culling_every_patch_draws(chromium, hills):
     with viewer_page(chromium, hills) as (page, _):
         page.evaluate("palooza.setErrorPx(1)")
-        drawn, stats = {}, {}
-        for mode in ("flat", "hierarchy"):
-            page.evaluate(f"palooza.setCulling('{mode}')")
-            stats[mode] = page.evaluate(f"palooza.setCamera({eye}, {target})")
-            drawn[mode] = page.evaluate("palooza.drawnLevels()")
-    assert drawn["hierarchy"] == drawn["flat"]
-    for key in ("patchesDrawn", "culledFrustum", "culledBack", "triangles", "uniformLevel"):
-        assert stats["hierarchy"][key] == stats["flat"][key], key
-    assert stats["hierarchy"]["nodesVisited"] > 0
+        for eye, target in CAMERAS:
+            drawn, stats = {}, {}
+            for mode in ("flat", "hierarchy"):
+                page.evaluate(f"palooza.setCulling('{mode}')")
+                stats[mode] = page.evaluate(f"palooza.setCamera({eye}, {target})")
+                drawn[mode] = page.evaluate("palooza.drawnLevels()")
+            assert drawn["hierarchy"] == drawn["flat"], eye
+            for key in ("patchesDrawn", "culledFrustum", "culledBack", "triangles",
+                        "uniformLevel"):
+                assert stats["hierarchy"][key] == stats["flat"][key], (eye, key)
+            assert stats["hierarchy"]["nodesVisited"] > 0
