@@ -236,7 +236,7 @@ def test_hierarchical_culling_draws_what_culling_every_patch_draws(chromium, hil
                 stats[mode] = page.evaluate(f"palooza.setCamera({eye}, {target})")
                 drawn[mode] = page.evaluate("palooza.drawnLevels()")
             assert drawn["hierarchy"] == drawn["flat"], eye
-            for key in ("patchesDrawn", "culledFrustum", "culledBack", "triangles",
-                        "uniformLevel"):
+            # (Which of the two tests culls a patch both outside and back-facing may differ.)
+            for key in ("patchesDrawn", "patchesCulled", "triangles", "uniformLevel"):
                 assert stats["hierarchy"][key] == stats["flat"][key], (eye, key)
             assert stats["hierarchy"]["nodesVisited"] > 0

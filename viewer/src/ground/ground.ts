@@ -54,7 +54,8 @@ export class Ground {
       edgeShift: data.ints("ground.edgeShift"),
       keyCount: g.keyCount,
     });
-    this.hierarchy = new PatchHierarchy(data.frameSlice("ground.bounds", 0));
+    this.hierarchy = new PatchHierarchy(data.frameSlice("ground.bounds", 0),
+      data.frameSlice("ground.cones", 0));
     this.mask = new Uint8Array(g.patchCount);
     this.everyPatch = Int32Array.from({ length: g.patchCount }, (_, p) => p);
   }

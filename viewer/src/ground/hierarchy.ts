@@ -1,8 +1,8 @@
 // A bounding-volume hierarchy over the ground's patches, culled and levelled top-down, so
 // the per-frame CPU work follows what is in view rather than the size of the ground.
 //
-// Patches are sorted along a Morton curve of their bounding-sphere centres and cut into
-// leaves of LEAF consecutive patches; a complete binary tree over the leaves (heap order)
+// Patches are sorted by the way they face, then along a Morton curve of their
+// bounding-sphere centres, and cut into leaves of LEAF consecutive patches; a complete binary tree over the leaves (heap order)
 // holds per node a sphere around its patches' spheres, a cone around their normal cones,
 // and the range of their curvature bounds. A node outside the frustum or wholly
 // back-facing is skipped with all its patches. A node wholly inside the frustum, wholly
@@ -61,7 +61,7 @@ export class PatchHierarchy {
    * axis (3), curvature bound, and the cosine and sine of the cone's half-angle. */
   private readonly leafData: Float64Array;
 
-  constructor(bounds: Float32Array) {
+  constructor(bounds: Float32Array, cones: Float32Array) {
     const n = bounds.length / 4;
     const lo = [Infinity, Infinity, Infinity], hi = [-Infinity, -Infinity, -Infinity];
     for (let p = 0; p < n; p++) {
@@ -71,10 +71,17 @@ export class PatchHierarchy {
       }
     }
     const scale = hi.map((h, c) => 1023 / Math.max(h - lo[c], 1e-30));
+    // Patches are grouped first by the way they face (the cone axis's main direction,
+    // six ways, or none), so the two sides of a thin shell (a board's top and underside)
+    // fall in different nodes and a node can be wholly back-facing; then along the curve.
     const codes = new Float64Array(n);
     for (let p = 0; p < n; p++) {
-      codes[p] = morton((bounds[4 * p] - lo[0]) * scale[0], (bounds[4 * p + 1] - lo[1]) * scale[1],
-        (bounds[4 * p + 2] - lo[2]) * scale[2]);
+      const ax = cones[4 * p], ay = cones[4 * p + 1], az = cones[4 * p + 2];
+      const m = Math.max(Math.abs(ax), Math.abs(ay), Math.abs(az));
+      const facing = cones[4 * p + 3] >= Math.PI / 2 ? 6
+        : m === Math.abs(ax) ? (ax < 0 ? 1 : 0) : m === Math.abs(ay) ? (ay < 0 ? 3 : 2) : (az < 0 ? 5 : 4);
+      codes[p] = facing * 2 ** 30 + morton((bounds[4 * p] - lo[0]) * scale[0],
+        (bounds[4 * p + 1] - lo[1]) * scale[1], (bounds[4 * p + 2] - lo[2]) * scale[2]);
     }
     this.order = Int32Array.from({ length: n }, (_, p) => p).sort((a, b) => codes[a] - codes[b] || a - b);
     this.leaves = 1 << Math.max(0, Math.ceil(Math.log2(Math.max(1, Math.ceil(n / LEAF)))));
