@@ -6,6 +6,7 @@ own metadata (``upAxis``, ``timeCodesPerSecond``, ``metersPerUnit``).
 
 import functools
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,7 +29,7 @@ class StageInfo:
     meters_per_unit: float
 
 
-def open_layer(path):
+def open_layer(path: str | os.PathLike) -> Sdf.Layer:
     """The USD layer in the file at ``path``; bad input if it is missing or unreadable."""
     path = Path(path)
     if not path.is_file():
@@ -42,7 +43,7 @@ def open_layer(path):
     return layer
 
 
-def open_stage(path):
+def open_stage(path: str | os.PathLike) -> Usd.Stage:
     """Open a USD file read-only in spirit (nothing is ever saved back to it)."""
     layer = open_layer(path)
     try:
@@ -80,7 +81,7 @@ def layer_files(stage):
     return sorted({layer.realPath for layer in stage.GetUsedLayers() if layer.realPath})
 
 
-def stage_info(stage):
+def stage_info(stage: Usd.Stage) -> StageInfo:
     """Up vector, time codes per second and meters per unit of a stage."""
     axis = UsdGeom.GetStageUpAxis(stage)
     up = np.array([0.0, 0.0, 1.0]) if axis == UsdGeom.Tokens.z else np.array([0.0, 1.0, 0.0])
