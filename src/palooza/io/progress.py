@@ -11,8 +11,9 @@ _console = Console(stderr=True)
 MIN_ITEMS = 200
 
 
-def bar(sequence, description):
-    """Iterate ``sequence`` with a transient progress bar for long loops."""
-    quiet = not _console.is_terminal or len(sequence) < MIN_ITEMS
+def bar(sequence, description, min_items=MIN_ITEMS):
+    """Iterate ``sequence`` with a transient progress bar for long loops: those of at
+    least ``min_items`` items (lower it where each item is slow, about 0.1 s)."""
+    quiet = not _console.is_terminal or len(sequence) < min_items
     return rich_track(sequence, description=description, console=_console, transient=True,
                       disable=quiet)

@@ -10,7 +10,12 @@ line runs).
 from palooza.shot.contact import contact_shot, contact_stage
 from palooza.shot.cycle import cycle_shot, cycle_stage, retime_shot, retime_stage
 from palooza.shot.dent import dent_file, dent_shot, dent_stage
-from palooza.shot.float_report import float_report, float_report_stage
+from palooza.shot.float_report import (
+    float_report,
+    float_report_stage,
+    float_series,
+    float_series_stage,
+)
 from palooza.shot.orient import orient_shot, orient_stage
 from palooza.shot.rig import GuideSpec, rig_shot, rig_stage
 from palooza.shot.roll import roll_shot, roll_stage
@@ -26,6 +31,8 @@ __all__ = [
     "dent_stage",
     "float_report",
     "float_report_stage",
+    "float_series",
+    "float_series_stage",
     "orient_shot",
     "orient_stage",
     "retime_shot",

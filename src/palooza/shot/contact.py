@@ -11,6 +11,7 @@ import numpy as np
 
 from palooza.errors import PaloozaError
 from palooza.usd import layer, stage
+from palooza.usd.frames import FrameRange
 from palooza.usd.ground import Ground, rest_ball, signed_distance
 from palooza.usd.track import author_track, read_ball, read_track
 
@@ -45,7 +46,7 @@ def _extreme(c, pick, sign):
 
 
 def contact_stage(shot_stage, ground_path, ball_path=None, feet=(), radius=None,
-                  tolerance=None):
+                  tolerance=None, frames=None):
     """Put the ball and the feet of a shot on the ground's limit surface, authored into
     the stage's edit target.
 
@@ -55,16 +56,20 @@ def contact_stage(shot_stage, ground_path, ball_path=None, feet=(), radius=None,
     contact points (Xformables) moved onto the surface. tolerance: frames where a
     prim's gap exceeds it are air time and keep their animation; default:
     :meth:`Ground.air_tolerance`, so anything resting on the polygons is corrected.
-    Rotations, scale and custom ops are kept. Returns the
-    list of :class:`Correction`.
+    Rotations, scale and custom ops are kept. frames: a
+    :class:`~palooza.usd.frames.FrameRange` (or ``"A-B[xSTEP]"``): each frame is placed
+    on its own, so only the range is solved and written (the default tolerance is
+    still measured on the first animated frame). Returns the list of
+    :class:`Correction`.
     """
     if ball_path is None and not feet:
         raise PaloozaError("nothing to place: give a ball and/or feet")
     ground = Ground(shot_stage, ground_path)
-    ball, radii = (read_ball(shot_stage, ball_path, radius) if ball_path is not None
-                   else (None, None))
-    tracks = [read_track(shot_stage, path, _frames(shot_stage, path, ball)) for path in feet]
-    first = ball.frames[0] if ball is not None else tracks[0].frames[0]
+    ball, radii = (read_ball(shot_stage, ball_path, radius, span=frames, history=False)
+                   if ball_path is not None else (None, None))
+    tracks = [read_track(shot_stage, path, _frames(shot_stage, path, ball, frames))
+              for path in feet]
+    first = _natural(shot_stage, ball_path if ball is not None else feet[0])[0]
     if tolerance is None:
         tolerance = ground.air_tolerance(first)
     elif not np.isfinite(tolerance) or tolerance < 0:
@@ -90,8 +95,15 @@ def contact_shot(input_path, ground_path, output_path, **options):
     return layer.write_over(input_path, output_path, contact_stage, ground_path, **options)
 
 
-def _frames(shot, path, ball):
-    """A foot's frames: the ball's when there is one, else its own animation's."""
+def _natural(shot, path):
+    """Every frame of the prim's animation."""
+    return stage.frame_range(stage.require_prim(shot, path))
+
+
+def _frames(shot, path, ball, span):
+    """A foot's frames: the ball's when there is one, else its own animation's (or the
+    part of it that ``span`` names)."""
     if ball is not None:
         return ball.frames
-    return stage.frame_range(stage.require_prim(shot, path))
+    natural = _natural(shot, path)
+    return natural if span is None else FrameRange.of(span).within(natural, path)

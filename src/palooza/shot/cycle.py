@@ -16,6 +16,7 @@ from palooza.errors import PaloozaError
 from palooza.geometry import quaternion
 from palooza.geometry.path import keyed_curve
 from palooza.usd import layer, stage
+from palooza.usd.frames import FrameRange
 from palooza.usd.track import Track, author_track, read_track
 
 CYCLE_FRAME = "palooza:cycleFrame"
@@ -110,7 +111,7 @@ def author_clips(prim, asset, asset_path, times):
 
 
 def cycle_stage(shot_stage, prim_path, stride, cycle_length, forward=(0, 0, 1), start=0.0,
-                asset=None):
+                asset=None, frames=None):
     """Link a walk cycle to the character at ``prim_path``; author it into the edit target.
 
     The cycle advances with the distance the character travels along the ground
@@ -122,14 +123,21 @@ def cycle_stage(shot_stage, prim_path, stride, cycle_length, forward=(0, 0, 1), 
     all, ``palooza:cycleFrame`` (in [0, cycle_length)) is authored on every frame for the
     rig to read. Clip values are as strong as the edit target's layer, so they win over
     same-named attributes in the shot: a cycle asset should animate the prims below its
-    root, not the root's own transform (the character's path).
-    Returns the frames, the unwrapped cycle frames and the (holder path, asset) or None.
+    root, not the root's own transform (the character's path). frames: a
+    :class:`~palooza.usd.frames.FrameRange` to write: the cycle advances from the first
+    frame, so every frame is solved and only the range's cycle frames (or clip times)
+    are authored.
+    Returns the frames, the unwrapped cycle frames and the (holder path, asset) or None,
+    over the range when one is given.
     """
     up = stage.stage_info(shot_stage).up
-    track = read_track(shot_stage, prim_path)
+    track = read_track(shot_stage, prim_path, span=frames)
     facing = quaternion.rotate(track.rotations, np.asarray(forward, dtype=float))
     phase = cycle.cycle_frames(track.positions, stride, cycle_length, normals=up,
                                facing=facing, start=start, wrap=False)
+    times = track.written_frames
+    if track.written is not None:
+        phase = phase[track.written]
     if asset is not None:
         found = (Sdf.Path(prim_path).AppendChild("Cycle"), cycle_asset(asset))
     else:
@@ -137,7 +145,7 @@ def cycle_stage(shot_stage, prim_path, stride, cycle_length, forward=(0, 0, 1), 
     prim = shot_stage.OverridePrim(prim_path)
     if found is None:
         attr = prim.CreateAttribute(CYCLE_FRAME, Sdf.ValueTypeNames.Double)
-        for t, c in zip(track.frames, np.mod(phase, cycle_length), strict=True):
+        for t, c in zip(times, np.mod(phase, cycle_length), strict=True):
             attr.Set(float(c), Usd.TimeCode(float(t)))
     else:
         holder, clip = found
@@ -145,8 +153,8 @@ def cycle_stage(shot_stage, prim_path, stride, cycle_length, forward=(0, 0, 1), 
         if asset is not None:
             shot_stage.DefinePrim(holder).GetReferences().AddReference(relative, clip.prim_path)
         author_clips(shot_stage.GetPrimAtPath(holder), clip, relative,
-                     clip_times(track.frames, phase, cycle_length, clip.start))
-    return track.frames, phase, found
+                     clip_times(times, phase, cycle_length, clip.start))
+    return times, phase, found
 
 
 def cycle_shot(input_path, prim_path, output_path, stride, cycle_length, **options):
@@ -155,7 +163,8 @@ def cycle_shot(input_path, prim_path, output_path, stride, cycle_length, **optio
                             cycle_length, **options)
 
 
-def retime_stage(shot_stage, prim_path, stride, cycle_length, ease=0.0, min_speed=None):
+def retime_stage(shot_stage, prim_path, stride, cycle_length, ease=0.0, min_speed=None,
+                 frames=None):
     """Retime the blocking of ``prim_path`` to the cycle's speed; author it into the edit
     target.
 
@@ -163,25 +172,29 @@ def retime_stage(shot_stage, prim_path, stride, cycle_length, ease=0.0, min_spee
     world pose at source time ``first + retime(...)[k]`` (:func:`palooza.cycle.retime`):
     the position on the keyed path, the rotation as USD interpolates it. The source time
     is authored as ``palooza:sourceTime`` so other animation can follow the same timing.
-    Returns the output frames and source times.
+    frames: a :class:`~palooza.usd.frames.FrameRange` of output frames to write (the
+    whole blocking is retimed first; sub-frames name no output frame).
+    Returns the output frames and source times (of the range when one is given).
     """
     track = read_track(shot_stage, prim_path)
     source = cycle.retime(track.positions, stride, cycle_length, ease=ease,
                           min_speed=min_speed)
     first = track.frames[0]
-    frames = first + np.arange(len(source), dtype=float)
+    out = first + np.arange(len(source), dtype=float)
     prim = shot_stage.GetPrimAtPath(prim_path)
     positions = keyed_curve(track.positions)(source)
     rotations = stage.world_rotations(stage.procedural_matrices(prim, first + source))
-    retimed = Track(frames, positions, rotations, stage.parent_matrices(prim, frames),
-                    track.scale, track.custom)
+    written = None if frames is None else FrameRange.of(frames).pick(out, prim_path)
+    retimed = Track(out, positions, rotations, stage.parent_matrices(prim, out),
+                    track.scale, track.custom, written)
     author_track(shot_stage, prim_path, retimed, positions, rotations)
     attr = shot_stage.GetPrimAtPath(prim_path).CreateAttribute(SOURCE_TIME,
                                                                Sdf.ValueTypeNames.Double)
-    for t, src in zip(frames, first + source, strict=True):
+    rows = slice(None) if written is None else written
+    for t, src in zip(out[rows], first + source[rows], strict=True):
         attr.Set(float(src), Usd.TimeCode(float(t)))
-    layer.extend_end_time(shot_stage, frames[-1])
-    return frames, first + source
+    layer.extend_end_time(shot_stage, out[-1])
+    return out[rows], first + source[rows]
 
 
 def retime_shot(input_path, prim_path, output_path, stride, cycle_length, **options):

@@ -16,6 +16,7 @@ from palooza.dent.topology import validate
 from palooza.errors import PaloozaError
 from palooza.io import progress
 from palooza.usd import layer, mesh
+from palooza.usd.frames import FrameRange
 
 USD_SUFFIXES = (".usd", ".usda", ".usdc")
 
@@ -25,17 +26,22 @@ def _check_method(method):
         raise PaloozaError(f"unknown dent method {method!r}; choose from {', '.join(METHODS)}")
 
 
-def dent_file(input_path, output_path, region, prim_path=None, method=DEFAULT, iterations=None):
+def dent_file(input_path, output_path, region, prim_path=None, method=DEFAULT, iterations=None,
+              **options):
     """Pull the dents of a mesh file; returns (vertex count, region size, frame count).
 
     region: a path to a vertex-index file (see :func:`palooza.dent.meshio.read_region`),
     or for USD the name of a per-vertex primvar of weights such as
     ``primvars:palooza:dentMask``. prim_path: the UsdGeom.Mesh to pull (USD only;
-    default: the only mesh, or the only one carrying the primvar).
+    default: the only mesh, or the only one carrying the primvar). options: USD only,
+    ``frames`` (see :func:`dent_stage`) and :func:`palooza.usd.layer.write_over`'s.
     """
     _check_method(method)
     if Path(input_path).suffix.lower() in USD_SUFFIXES:
-        return dent_shot(input_path, output_path, region, prim_path, method, iterations)
+        return dent_shot(input_path, output_path, region, prim_path, method, iterations,
+                         **options)
+    if options.get("frames") is not None:
+        raise PaloozaError(f"{input_path}: a frame range needs an animated USD mesh")
     if not Path(region).is_file():
         raise PaloozaError(f"{region}: no such region file (primvars need a USD mesh)")
     polygon_mesh = meshio.read_mesh(input_path)
@@ -46,31 +52,42 @@ def dent_file(input_path, output_path, region, prim_path=None, method=DEFAULT, i
     return len(V), int(np.count_nonzero(weights)), 1
 
 
-def dent_stage(shot_stage, region, prim_path=None, method=DEFAULT, iterations=None):
+def dent_stage(shot_stage, region, prim_path=None, method=DEFAULT, iterations=None,
+               frames=None):
     """Pull every time sample of a USD mesh's points; author them into the edit target.
 
     region: a vertex-index file or a per-vertex primvar name (see :func:`dent_file`).
     With the default method the fill is validated and factored on the first frame and
     applied to all (linear in the points, over bases refitted smoothly per frame, so the
     result changes only as much as the surroundings do); other methods run frame by frame.
+    frames: a :class:`~palooza.usd.frames.FrameRange` naming the points samples to pull
+    and write (the fill is still factored on the first sample).
     Returns (vertex count, region size, frame count).
     """
     _check_method(method)
     region_file = Path(region).is_file()
     prim = mesh.find_mesh(shot_stage, prim_path, None if region_file else region)
-    times, frames = mesh.point_samples(prim)
+    times, samples = mesh.point_samples(prim)
+    if frames is not None:
+        if times[0] is None:
+            raise PaloozaError(f"{prim.GetPath()}: a frame range needs animated points")
+        picked = FrameRange.of(frames).pick(times, str(prim.GetPath()))
+    else:
+        picked = np.ones(len(times), bool)
     shape = mesh.polygons(prim, times[0])
     faces = np.split(shape.indices, np.cumsum(shape.counts)[:-1])
-    n = len(frames[0])
+    n = len(samples[0])
     weights = (meshio.read_region(region, n) if region_file
                else mesh.vertex_weights(prim, region, n, times[0]))
-    patch = DentPatch(frames[0], faces, weights)
+    patch = DentPatch(samples[0], faces, weights)
     fill = None
     if method == DEFAULT and iterations in (None, 1):
-        rest = frames[0][patch.vertices]
+        rest = samples[0][patch.vertices]
         fill = ValidatedFill(rest, patch.faces, patch.free)
     results = []
-    for P in progress.bar(frames, "pulling dents"):
+    times = [t for t, keep in zip(times, picked, strict=True) if keep]
+    for P in progress.bar([P for P, keep in zip(samples, picked, strict=True) if keep],
+                          "pulling dents"):
         if fill is None:
             results.append(pull(P, faces, weights, method=method, iterations=iterations))
         else:
@@ -80,7 +97,8 @@ def dent_stage(shot_stage, region, prim_path=None, method=DEFAULT, iterations=No
     return n, int(np.count_nonzero(patch.weights)), len(times)
 
 
-def dent_shot(input_path, output_path, region, prim_path=None, method=DEFAULT, iterations=None):
+def dent_shot(input_path, output_path, region, prim_path=None, method=DEFAULT, iterations=None,
+              **options):
     """:func:`dent_stage` on the shot at ``input_path``, written as a layer over it."""
     return layer.write_over(input_path, output_path, dent_stage, region, prim_path, method,
-                            iterations)
+                            iterations, **options)

@@ -9,8 +9,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from palooza.errors import PaloozaError
+from palooza.io import progress
 from palooza.io.atomic import atomic_path
 from palooza.usd import stage
+from palooza.usd.frames import FrameRange
 from palooza.usd.ground import Ground
 
 
@@ -53,20 +55,40 @@ def float_report_stage(shot_stage, ground_path, frame=None, density=3):
     frame: a time code (default: the stage's start time code); density: samples per
     triangle side (see :meth:`Ground.stand_in_heights`).
     """
+    frame = float(shot_stage.GetStartTimeCode() if frame is None else frame)
+    return float_series_stage(shot_stage, ground_path, [frame], density)[0]
+
+
+def float_series_stage(shot_stage, ground_path, frames, density=3):
+    """:func:`float_report_stage` on each time code of ``frames`` (a sequence, or a
+    :class:`~palooza.usd.frames.FrameRange` or its text ``"A-B[xSTEP]"``): a list of
+    :class:`FloatReport`, one per frame. The ground is read once; a deforming or moving
+    ground gets its limit surface rebuilt per frame."""
     if int(density) < 1:
         raise PaloozaError(f"density must be at least 1 (got {density})")
+    if isinstance(frames, (str, FrameRange)):
+        frames = FrameRange.of(frames).times()
+    frames = [float(f) for f in frames]
+    bad = [f for f in frames if not np.isfinite(f)]
+    if bad:
+        raise PaloozaError(f"frame must be finite (got {bad[0]})")
     ground = Ground(shot_stage, ground_path)
-    frame = float(shot_stage.GetStartTimeCode() if frame is None else frame)
-    if not np.isfinite(frame):
-        raise PaloozaError(f"frame must be finite (got {frame})")
-    points, heights, face, weight = ground.stand_in_heights(frame, int(density))
-    return FloatReport(ground_path, frame, points, heights, face, weight,
-                       stage.stage_info(shot_stage).up)
+    up = stage.stage_info(shot_stage).up
+    reports = []
+    for frame in progress.bar(frames, f"measuring {ground_path}", min_items=10):
+        points, heights, face, weight = ground.stand_in_heights(frame, int(density))
+        reports.append(FloatReport(ground_path, frame, points, heights, face, weight, up))
+    return reports
 
 
 def float_report(input_path, ground_path, **options):
     """:func:`float_report_stage` on the shot at ``input_path``."""
     return float_report_stage(stage.open_stage(input_path), ground_path, **options)
+
+
+def float_series(input_path, ground_path, frames, **options):
+    """:func:`float_series_stage` on the shot at ``input_path``."""
+    return float_series_stage(stage.open_stage(input_path), ground_path, frames, **options)
 
 
 def write_height_map(report, path):

@@ -6,18 +6,24 @@ from palooza.usd.track import author_track, read_track
 
 
 def orient_stage(shot_stage, prim_path, forward=(0, 0, 1), ball=None, min_speed=None,
-                 smoothing=0.0):
+                 smoothing=0.0, frames=None):
     """Aim the character at ``prim_path`` along its motion; author it into the edit target.
 
     forward: the character's forward axis at rest; its up axis is the stage's up axis,
     which is also the ground normal. ball: prim path of a ball whose motion (the rolling
     data) drives the aim instead of the character's own; the character keeps its own
-    positions. min_speed, smoothing: see :func:`palooza.orient.aim`. Returns the track
-    of the character and the (N, 4) world orientations.
+    positions. min_speed, smoothing: see :func:`palooza.orient.aim`. frames: a range to
+    write (see :func:`palooza.shot.roll.roll_stage`: the aim holds its heading and
+    smooths over neighbours, so every frame is solved and only the range authored).
+    Returns the track of the character and the (N, 4) world orientations.
     """
     up = stage.stage_info(shot_stage).up
-    driver = read_track(shot_stage, ball) if ball else None
-    track = read_track(shot_stage, prim_path, None if driver is None else driver.frames)
+    driver = read_track(shot_stage, ball, span=frames) if ball else None
+    if driver is None:
+        track = read_track(shot_stage, prim_path, span=frames)
+    else:
+        track = read_track(shot_stage, prim_path, driver.frames)
+        track.written = driver.written
     source = track if driver is None else driver
     q = orient.aim(source.positions, normals=up, forward=forward, up=up, min_speed=min_speed,
                    smoothing=smoothing)

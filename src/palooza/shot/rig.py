@@ -31,19 +31,23 @@ class GuideSpec:
 
 
 def rig_stage(shot_stage, ball_path, character_path, guides=(), offset=None, thickness=None,
-              radius=None, forward=(0.0, 0.0, 1.0)):
+              radius=None, forward=(0.0, 0.0, 1.0), frames=None):
     """Make the character ride the ball and keep its guides on the inner shell.
 
     offset: character root minus ball centre, (3,) stage units; default the offset at
     the first frame. thickness: shell thickness in stage units; default 2 cm (through
-    the stage's metersPerUnit). Returns {guide prim path: GuideTrack}.
+    the stage's metersPerUnit). frames: a :class:`~palooza.usd.frames.FrameRange` to
+    write; guides are integrated from the first frame, so every frame is solved and
+    only the range authored. Returns {guide prim path: GuideTrack} over the solved
+    frames.
     """
     info = stage.stage_info(shot_stage)
-    ball, radii = read_ball(shot_stage, ball_path, radius)
+    ball, radii = read_ball(shot_stage, ball_path, radius, span=frames)
     frames = ball.frames
     ball_prim = shot_stage.GetPrimAtPath(ball_path)
     orient = stage.world_rotations(stage.world_matrices(ball_prim, frames))
     char = read_track(shot_stage, character_path, frames)
+    char.written = ball.written
     if offset is None:
         offset = char.positions[0] - ball.positions[0]
     root = rig.follow(ball.positions, offset)
@@ -63,8 +67,9 @@ def rig_stage(shot_stage, ball_path, character_path, guides=(), offset=None, thi
         tracks[spec.prim] = rig.guide(start, ball.positions, orient, shell, rolls,
                                       character=char_orient, up=info.up, forward=forward)
     author_track(shot_stage, character_path, char, root, char_orient)
+    rows = np.ones(len(frames), bool) if ball.written is None else ball.written
     for path, track in tracks.items():
-        _author_guide(shot_stage, path, frames, track)
+        _author_guide(shot_stage, path, frames, track, rows)
     return tracks
 
 
@@ -74,12 +79,14 @@ def rig_shot(input_path, ball_path, character_path, output_path, guides=(), **op
                             guides, **options)
 
 
-def _author_guide(out, path, frames, track):
+def _author_guide(out, path, frames, track, rows):
     """The guide prim becomes a locator at the guide's world position, with its
-    parameters and mode as time-sampled ``palooza:guide:*`` attributes."""
+    parameters and mode as time-sampled ``palooza:guide:*`` attributes, on the
+    ``rows`` of ``frames``."""
     prim = out.OverridePrim(path)
+    frames = frames[rows]
     parents = stage.parent_matrices(prim, frames)
-    layer.author_world_pose(prim, frames, track.positions, None, parents)
+    layer.author_world_pose(prim, frames, track.positions[rows], None, parents)
     attrs = {
         "palooza:guide:azimuth": (Sdf.ValueTypeNames.Double, track.azimuth),
         "palooza:guide:elevation": (Sdf.ValueTypeNames.Double, track.elevation),
@@ -87,5 +94,5 @@ def _author_guide(out, path, frames, track):
     }
     for name, (type_name, values) in attrs.items():
         attr = prim.CreateAttribute(name, type_name, custom=True)
-        for t, v in zip(frames, values.tolist(), strict=True):
+        for t, v in zip(frames, values[rows].tolist(), strict=True):
             attr.Set(v, Usd.TimeCode(float(t)))

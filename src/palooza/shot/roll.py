@@ -7,7 +7,7 @@ from palooza.usd.track import author_track, read_ball
 
 
 def roll_stage(shot_stage, ball_path, radius=None, disabled=None, contact=None, normals=None,
-               ground=None, tolerance=None):
+               ground=None, tolerance=None, frames=None):
     """Roll the ball at ``ball_path`` and author its transform into the stage's edit target.
 
     radius: stage units, or None to read a ``UsdGeom.Sphere``'s radius. disabled: a
@@ -16,10 +16,14 @@ def roll_stage(shot_stage, ball_path, radius=None, disabled=None, contact=None, 
     tools provide them); normals default to the stage's up axis. ground: path of a
     UsdGeom.Mesh whose limit surface gives both instead (see
     :func:`palooza.usd.ground.ball_contact`; ``tolerance`` is its air-time gap).
-    Returns the track and the (N, 4) orientations.
+    frames: a :class:`~palooza.usd.frames.FrameRange` (or ``"A-B[xSTEP]"``) to write;
+    rolling integrates from the first sample, so the ball is solved on every frame (and
+    the range's sub-frames) and only the range is authored. contact and normals then
+    follow the solved frames (``track.frames``). Returns the track and the (N, 4)
+    orientations on ``track.frames``; ``track.written`` marks the range.
     """
     info = stage.stage_info(shot_stage)
-    track, radii = read_ball(shot_stage, ball_path, radius)
+    track, radii = read_ball(shot_stage, ball_path, radius, span=frames)
     if ground is not None:
         normals, contact, _ = ball_contact(Ground(shot_stage, ground), track.frames,
                                            track.positions, radii, tolerance)

@@ -7,6 +7,7 @@ The stand-in polygons are what the animator sees; the limit surface is what rend
 import numpy as np
 
 from palooza.errors import PaloozaError
+from palooza.io import progress
 from palooza.subdiv.queries import Hit, LimitSurface
 from palooza.usd import stage
 from palooza.usd.mesh import is_deforming, subdiv_mesh
@@ -68,7 +69,9 @@ class Ground:
         """(rows, surface) for each distinct surface over ``frames`` (one if static)."""
         frames = np.asarray(frames, dtype=float)
         keys = frames if (self.deforming or self.moving) else np.zeros(len(frames))
-        for key in np.unique(keys):
+        # A deforming ground rebuilds its query structure per frame, about 0.1 s each.
+        for key in progress.bar(np.unique(keys), f"limit surface of {self.prim.GetPath()}",
+                                min_items=10):
             rows = np.flatnonzero(keys == key)
             yield rows, self.surface(frames[rows[0]])[0]
 

@@ -20,13 +20,15 @@ from palooza.usd.stage import open_stage
 
 
 @contextlib.contextmanager
-def override_stage(input_path, output_path):
+def override_stage(input_path, output_path, layer_data=None):
     """Yield a stage whose root layer sublayers ``input_path``; save it to ``output_path``.
 
     The stage's edit target is that new root layer, so a stage-form job run on it
     authors only there. The sublayer is referenced relative to the output's folder so
     the pair can move together. The layer is composed and saved at a temporary path
     beside the output, then renamed; nothing is written if the body raises.
+    layer_data: a dict for the layer's ``customLayerData`` (the command line records
+    where the layer came from there, :mod:`palooza.usd.provenance`).
     """
     source = open_stage(input_path).GetRootLayer()
     input_path = Path(input_path).resolve()
@@ -39,19 +41,21 @@ def override_stage(input_path, output_path):
         layer = Sdf.Layer.CreateNew(str(tmp))
         layer.subLayerPaths.append(os.path.relpath(input_path, tmp.resolve().parent))
         _copy_stage_metadata(source, layer)
+        if layer_data:
+            layer.customLayerData = layer_data
         yield Usd.Stage.Open(layer)
         if not layer.Save():
             raise PaloozaError(f"{output_path}: could not write the layer")
 
 
-def write_over(input_path, output_path, job, *args, **options):
+def write_over(input_path, output_path, job, *args, layer_data=None, **options):
     """Run the stage-form ``job(stage, *args, **options)`` on a new layer over
     ``input_path`` and save it atomically to ``output_path``; returns the job's result.
 
     This is every job's path form: open, edit a new layer that sublayers the input,
-    save (see :func:`override_stage`).
+    save (see :func:`override_stage`, which takes ``layer_data``).
     """
-    with override_stage(input_path, output_path) as out:
+    with override_stage(input_path, output_path, layer_data) as out:
         return job(out, *args, **options)
 
 

@@ -2,7 +2,8 @@
 
 Shared by the jobs that animate a prim's transform (roll, rig, orient, cycle, retime,
 contact). The animator's custom ops (``xformOp:*:custom``) are left out when reading
-and kept on top when authoring. A ball is a track with a radius.
+and kept on top when authoring. A ball is a track with a radius. A frame range
+(:class:`~palooza.usd.frames.FrameRange`) chooses the frames solved and written.
 """
 
 from dataclasses import dataclass
@@ -12,13 +13,14 @@ from pxr import UsdGeom
 
 from palooza.errors import PaloozaError
 from palooza.usd import layer, stage
+from palooza.usd.frames import FrameRange
 
 
 @dataclass
 class Track:
     """A prim's sampled world pose: times, origins, rotations (w, x, y, z), parent
-    matrices (USD row-vector convention), the local scale to keep (None if unit) and
-    the names of its custom ops."""
+    matrices (USD row-vector convention), the local scale to keep (None if unit), the
+    names of its custom ops and the mask of frames to author (None: all of them)."""
 
     frames: np.ndarray
     positions: np.ndarray
@@ -26,25 +28,40 @@ class Track:
     parents: np.ndarray
     scale: np.ndarray | None
     custom: list[str]
+    written: np.ndarray | None = None
+
+    @property
+    def written_frames(self):
+        """The frames :func:`author_track` writes."""
+        return self.frames if self.written is None else self.frames[self.written]
 
 
-def read_track(shot_stage, prim_path, frames=None):
-    """Sample the prim at ``prim_path`` on ``frames`` (default: every frame it is animated)."""
+def read_track(shot_stage, prim_path, frames=None, span=None, history=True):
+    """Sample the prim at ``prim_path`` on ``frames`` (default: every frame it is animated).
+
+    span: a :class:`FrameRange` (or its text) to write; the track is then sampled on
+    :meth:`FrameRange.solve` of its animated frames and ``written`` marks the range.
+    """
     prim = stage.require_prim(shot_stage, prim_path)
+    written = None
+    span = FrameRange.of(span)
     if frames is None:
         frames = stage.frame_range(prim)
+        if span is not None:
+            frames, written = span.solve(frames, prim_path, history)
     matrices = stage.procedural_matrices(prim, frames)
     parents = stage.parent_matrices(prim, frames)
     scale = np.linalg.norm((matrices[0] @ np.linalg.inv(parents[0]))[:3, :3], axis=1)
     return Track(frames, stage.world_positions(prim, frames, matrices),
                  stage.world_rotations(matrices), parents,
-                 None if np.allclose(scale, 1.0) else scale, stage.custom_ops(prim))
+                 None if np.allclose(scale, 1.0) else scale, stage.custom_ops(prim), written)
 
 
-def read_ball(shot_stage, ball_path, radius=None):
-    """The ball's :class:`Track` on every frame of its animation and its (N,) radius:
-    ``radius`` if given, else the ``UsdGeom.Sphere``'s world radius."""
-    track = read_track(shot_stage, ball_path)
+def read_ball(shot_stage, ball_path, radius=None, span=None, history=True):
+    """The ball's :class:`Track` on every frame of its animation (or as ``span`` and
+    ``history`` say, see :func:`read_track`) and its (N,) radius: ``radius`` if given,
+    else the ``UsdGeom.Sphere``'s world radius."""
+    track = read_track(shot_stage, ball_path, span=span, history=history)
     if radius is None:
         radii = stage.sphere_radii(shot_stage.GetPrimAtPath(ball_path), track.frames)
     else:
@@ -60,9 +77,12 @@ def read_ball(shot_stage, ball_path, radius=None):
 def author_track(shot_stage, prim_path, track, positions, orientations):
     """Author ``prim_path``'s new world pose on the track's frames into the stage's edit
     target, keeping its parents, local scale and custom ops from ``track``;
-    orientations (N, 4), or None to author translation only."""
+    orientations (N, 4), or None to author translation only. Only the track's
+    ``written`` frames are authored."""
     prim = shot_stage.OverridePrim(prim_path)
     if not prim.IsA(UsdGeom.Xformable):
         raise PaloozaError(f"{prim_path} is not Xformable")
-    layer.author_world_pose(prim, track.frames, positions,
-                            orientations, track.parents, track.scale, keep=track.custom)
+    rows = slice(None) if track.written is None else track.written
+    layer.author_world_pose(prim, track.frames[rows], positions[rows],
+                            None if orientations is None else orientations[rows],
+                            track.parents[rows], track.scale, keep=track.custom)

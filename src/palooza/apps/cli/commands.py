@@ -25,6 +25,7 @@ from palooza.apps.cli.options import (
     parse_ranges,
     parse_vector,
 )
+from palooza.apps.cli.report import FRAMES, reported
 from palooza.apps.demo import scene as demo
 from palooza.apps.demo.run import run as run_demo
 from palooza.apps.viewer.scene import export_scene
@@ -34,13 +35,14 @@ from palooza.errors import PaloozaError
 from palooza.shot.contact import contact_shot
 from palooza.shot.cycle import cycle_shot, retime_shot
 from palooza.shot.dent import dent_file
-from palooza.shot.float_report import float_report, write_height_map
+from palooza.shot.float_report import float_series, write_height_map
 from palooza.shot.orient import orient_shot
 from palooza.shot.rig import GuideSpec, rig_shot
 from palooza.shot.roll import roll_shot
 
 
 @click.command("roll")
+@reported()
 @SHOT
 @click.option("--ball", required=True, help="Prim path of the ball (any Xformable).")
 @BALL_RADIUS
@@ -48,14 +50,18 @@ from palooza.shot.roll import roll_shot
 @click.option("--ground", default=None,
               help="Ground mesh prim: roll on its limit surface (normals, air time).")
 @AIR_TOLERANCE
+@FRAMES
 @OUTPUT_LAYER
-def roll_command(shot, ball, radius, disable, ground, tolerance, output):
+def roll_command(run, shot, ball, radius, disable, ground, tolerance, frames, output):
     """Roll the ball in SHOT from its motion alone and write OUTPUT over SHOT."""
     track, _ = roll_shot(shot, ball, output, radius=radius,
                          disabled=lambda frames: parse_ranges(disable, frames),
-                         ground=ground, tolerance=tolerance)
-    Console().print(f"rolled {ball} over {len(track.frames)} frames "
-                    f"({track.frames[0]:g}-{track.frames[-1]:g}) -> {output}")
+                         ground=ground, tolerance=tolerance, frames=frames,
+                         layer_data=run.layer_data)
+    run.wrote(output)
+    written = run.frames(track.written_frames)
+    Console().print(f"rolled {ball} over {len(written)} frames "
+                    f"({written[0]:g}-{written[-1]:g}) -> {output}")
 
 
 def parse_guide(text, rolls):
@@ -84,6 +90,7 @@ def parse_rolls(items):
 
 
 @click.command("rig")
+@reported()
 @SHOT
 @click.option("--ball", required=True, help="Prim path of the (rolled) ball.")
 @click.option("--character", required=True, help="Prim path of the character's root.")
@@ -95,8 +102,10 @@ def parse_rolls(items):
 @click.option("--thickness", type=float, default=None,
               help="Shell thickness in stage units (default 2 cm).")
 @BALL_RADIUS
+@FRAMES
 @OUTPUT_LAYER
-def rig_command(shot, ball, character, guides, rolls, offset, thickness, radius, output):
+def rig_command(run, shot, ball, character, guides, rolls, offset, thickness, radius, frames,
+                output):
     """Make CHARACTER follow BALL and keep its guides on the shell; write OUTPUT over SHOT."""
     roll_ranges = parse_rolls(rolls)
     unknown = set(roll_ranges) - set(g.partition("@")[0] for g in guides)
@@ -105,11 +114,15 @@ def rig_command(shot, ball, character, guides, rolls, offset, thickness, radius,
     specs = [parse_guide(g, roll_ranges) for g in guides]
     offset = None if offset is None else parse_vector(offset, "--offset")
     tracks = rig_shot(shot, ball, character, output, specs, offset=offset,
-                      thickness=thickness, radius=radius)
+                      thickness=thickness, radius=radius, frames=frames,
+                      layer_data=run.layer_data)
+    run.wrote(output)
+    run.figure("guides", len(tracks))
     Console().print(f"rigged {character} in {ball} with {len(tracks)} guides -> {output}")
 
 
 @click.command("orient")
+@reported()
 @SHOT
 @click.option("--prim", required=True, help="Prim path of the character (any Xformable).")
 @click.option("--forward", default="+Z", show_default=True,
@@ -119,16 +132,21 @@ def rig_command(shot, ball, character, guides, rolls, offset, thickness, radius,
               help="Hold the heading below this speed (units per frame).")
 @click.option("--smoothing", type=float, default=0.0, show_default=True,
               help="Centred Gaussian smoothing of the velocity, in frames.")
+@FRAMES
 @OUTPUT_LAYER
-def orient_command(shot, prim, forward, ball, min_speed, smoothing, output):
+def orient_command(run, shot, prim, forward, ball, min_speed, smoothing, frames, output):
     """Orient the character in SHOT along its motion and write OUTPUT over SHOT."""
     track, _ = orient_shot(shot, prim, output, forward=parse_axis(forward, "--forward"),
-                           ball=ball, min_speed=min_speed, smoothing=smoothing)
-    Console().print(f"oriented {prim} over {len(track.frames)} frames "
-                    f"({track.frames[0]:g}-{track.frames[-1]:g}) -> {output}")
+                           ball=ball, min_speed=min_speed, smoothing=smoothing,
+                           frames=frames, layer_data=run.layer_data)
+    run.wrote(output)
+    written = run.frames(track.written_frames)
+    Console().print(f"oriented {prim} over {len(written)} frames "
+                    f"({written[0]:g}-{written[-1]:g}) -> {output}")
 
 
 @click.command("cycle")
+@reported()
 @SHOT
 @PRIM
 @STRIDE
@@ -140,8 +158,9 @@ def orient_command(shot, prim, forward, ball, min_speed, smoothing, output):
 @click.option("--asset", default=None, type=click.Path(dir_okay=False),
               help="Cycle asset (USD) to attach as PRIM/Cycle; default: the animated asset "
                    "already referenced on the character or a child.")
+@FRAMES
 @OUTPUT_LAYER
-def cycle_command(shot, prim, stride, cycle_length, forward, start, asset, output):
+def cycle_command(run, shot, prim, stride, cycle_length, forward, start, asset, frames, output):
     """Link a walk cycle to the character's speed and write OUTPUT over SHOT.
 
     A cycle asset (--asset, or one referenced on the character) is played with USD
@@ -149,7 +168,9 @@ def cycle_command(shot, prim, stride, cycle_length, forward, start, asset, outpu
     """
     frames, phase, found = cycle_shot(shot, prim, output, stride, cycle_length,
                                       forward=parse_axis(forward, "--forward"), start=start,
-                                      asset=asset)
+                                      asset=asset, frames=frames, layer_data=run.layer_data)
+    run.wrote(output)
+    run.series("cycle frame", run.frames(frames), phase % cycle_length, "frames")
     how = f"value clips of {found[1].path.name} on {found[0]}" if found else \
         "palooza:cycleFrame"
     Console().print(f"linked {prim} over {len(frames)} frames, {phase[-1] - phase[0]:.1f} "
@@ -157,6 +178,7 @@ def cycle_command(shot, prim, stride, cycle_length, forward, start, asset, outpu
 
 
 @click.command("retime")
+@reported()
 @SHOT
 @PRIM
 @STRIDE
@@ -165,30 +187,37 @@ def cycle_command(shot, prim, stride, cycle_length, forward, start, asset, outpu
               help="Frames of ease in and out at each start and stop.")
 @click.option("--min-speed", type=float, default=None,
               help="Source frames moving less than this are holds (units per frame).")
+@FRAMES
 @OUTPUT_LAYER
-def retime_command(shot, prim, stride, cycle_length, ease, min_speed, output):
+def retime_command(run, shot, prim, stride, cycle_length, ease, min_speed, frames, output):
     """Retime the character's blocking to the cycle's natural speed; write OUTPUT over SHOT."""
     frames, source = retime_shot(shot, prim, output, stride, cycle_length, ease=ease,
-                                 min_speed=min_speed)
+                                 min_speed=min_speed, frames=frames, layer_data=run.layer_data)
+    run.wrote(output)
+    run.series("source time", run.frames(frames), source, "frames")
     Console().print(f"retimed {prim}: {source[-1] - source[0] + 1:g} source frames -> "
                     f"{len(frames)} frames ({frames[0]:g}-{frames[-1]:g}) -> {output}")
 
 
 @click.command("contact")
+@reported(check="the largest gap corrected (float or sink)")
 @SHOT
 @click.option("--ground", required=True, help="Prim path of the ground (a UsdGeom.Mesh).")
 @click.option("--ball", default=None, help="Prim path of the ball to rest on the ground.")
 @BALL_RADIUS
 @click.option("--feet", default="", help="Contact points to put on the ground: /a,/b.")
 @AIR_TOLERANCE
+@FRAMES
 @OUTPUT_LAYER
-def contact_command(shot, ground, ball, radius, feet, tolerance, output):
+def contact_command(run, shot, ground, ball, radius, feet, tolerance, frames, output):
     """Move the ball and feet in SHOT onto GROUND's limit surface; write OUTPUT over SHOT."""
     feet = [p.strip() for p in feet.split(",") if p.strip()]
     corrections = contact_shot(shot, ground, output, ball_path=ball, feet=feet, radius=radius,
-                               tolerance=tolerance)
+                               tolerance=tolerance, frames=frames, layer_data=run.layer_data)
+    run.wrote(output)
     console = Console(highlight=False, soft_wrap=True)
     for c in corrections:
+        run.contact(c)
         (up, up_at), (down, down_at) = c.largest_float, c.largest_sink
         console.print(f"{c.path}: {int(c.moved.sum())} of {len(c.frames)} frames put on the "
                       f"limit surface ({int((~c.moved).sum())} in the air); largest float "
@@ -198,17 +227,27 @@ def contact_command(shot, ground, ball, radius, feet, tolerance, output):
 
 
 @click.command("float-report")
+@reported(outputs=("png",), check="the stand-in's largest height above the limit surface")
 @SHOT
 @click.option("--ground", required=True, help="Prim path of the ground (a UsdGeom.Mesh).")
 @click.option("--frame", type=float, default=None,
               help="Time code to measure at; default: the stage's start.")
+@FRAMES
 @click.option("--density", type=int, default=3, show_default=True,
               help="Samples per triangle side on the stand-in polygons.")
 @click.option("--png", type=click.Path(dir_okay=False), default=None,
               help="Write a height-map PNG here.")
-def float_report_command(shot, ground, frame, density, png):
-    """Print the stand-in's height above GROUND's limit surface in SHOT (max, mean, where)."""
-    report = float_report(shot, ground, frame=frame, density=density)
+def float_report_command(run, shot, ground, frame, frames, density, png):
+    """Print the stand-in's height above GROUND's limit surface in SHOT (max, mean, where).
+
+    With --frames, every frame of the range is measured and the table shows the frame
+    where the stand-in floats highest.
+    """
+    if frame is not None and frames is not None:
+        raise PaloozaError("give --frame or --frames, not both")
+    reports = float_series(shot, ground, frames if frames is not None else [frame],
+                           density=density)
+    report = run.floats(reports)
     table = Table(title=f"{ground}: stand-in above the limit surface at frame {report.frame:g}")
     for name in ("", "height", "face", "where"):
         table.add_column(name, justify="left" if not name else "right")
@@ -221,10 +260,12 @@ def float_report_command(shot, ground, frame, density, png):
     console.print(f"{len(report.heights)} samples on {len(set(report.face.tolist()))} faces")
     if png:
         write_height_map(report, png)
+        run.wrote(png)
         console.print(f"height map -> {png}")
 
 
 @click.command("dent")
+@reported(inputs=("mesh", "region"))
 @click.argument("mesh", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
               help="Output: a new .obj/.ply, or for USD a layer (.usda/.usdc) over MESH.")
@@ -236,20 +277,27 @@ def float_report_command(shot, ground, frame, density, png):
               help="Pulling method; the default measures best on benchmarks/bench_dent.py.")
 @click.option("--iterations", type=click.IntRange(min=1), default=None,
               help="The method's iteration count (default: its own).")
-def dent_command(mesh, output, region, prim, method, iterations):
+@FRAMES
+def dent_command(run, mesh, output, region, prim, method, iterations, frames):
     """Pull the dents out of REGION of MESH and write OUTPUT; MESH is never modified."""
     n, k, frames = dent_file(mesh, output, region, prim_path=prim, method=method,
-                             iterations=iterations)
+                             iterations=iterations, frames=frames, layer_data=run.layer_data)
+    run.wrote(output)
+    run.figure("vertices", n)
+    run.figure("region", k)
+    run.figure("frames", frames)
     Console().print(f"pulled {k} of {n} vertices with {method} over {frames} "
                     f"frame{'s' if frames != 1 else ''} -> {output}")
 
 
 @click.command("demo")
+@reported(outputs=())
 @click.option("--out", "out_dir", default="demo-output", show_default=True,
               type=click.Path(file_okay=False), help="Folder for the files written.")
-def demo_command(out_dir):
+def demo_command(run, out_dir):
     """Build the demo shot, roll the ball, aim, rig and walk the character, draw a picture."""
     files = run_demo(out_dir)
+    run.wrote(*files.values())
     console = Console()
     console.print("[bold]palooza demo[/] wrote:")
     for what, path in files.items():

@@ -1,0 +1,250 @@
+"""What every command shares for farms: ``--frames``, ``--report``, ``--fail-above`` and
+``--skip-unchanged``, declared once and put on a command with one decorator.
+
+``@reported(...)`` hands the command a :class:`Run` that collects what was read and
+written, per-frame figures and warnings, writes them as a JSON report (schema
+:data:`SCHEMA`, documented in docs/reports.md), records a content hash of the inputs
+and options in the output layer (:mod:`palooza.usd.provenance`) and skips the work when
+that hash says the output is up to date.
+"""
+
+import functools
+import json
+import math
+import time
+from pathlib import Path
+
+import click
+import numpy as np
+from rich.console import Console
+
+import palooza
+from palooza.errors import PaloozaError
+from palooza.io.atomic import atomic_path
+from palooza.usd import provenance
+from palooza.usd.frames import FrameRange
+
+SCHEMA = "palooza.report/1"
+USD_SUFFIXES = (".usd", ".usda", ".usdc")
+# Options that say where results go or how to judge them; they do not change a result.
+NOT_RESULT = ("report", "skip_unchanged", "fail_above")
+
+
+class CheckFailed(click.ClickException):
+    """A --fail-above threshold was exceeded: the output and report are written, exit 1."""
+
+    exit_code = 1
+
+
+def _frames_callback(ctx, param, value):
+    return FrameRange.of(value)
+
+
+FRAMES = click.option(
+    "--frames", default=None, callback=_frames_callback,
+    help="Frames to write, A-B or A-BxSTEP (x0.5: sub-frames); default: every frame. Tools "
+         "that integrate over time solve from the first sample and write only the range.")
+
+
+def _jsonable(value):
+    if isinstance(value, FrameRange):
+        return str(value)
+    if isinstance(value, (list, tuple)):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, dict):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, (np.floating, float)):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, (np.integer, np.bool_)):
+        return value.item()
+    if isinstance(value, Path):
+        return str(value)
+    return value
+
+
+class Run:
+    """One command's run as its report sees it.
+
+    Commands call :meth:`wrote`, :meth:`series`, :meth:`figure`, :meth:`warn` and, for
+    QC gates, :meth:`check`; they pass :attr:`layer_data` to the job's path form so the
+    output layer records its provenance.
+    """
+
+    def __init__(self, command, params, inputs, outputs):
+        self.command = command
+        self.inputs = {k: params[k] for k in inputs if params.get(k)}
+        self.outputs = {k: params[k] for k in outputs if params.get(k)}
+        self.options = _jsonable({k: v for k, v in params.items()
+                                  if k not in (*NOT_RESULT, *inputs, *outputs)})
+        self.read = [p for value in self.inputs.values() if Path(value).is_file()
+                     for p in provenance.layer_files(value)]
+        self.hash = provenance.digest(command, self.options, self.read, palooza.__version__)
+        self.written, self.per_frame, self.figures, self.warnings = [], [], {}, []
+        self.fail_above = self.worst = None
+        self.status, self.error = "ok", None
+
+    @property
+    def layer_data(self):
+        """``customLayerData`` for the output layer (see :func:`provenance.stamp`)."""
+        return provenance.stamp(self.command, self.options, self.hash, palooza.__version__)
+
+    def wrote(self, *paths):
+        self.written.extend(str(p) for p in paths)
+
+    def figure(self, name, value):
+        self.figures[name] = _jsonable(value)
+
+    def series(self, name, frames, values, unit=None):
+        """A per-frame figure: ``values`` on ``frames``."""
+        self.per_frame.append({"name": name, "unit": unit, "frames": _jsonable(frames),
+                               "values": _jsonable(values)})
+
+    def frames(self, frames):
+        """Record the frames written; returns them."""
+        self.figure("frames_written", len(frames))
+        if len(frames):
+            self.figure("frame_range", [frames[0], frames[-1]])
+        return frames
+
+    def contact(self, correction):
+        """Figures of one :class:`palooza.shot.contact.Correction`; the checked figure
+        is the largest gap corrected over every prim."""
+        c = correction
+        self.series(f"{c.path} gap", c.frames, c.gap, "stage units")
+        self.series(f"{c.path} moved", c.frames, c.moved)
+        (up, up_at), (down, down_at) = c.largest_float, c.largest_sink
+        self.figure(c.path, {"frames": len(c.frames), "moved": int(c.moved.sum()),
+                             "largest_float": up, "largest_float_frame": up_at,
+                             "deepest_sink": down, "deepest_sink_frame": down_at})
+        if (~c.moved).any():
+            self.warn(f"{c.path}: {int((~c.moved).sum())} of {len(c.frames)} frames in the "
+                      f"air (gap above the tolerance), left as animated")
+        worst = max(up, -down)
+        if self.worst is None or worst > self.worst:
+            at = up_at if up >= -down else down_at
+            self.check(worst, f"{c.path} gap corrected at frame {at:g}")
+
+    def floats(self, reports):
+        """Figures of a list of :class:`palooza.shot.float_report.FloatReport`; returns
+        the one where the stand-in floats highest (the checked figure)."""
+        frames = [r.frame for r in reports]
+        self.series("largest height", frames, [r.heights[r.highest] for r in reports],
+                    "stage units")
+        self.series("lowest height", frames, [r.heights[r.lowest] for r in reports],
+                    "stage units")
+        self.series("mean height", frames, [r.mean for r in reports], "stage units")
+        worst = max(reports, key=lambda r: r.heights[r.highest])
+        self.figure("highest", {"frame": worst.frame, "height": worst.heights[worst.highest],
+                                "face": int(worst.face[worst.highest]),
+                                "point": worst.points[worst.highest]})
+        self.check(worst.heights[worst.highest],
+                   f"{worst.ground} stand-in height at frame {worst.frame:g}")
+        return worst
+
+    def warn(self, message):
+        self.warnings.append(message)
+
+    def check(self, worst, what):
+        """Record the checked figure ``worst`` (a distance), described by ``what``;
+        with --fail-above, a value above the threshold fails the run."""
+        self.worst = float(worst)
+        self.figure("checked", {"value": self.worst, "what": what})
+        if self.fail_above is not None and self.worst > self.fail_above:
+            self.status = "failed-check"
+            self.error = (f"{what}: {self.worst:.6g} exceeds --fail-above "
+                          f"{self.fail_above:g}")
+
+    def up_to_date(self, report_path):
+        """Whether every output exists and records this run's hash: a USD output in its
+        metadata, other outputs through the report of the earlier run."""
+        files = [Path(p) for p in self.outputs.values()]
+        if not files or not all(p.is_file() for p in files):
+            return False
+        layers = [p for p in files if p.suffix.lower() in USD_SUFFIXES]
+        if any(provenance.recorded_hash(p) != self.hash for p in layers):
+            return False
+        if layers:
+            return True
+        earlier = _read_json(report_path) if report_path else None
+        return bool(earlier and earlier.get("hash") == self.hash
+                    and earlier.get("status") == "ok")
+
+    def document(self, seconds):
+        return {
+            "schema": SCHEMA, "palooza": palooza.__version__, "command": self.command,
+            "status": self.status, "error": self.error,
+            "options": self.options, "inputs": _jsonable(self.inputs),
+            "outputs": _jsonable(self.outputs), "hash": self.hash,
+            "read": [str(p) for p in self.read], "written": self.written,
+            "figures": self.figures, "per_frame": self.per_frame,
+            "fail_above": self.fail_above, "warnings": self.warnings,
+            "timings": {"total_s": round(seconds, 6)},
+        }
+
+
+def _read_json(path):
+    try:
+        return json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        return None
+
+
+def write_report(path, document):
+    """Write a report JSON atomically."""
+    with atomic_path(path) as tmp:
+        Path(tmp).write_text(json.dumps(document, indent=1, allow_nan=False) + "\n")
+
+
+def reported(inputs=("shot", "asset"), outputs=("output",), check=None):
+    """Decorator for a command: adds ``--report`` and ``--skip-unchanged`` (and, with
+    ``check``, a help text, ``--fail-above``) and calls the command with a :class:`Run`
+    as its first argument.
+
+    inputs, outputs: names of the command's parameters that are files it reads (USD
+    ones with every layer they compose) and writes.
+    """
+
+    def decorate(command):
+        @functools.wraps(command)
+        def wrapper(**params):
+            report_path = params.pop("report")
+            skip = params.pop("skip_unchanged")
+            fail_above = params.pop("fail_above", None)
+            start = time.perf_counter()
+            run = Run(click.get_current_context().info_name, params, inputs, outputs)
+            run.fail_above = fail_above
+            if skip and run.up_to_date(report_path):
+                Console(highlight=False, soft_wrap=True).print(
+                    f"up to date: {', '.join(map(str, run.outputs.values()))}")
+                return
+            try:
+                command(run, **params)
+            except Exception as exc:
+                run.status = "error"
+                run.error = exc.format_message() if isinstance(exc, click.ClickException) \
+                    else str(exc) if isinstance(exc, PaloozaError) \
+                    else f"{type(exc).__name__}: {exc}"
+                raise
+            finally:
+                if report_path:
+                    write_report(report_path, run.document(time.perf_counter() - start))
+            if run.status == "failed-check":
+                raise CheckFailed(run.error)
+
+        wrapper = click.option(
+            "--report", type=click.Path(dir_okay=False), default=None,
+            help="Write a JSON report here: inputs, outputs, per-frame figures, timings "
+                 f"(schema {SCHEMA}).")(wrapper)
+        wrapper = click.option(
+            "--skip-unchanged", is_flag=True,
+            help="Do nothing if the outputs exist and were made from the same inputs, "
+                 "options and palooza version.")(wrapper)
+        if check:
+            wrapper = click.option("--fail-above", type=float, default=None,
+                                   help=f"Exit with status 1 when {check} exceeds this "
+                                        "(stage units).")(wrapper)
+        return wrapper
+
+    return decorate

@@ -1,0 +1,89 @@
+"""Frame ranges (``A-B[xSTEP]``): which time codes a job solves on and which it writes.
+
+A job whose result depends on earlier frames (rolling, aiming, cycles, guides) solves
+on every frame of the shot plus the range's own samples and writes only the range, so
+a range's values are the full run's values on those frames; a per-frame job (contact,
+float heights) solves on the range alone.
+"""
+
+import math
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from palooza.errors import PaloozaError
+
+_NUMBER = r"-?\d+(?:\.\d*)?"
+_FORM = re.compile(rf"^\s*({_NUMBER})\s*(?:-\s*({_NUMBER}))?\s*(?:x\s*(\d+(?:\.\d*)?))?\s*$")
+_DIGITS = 9  # time codes are compared after rounding to this many decimals
+
+
+@dataclass(frozen=True)
+class FrameRange:
+    """Time codes ``start, start + step, ...`` up to ``end`` (inclusive)."""
+
+    start: float
+    end: float
+    step: float = 1.0
+
+    @classmethod
+    def parse(cls, text):
+        """``"A-B"``, ``"A-BxSTEP"`` (``x0.5`` for sub-frames) or ``"A"``."""
+        match = _FORM.match(str(text))
+        if match is None:
+            raise PaloozaError(f"bad frame range {text!r}: expected A-B or A-BxSTEP")
+        start = float(match[1])
+        end = float(match[2]) if match[2] is not None else start
+        step = float(match[3]) if match[3] is not None else 1.0
+        if end < start:
+            raise PaloozaError(f"bad frame range {text!r}: end before start")
+        if not step > 0.0:
+            raise PaloozaError(f"bad frame range {text!r}: the step must be positive")
+        return cls(start, end, step)
+
+    @classmethod
+    def of(cls, value):
+        """A FrameRange from a FrameRange, its text form, or None (None)."""
+        return value if value is None or isinstance(value, cls) else cls.parse(value)
+
+    def __str__(self):
+        text = f"{self.start:g}-{self.end:g}"
+        return text if self.step == 1.0 else f"{text}x{self.step:g}"
+
+    @property
+    def subframes(self):
+        """Whether any sample falls between whole frames."""
+        return not (self.start.is_integer() and self.step.is_integer())
+
+    def times(self):
+        """(n,) the range's time codes."""
+        n = math.floor((self.end - self.start) / self.step + 1e-9) + 1
+        return np.round(self.start + self.step * np.arange(n), _DIGITS)
+
+    def within(self, natural, what):
+        """The range's times, checked to lie in the ``natural`` frames' span."""
+        times = self.times()
+        if times[0] < natural[0] or times[-1] > natural[-1]:
+            raise PaloozaError(f"frames {self} reach outside {what}'s animated frames "
+                               f"{natural[0]:g}-{natural[-1]:g}")
+        return times
+
+    def solve(self, natural, what, history=True):
+        """``(times, written)``: the time codes to solve on and the mask of those to write.
+
+        history: the job depends on earlier frames, so it solves on every ``natural``
+        frame as well as on the range's samples; else on the range's samples alone.
+        """
+        times = self.within(natural, what)
+        solved = np.union1d(np.round(natural, _DIGITS), times) if history else times
+        return solved, np.isin(solved, times)
+
+    def pick(self, times, what):
+        """Mask of the given sample ``times`` that the range names (no new samples)."""
+        times = np.asarray(times, dtype=float)
+        mask = np.isin(np.round(times, _DIGITS), self.times())
+        if not mask.any():
+            raise PaloozaError(f"frames {self} name none of {what}'s samples "
+                               f"({times[0]:g}-{times[-1]:g})")
+        return mask
