@@ -11,9 +11,11 @@ _console = Console(stderr=True)
 MIN_ITEMS = 200
 
 
-def bar(sequence, description, min_items=MIN_ITEMS):
+def bar(sequence, description, min_items=MIN_ITEMS, total=None):
     """Iterate ``sequence`` with a transient progress bar for long loops: those of at
-    least ``min_items`` items (lower it where each item is slow, about 0.1 s)."""
-    quiet = not _console.is_terminal or len(sequence) < min_items
-    return rich_track(sequence, description=description, console=_console, transient=True,
-                      disable=quiet)
+    least ``min_items`` items (lower it where each item is slow, about 0.1 s). total:
+    the item count of a sequence without a length (an iterator of results)."""
+    total = len(sequence) if total is None else total
+    quiet = not _console.is_terminal or total < min_items
+    return rich_track(sequence, description=description, total=total, console=_console,
+                      transient=True, disable=quiet)

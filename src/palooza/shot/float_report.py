@@ -62,13 +62,13 @@ def float_report_stage(shot_stage, ground_path, frame=None, density=3):
 def float_series_stage(shot_stage, ground_path, frames, density=3):
     """:func:`float_report_stage` on each time code of ``frames`` (a sequence, or a
     :class:`~palooza.usd.frames.FrameRange` or its text ``"A-B[xSTEP]"``): a list of
-    :class:`FloatReport`, one per frame. The ground is read once; a deforming or moving
-    ground gets its limit surface rebuilt per frame."""
+    :class:`FloatReport`, one per frame (None: the stage's start). The ground is read
+    once; a deforming or moving ground gets its limit surface rebuilt per frame."""
     if int(density) < 1:
         raise PaloozaError(f"density must be at least 1 (got {density})")
     if isinstance(frames, (str, FrameRange)):
         frames = FrameRange.of(frames).times()
-    frames = [float(f) for f in frames]
+    frames = [float(shot_stage.GetStartTimeCode() if f is None else f) for f in frames]
     bad = [f for f in frames if not np.isfinite(f)]
     if bad:
         raise PaloozaError(f"frame must be finite (got {bad[0]})")

@@ -13,6 +13,7 @@ import click
 from rich.console import Console
 from rich.table import Table
 
+from palooza.apps import batch
 from palooza.apps.cli.options import (
     AIR_TOLERANCE,
     BALL_RADIUS,
@@ -353,5 +354,48 @@ def view_command(shot, ground, ball, character, contacts, port, no_browser):
         server.close()
 
 
+class BatchFailed(click.ClickException):
+    """Some step of a batch failed: the others ran, the report says which; exit 1."""
+
+    exit_code = 1
+
+
+@click.command("batch")
+@click.argument("plan", type=click.Path(dir_okay=False))
+@click.option("--scheduler", default=None,
+              help="Address of a running Dask scheduler (tcp://host:8786); this palooza is "
+                   "shipped to its workers. Default: a LocalCluster on this machine.")
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="LocalCluster worker processes (default: one per core).")
+@click.option("--force", is_flag=True, help="Run every step, even those up to date.")
+@click.option("--report", type=click.Path(dir_okay=False), default=None,
+              help="The combined JSON report (an HTML page goes beside it); default: the "
+                   "plan's report, batch-report.json beside the plan.")
+def batch_command(plan, scheduler, workers, force, report):
+    """Run PLAN (TOML: shots, output template, [[step]] tables) on Dask distributed."""
+    from palooza.apps.cli import main
+
+    loaded = batch.load_plan(plan, COMMANDS)
+    console = Console(highlight=False, soft_wrap=True)
+    console.print(f"{len(loaded.shots)} shots x {len(loaded.steps)} steps")
+    with batch.connect(scheduler, workers) as client:
+        n = len(client.scheduler_info(n_workers=-1)["workers"])
+        results, seconds = batch.run_plan(loaded, main, client=client, force=force)
+    for r in results:
+        if r.status not in ("ok", "up-to-date", "blocked"):
+            console.print(f"{Path(r.shot).name} {r.step}: {r.status}: {r.error}")
+    counts = {}
+    for r in results:
+        counts[r.status] = counts.get(r.status, 0) + 1
+    json_path, page = batch.write_report(loaded, results, seconds, n, report)
+    console.print(f"{', '.join(f'{v} {k}' for k, v in sorted(counts.items()))} in "
+                  f"{seconds:.1f} s on {n} workers -> {json_path}, {page}")
+    failed = sorted({Path(r.shot).name for r in results if r.status not in ("ok", "up-to-date")})
+    if failed:
+        raise BatchFailed(f"{len(failed)} of {len(loaded.shots)} shots failed: "
+                          f"{', '.join(failed[:5])}{' ...' if len(failed) > 5 else ''}")
+
+
 COMMANDS = (roll_command, rig_command, orient_command, cycle_command, retime_command,
-            contact_command, float_report_command, dent_command, demo_command, view_command)
+            contact_command, float_report_command, dent_command, demo_command, view_command,
+            batch_command)

@@ -169,7 +169,17 @@ class Run:
             return True
         earlier = _read_json(report_path) if report_path else None
         return bool(earlier and earlier.get("hash") == self.hash
-                    and earlier.get("status") == "ok")
+                    and earlier.get("status") in ("ok", "up-to-date"))
+
+    def skipped(self, report_path, seconds):
+        """The report of a run skipped as up to date: the earlier run's figures (when
+        its report has this hash) with status ``up-to-date``."""
+        earlier = _read_json(report_path)
+        doc = earlier if earlier and earlier.get("hash") == self.hash else \
+            self.document(seconds)
+        doc["status"] = "up-to-date"
+        doc["timings"] = {**doc.get("timings", {}), "check_s": round(seconds, 6)}
+        return doc
 
     def document(self, seconds):
         return {
@@ -218,6 +228,9 @@ def reported(inputs=("shot", "asset"), outputs=("output",), check=None):
             if skip and run.up_to_date(report_path):
                 Console(highlight=False, soft_wrap=True).print(
                     f"up to date: {', '.join(map(str, run.outputs.values()))}")
+                if report_path:
+                    write_report(report_path, run.skipped(report_path,
+                                                          time.perf_counter() - start))
                 return
             try:
                 command(run, **params)

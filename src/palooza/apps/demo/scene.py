@@ -3,7 +3,11 @@
 The terrain is a coarse polygon stand-in meant to be Catmull-Clark subdivided (so its
 limit surface sits below it where it is convex), the ball is keyed at a few frames,
 and the character stand-in has hand and foot locators for the rig's guides.
+:class:`Variation` makes other shots of the same kind (benchmarks, batch tests): other
+hills, another path, another length.
 """
+
+from dataclasses import dataclass
 
 import numpy as np
 from pxr import Gf, Sdf, Usd, UsdGeom
@@ -18,16 +22,37 @@ BALL_RADIUS = 0.5
 FIRST, LAST = 1, 96
 
 
-def terrain_height(x, z):
+@dataclass(frozen=True)
+class Variation:
+    """A demo-like shot: hill heights and frequencies, the path's sway and turns, its
+    last frame. The defaults are the demo shot."""
+
+    hills: tuple = (0.25, 0.35, 0.3, 0.1, 0.9, 0.4)
+    sway: float = 6.0
+    turns: float = 1.0
+    last: int = LAST
+
+    @classmethod
+    def random(cls, seed, frames=(100, 500)):
+        """A varied shot from ``seed``: hills, path and a length in ``frames``."""
+        rng = np.random.default_rng(seed)
+        hills = (rng.uniform(0.1, 0.4), rng.uniform(0.2, 0.6), rng.uniform(0.2, 0.6),
+                 rng.uniform(0.0, 0.15), rng.uniform(0.5, 1.2), rng.uniform(0.2, 0.6))
+        return cls(hills, rng.uniform(2.0, 7.0), rng.uniform(0.5, 2.0),
+                   int(rng.integers(frames[0], frames[1] + 1)))
+
+
+def terrain_height(x, z, variation=Variation()):
     """Height of the stand-in's vertices: gentle hills over a plane at y = 0."""
-    return 0.25 * np.sin(0.35 * x) * np.cos(0.3 * z) + 0.1 * np.sin(0.9 * x + 0.4 * z)
+    a, fx, fz, b, gx, gz = variation.hills
+    return a * np.sin(fx * x) * np.cos(fz * z) + b * np.sin(gx * x + gz * z)
 
 
-def grid(n=40, size=20.0):
+def grid(n=40, size=20.0, variation=Variation()):
     """Points (n+1)^2 and quad faces of an n x n terrain stand-in centred at the origin."""
     s = np.linspace(-size / 2, size / 2, n + 1)
     x, z = np.meshgrid(s, s, indexing="xy")
-    points = np.stack((x, terrain_height(x, z), z), axis=-1).reshape(-1, 3)
+    points = np.stack((x, terrain_height(x, z, variation), z), axis=-1).reshape(-1, 3)
     i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="xy")
     v = (j * (n + 1) + i).ravel()
     # Counter-clockwise seen from +Y (rightHanded orientation, normals up).
@@ -35,37 +60,39 @@ def grid(n=40, size=20.0):
     return points, faces
 
 
-def ball_keys(every=8):
+def ball_keys(every=8, variation=Variation()):
     """(frame, centre) keys every ``every`` frames along an S-shaped path across the
     terrain, resting on the stand-in's vertex heights."""
-    frames = np.append(np.arange(FIRST, LAST, every), LAST).astype(float)
-    s = (frames - FIRST) / (LAST - FIRST)
+    last = variation.last
+    frames = np.append(np.arange(FIRST, last, every), last).astype(float)
+    s = (frames - FIRST) / (last - FIRST)
     x = -7.0 + 14.0 * s
-    z = 6.0 * np.sin(2.0 * np.pi * (s - 0.5)) * (1.0 - 0.3 * s)
-    y = terrain_height(x, z) + BALL_RADIUS
+    z = variation.sway * np.sin(2.0 * np.pi * variation.turns * (s - 0.5)) * (1.0 - 0.3 * s)
+    y = terrain_height(x, z, variation) + BALL_RADIUS
     return frames, np.stack((x, y, z), axis=1)
 
 
-def build(path):
-    """Write the demo shot to ``path`` (atomically) and return the path."""
+def build(path, variation=Variation()):
+    """Write the demo shot (or a ``variation`` of it) to ``path`` (atomically) and
+    return the path."""
     stage = Usd.Stage.CreateInMemory()
     UsdGeom.SetStageUpAxis(stage, UsdGeom.Tokens.y)
     UsdGeom.SetStageMetersPerUnit(stage, 1.0)
     stage.SetTimeCodesPerSecond(24.0)
     stage.SetStartTimeCode(FIRST)
-    stage.SetEndTimeCode(LAST)
+    stage.SetEndTimeCode(variation.last)
     world = UsdGeom.Xform.Define(stage, "/World")
     stage.SetDefaultPrim(world.GetPrim())
-    _ground(stage)
-    _ball(stage)
-    _character(stage)
+    _ground(stage, variation)
+    _ball(stage, variation)
+    _character(stage, variation)
     with atomic_path(path) as tmp:
         stage.GetRootLayer().Export(str(tmp))
     return path
 
 
-def _ground(stage):
-    points, faces = grid()
+def _ground(stage, variation):
+    points, faces = grid(variation=variation)
     mesh = UsdGeom.Mesh.Define(stage, GROUND)
     mesh.CreatePointsAttr([Gf.Vec3f(*p) for p in points.tolist()])
     mesh.CreateFaceVertexCountsAttr([4] * len(faces))
@@ -74,18 +101,18 @@ def _ground(stage):
     mesh.CreateDisplayColorAttr([Gf.Vec3f(0.45, 0.55, 0.35)])
 
 
-def _ball(stage):
+def _ball(stage, variation):
     ball = UsdGeom.Sphere.Define(stage, BALL)
     ball.CreateRadiusAttr(BALL_RADIUS)
     ball.CreateDisplayColorAttr([Gf.Vec3f(0.7, 0.85, 1.0)])
     ball.CreateDisplayOpacityAttr([0.3])
     op = ball.AddTranslateOp()
-    for frame, centre in zip(*ball_keys(), strict=True):
+    for frame, centre in zip(*ball_keys(variation=variation), strict=True):
         op.Set(Gf.Vec3d(*centre.tolist()), Usd.TimeCode(float(frame)))
 
 
-def _character(stage):
-    frames, centres = ball_keys()
+def _character(stage, variation):
+    frames, centres = ball_keys(variation=variation)
     rhino = UsdGeom.Xform.Define(stage, CHARACTER)
     rhino.AddTranslateOp().Set(Gf.Vec3d(*(centres[0] + [0.0, -0.1, 0.0]).tolist()))
     body = UsdGeom.Capsule.Define(stage, f"{CHARACTER}/Body")
