@@ -160,7 +160,11 @@ def load_plan(path, commands):
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise PaloozaError(f"{path}: not a TOML plan: {exc}") from None
+        message = str(exc)
+        at = re.search(r"\s*\(at (?:line (\d+), column \d+|end of document)\)", message)
+        line = (int(at[1]) if at[1] else len(text.splitlines())) if at else None
+        message = message[:at.start()] if at else message
+        raise PaloozaError(f"{_where(path, line)}: not a TOML plan: {message}") from None
     top, step_lines = _lines(text)
     unknown = set(data) - {"shots", "output", "report", "step"}
     if unknown:

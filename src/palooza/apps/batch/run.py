@@ -16,6 +16,7 @@ import os
 import shutil
 import tempfile
 import time
+import uuid
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -138,6 +139,7 @@ def submit(client, plan, entry, force=False):
     """Submit every (shot, step) of ``plan``; returns ``[(shot, step, future)]`` in plan
     order. A step depends on its shot's previous step."""
     tasks = []
+    run_id = uuid.uuid4().hex[:8]  # keys of an earlier run may still name its results
     for shot in plan.shots:
         source, previous = shot, None
         for step in plan.steps:
@@ -146,7 +148,7 @@ def submit(client, plan, entry, force=False):
             outputs = [out if step.writes_layer else out.with_suffix(".png"),
                        out.with_suffix(".json")]
             future = client.submit(run_step, entry, str(shot), step.name, argv, outputs,
-                                   previous, key=f"{step.name}-{shot.stem}-{len(tasks)}",
+                                   previous, key=f"{step.name}-{shot.stem}-{len(tasks)}-{run_id}",
                                    pure=False)
             tasks.append((shot, step, future))
             previous = future

@@ -1,0 +1,233 @@
+"""``palooza batch`` on a real Dask LocalCluster over real USD shots: the same bytes as the
+commands, isolated failures, a killed worker, re-runs that skip, and bad plans."""
+
+import json
+import os
+import shutil
+import signal
+import sys
+import textwrap
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from conftest import run_cli
+
+import palooza
+from palooza.apps import batch
+from palooza.apps.cli import main
+from palooza.apps.cli.commands import COMMANDS
+from palooza.apps.demo.scene import Variation, build
+from palooza.errors import PaloozaError
+
+distributed = pytest.importorskip("distributed")
+
+STEPS = """
+[[step]]
+run = "roll"
+ball = "/World/Ball"
+
+[[step]]
+run = "orient"
+prim = "/World/Rhino"
+ball = "/World/Ball"
+smoothing = 1.5
+
+[[step]]
+run = "contact"
+ground = "/World/Ground"
+ball = "/World/Ball"
+"""
+
+
+@pytest.fixture(scope="module")
+def client():
+    """Two worker processes, one thread each, as ``palooza batch`` starts them."""
+    with batch.connect(workers=2) as c:
+        yield c
+
+
+def write_plan(folder, steps=STEPS, shots='["shots/*.usda"]',
+               output='"out/{stem}.{step}.usda"'):
+    plan = Path(folder) / "plan.toml"
+    plan.write_text(f"shots = {shots}\noutput = {output}\n{textwrap.dedent(steps)}")
+    return plan
+
+
+def write_shots(folder, n=3, frames=(20, 30)):
+    (Path(folder) / "shots").mkdir(parents=True, exist_ok=True)
+    return [build(Path(folder) / "shots" / f"s{i}.usda", Variation.random(i, frames))
+            for i in range(n)]
+
+
+def run(plan_path, client, force=False):
+    """Run the plan; returns {(shot stem, step): StepResult}."""
+    plan = batch.load_plan(plan_path, COMMANDS)
+    results, _ = batch.run_plan(plan, main, client=client, force=force)
+    return {(Path(r.shot).stem, r.step): r for r in results}
+
+
+def outputs(folder):
+    return {p.name: p.read_bytes() for p in sorted((Path(folder) / "out").glob("*.usda"))}
+
+
+def test_workers_run_this_checkout_of_palooza(client):
+    files = client.run(lambda: __import__("palooza").__file__)
+    assert set(files.values()) == {palooza.__file__}
+
+
+def test_a_plan_writes_the_same_bytes_as_the_commands_one_by_one(tmp_path, client):
+    shots = write_shots(tmp_path, n=2)
+    results = run(write_plan(tmp_path), client)
+    assert {r.status for r in results.values()} == {"ok"} and len(results) == 6
+    by_hand = tmp_path / "by_hand"
+    (by_hand / "out").mkdir(parents=True)
+    shutil.copytree(tmp_path / "shots", by_hand / "shots")
+    stem = shots[0].stem
+    src = by_hand / "shots" / shots[0].name
+    for step, options in (("roll", ["--ball", "/World/Ball"]),
+                          ("orient", ["--prim", "/World/Rhino", "--ball", "/World/Ball",
+                                      "--smoothing", "1.5"]),
+                          ("contact", ["--ground", "/World/Ground", "--ball", "/World/Ball"])):
+        out = by_hand / "out" / f"{stem}.{step}.usda"
+        assert run_cli(step, src, *options, "-o", out).returncode == 0
+        src = out
+    made = outputs(tmp_path)
+    assert len(made) == 6
+    for name, data in outputs(by_hand).items():
+        assert made[name] == data, name
+
+
+def test_a_rerun_skips_everything_and_a_changed_shot_reruns_only_its_own_steps(tmp_path,
+                                                                                client):
+    shots = write_shots(tmp_path)
+    plan = write_plan(tmp_path)
+    run(plan, client)
+    before = {p: p.stat().st_mtime_ns for p in (tmp_path / "out").glob("*.usda")}
+    assert {r.status for r in run(plan, client).values()} == {"up-to-date"}
+    assert {p: p.stat().st_mtime_ns for p in before} == before
+    build(shots[1], Variation.random(10, (20, 30)))
+    again = run(plan, client)
+    for (stem, step), r in again.items():
+        assert r.status == ("ok" if stem == "s1" else "up-to-date"), (stem, step)
+
+
+def test_a_changed_step_option_reruns_that_step_and_the_steps_after_it(tmp_path, client):
+    write_shots(tmp_path, n=1)
+    run(write_plan(tmp_path), client)
+    again = run(write_plan(tmp_path, STEPS.replace("smoothing = 1.5", "smoothing = 3")),
+                client)
+    assert [again["s0", s].status for s in ("roll", "orient", "contact")] == \
+        ["up-to-date", "ok", "ok"]
+
+
+def test_a_failing_shot_is_isolated_reported_and_makes_the_batch_exit_non_zero(tmp_path):
+    write_shots(tmp_path, n=2, frames=(20, 20))
+    (tmp_path / "shots" / "broken.usda").write_text("#usda 1.0\n(\n upAxis = \"Y\"\n)\n")
+    plan = write_plan(tmp_path, STEPS.split("[[step]]\nrun = \"contact\"")[0])
+    proc = run_cli("batch", plan, "--workers", "1")
+    assert proc.returncode == 1
+    assert "broken.usda roll: error: no prim at /World/Ball" in proc.stdout
+    assert "1 of 3 shots failed: broken.usda" in proc.stderr
+    doc = json.loads((tmp_path / "batch-report.json").read_text())
+    status = {Path(s["shot"]).name: [t["status"] for t in s["steps"]] for s in doc["shots"]}
+    assert status == {"broken.usda": ["error", "blocked"], "s0.usda": ["ok", "ok"],
+                      "s1.usda": ["ok", "ok"]}
+    page = (tmp_path / "batch-report.html").read_text()
+    assert "broken.usda" in page and "no prim at /World/Ball" in page
+
+
+def test_float_report_pictures_are_in_the_html_report(tmp_path, client):
+    write_shots(tmp_path, n=1)
+    plan = batch.load_plan(write_plan(tmp_path, """
+        [[step]]
+        run = "float-report"
+        ground = "/World/Ground"
+        density = 1
+        """), COMMANDS)
+    results, seconds = batch.run_plan(plan, main, client=client)
+    _, page = batch.write_report(plan, results, seconds, 2)
+    assert (tmp_path / "out" / "s0.float-report.png").is_file()
+    assert 'src="out/s0.float-report.png"' in page.read_text()
+
+
+def test_a_worker_killed_mid_task_is_retried_and_leaves_no_partial_file(tmp_path, client):
+    write_shots(tmp_path, n=1)
+    plan = batch.load_plan(write_plan(tmp_path, """
+        [[step]]
+        run = "float-report"
+        ground = "/World/Ground"
+        frames = "1-10"
+        """), COMMANDS)
+    killed = []
+
+    def kill_the_first_busy_worker():
+        deadline = time.monotonic() + 60
+        while not killed and time.monotonic() < deadline:
+            busy = [w for w, keys in client.processing().items() if keys]
+            if busy:
+                time.sleep(0.5)  # inside the step, which takes seconds
+                pid = client.run(os.getpid, workers=busy[:1])[busy[0]]
+                os.kill(pid, signal.SIGKILL)
+                killed.append(pid)
+            time.sleep(0.05)
+
+    killer = threading.Thread(target=kill_the_first_busy_worker)
+    killer.start()
+    results, _ = batch.run_plan(plan, main, client=client)
+    killer.join()
+    assert killed, "no worker was busy"
+    assert [r.status for r in results] == ["ok"]
+    assert not results[0].worker.endswith(f":{killed[0]}")
+    out = tmp_path / "out"
+    assert sorted(p.name for p in out.iterdir()) == ["s0.float-report.json",
+                                                     "s0.float-report.png"]
+    for report in out.glob("*.json"):
+        assert json.loads(report.read_text())["status"] == "ok"
+
+
+BAD_PLANS = {
+    "unknown step": ('[[step]]\nrun = "rol"\n', 5, "unknown command 'rol'"),
+    "unknown option": ('[[step]]\nrun = "roll"\nball = "/World/Ball"\nbal = "x"\n', 7,
+                       "roll has no option 'bal'"),
+    "bad option value": ('[[step]]\nrun = "roll"\nball = "/W/B"\nradius = "big"\n', 7,
+                         "'big' is not a valid float"),
+    "missing option": ('[[step]]\nrun = "orient"\nball = "/W/B"\n', 4, "--prim"),
+    "bad frame range": ('[[step]]\nrun = "roll"\nball = "/W/B"\nframes = "9-1"\n', 4,
+                        "end before start"),
+    "option set by the batch": ('[[step]]\nrun = "roll"\nreport = "x.json"\n', 6,
+                                "set by the batch"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_PLANS))
+def test_a_bad_plan_is_a_one_line_error_naming_its_line(tmp_path, case):
+    steps, line, message = BAD_PLANS[case]
+    write_shots(tmp_path, n=1, frames=(20, 20))
+    plan = write_plan(tmp_path, "\n" + steps)
+    with pytest.raises(PaloozaError) as info:
+        batch.load_plan(plan, COMMANDS)
+    text = str(info.value)
+    assert text.startswith(f"{plan}:{line}: ") and message in text and "\n" not in text
+
+
+def test_a_plan_naming_a_missing_shot_or_broken_toml_is_a_one_line_error(tmp_path):
+    plan = write_plan(tmp_path, STEPS, shots='["shots/nothing-*.usda"]')
+    with pytest.raises(PaloozaError, match=rf"^{plan}:1: 'shots/nothing-\*.usda': matches no"):
+        batch.load_plan(plan, COMMANDS)
+    plan.write_text('shots = ["a.usda"]\noutput = out/{stem}.usda\n')
+    with pytest.raises(PaloozaError, match=rf"^{plan}:2: not a TOML plan: Invalid value$"):
+        batch.load_plan(plan, COMMANDS)
+
+
+def test_the_batch_command_line_refuses_a_bad_plan_with_status_2(tmp_path):
+    plan = write_plan(tmp_path, '[[step]]\nrun = "fly"\n', shots='["*.usda"]')
+    build(tmp_path / "a.usda", Variation(last=20))
+    proc = run_cli("batch", plan)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().startswith("error:") and "unknown command 'fly'" in proc.stderr
+
+
+if sys.platform == "win32":  # pragma: no cover
+    pytest.skip("worker processes are killed with POSIX signals", allow_module_level=True)

@@ -1,0 +1,179 @@
+"""``--frames``, ``--report``, ``--fail-above`` and ``--skip-unchanged`` on every command,
+run through the real command line on real USD shots."""
+
+import json
+
+import numpy as np
+import pytest
+from pxr import Sdf
+from test_dent_cli import animated_shot, plane_trough
+
+from palooza.apps.cli import main
+from palooza.apps.demo.scene import Variation, build
+
+FRAMES = "10-20"
+
+
+def palooza(*args):
+    """Run the command line in this process; returns the exit status."""
+    try:
+        main([str(a) for a in args])
+    except SystemExit as exc:
+        return exc.code
+    return 0
+
+
+@pytest.fixture(scope="module")
+def shot(tmp_path_factory):
+    """A 30-frame demo-like shot: ball, character, ground."""
+    return build(tmp_path_factory.mktemp("shot") / "shot.usda", Variation.random(3, (30, 30)))
+
+
+@pytest.fixture(scope="module")
+def dent_shot(tmp_path_factory):
+    path = tmp_path_factory.mktemp("dent") / "body.usda"
+    animated_shot(path, plane_trough(scale=0.3), 4)
+    return path
+
+
+# Each layer-writing command with the options of a small run on the shot fixture.
+COMMANDS = {
+    "roll": ["--ball", "/World/Ball"],
+    "roll-ground": ["--ball", "/World/Ball", "--ground", "/World/Ground"],
+    "orient": ["--prim", "/World/Rhino", "--ball", "/World/Ball", "--smoothing", "2"],
+    "rig": ["--ball", "/World/Ball", "--character", "/World/Rhino",
+            "--guide", "/World/Rhino/LeftFoot", "--roll", "/World/Rhino/LeftFoot=12-16"],
+    "cycle": ["--prim", "/World/Ball", "--stride", "1", "--cycle-length", "8"],
+    "retime": ["--prim", "/World/Ball", "--stride", "1", "--cycle-length", "8"],
+    "contact": ["--ground", "/World/Ground", "--ball", "/World/Ball"],
+}
+
+
+def run_command(name, shot, out, *extra):
+    command = name.split("-")[0]
+    return palooza(command, shot, *COMMANDS[name], "-o", out, *extra)
+
+
+def samples(path):
+    """{attribute path: {time: value}} of every time sample authored in the layer."""
+    layer = Sdf.Layer.OpenAsAnonymous(str(path))
+    found = {}
+
+    def visit(p):
+        if p.IsPropertyPath():
+            times = layer.ListTimeSamplesForPath(p)
+            if times:
+                found[str(p)] = {t: layer.QueryTimeSample(p, t) for t in times}
+
+    layer.Traverse(Sdf.Path.absoluteRootPath, visit)
+    return found
+
+
+@pytest.mark.parametrize("name", list(COMMANDS))
+def test_a_frame_range_writes_the_full_runs_samples_on_those_frames_only(tmp_path, shot, name):
+    assert run_command(name, shot, tmp_path / "full.usda") == 0
+    assert run_command(name, shot, tmp_path / "range.usda", "--frames", FRAMES) == 0
+    full, part = samples(tmp_path / "full.usda"), samples(tmp_path / "range.usda")
+    assert part and set(part) == set(full)
+    for attr, values in part.items():
+        assert sorted(values) == [float(t) for t in range(10, 21)], attr
+        assert values == {t: full[attr][t] for t in values}, attr
+
+
+def test_a_step_writes_every_other_frame_and_a_subframe_step_writes_between_frames(
+        tmp_path, shot):
+    assert run_command("roll", shot, tmp_path / "every2.usda", "--frames", "10-20x2") == 0
+    assert run_command("roll", shot, tmp_path / "half.usda", "--frames", "10-12x0.5") == 0
+    for values in samples(tmp_path / "every2.usda").values():
+        assert sorted(values) == [10.0, 12.0, 14.0, 16.0, 18.0, 20.0]
+    for values in samples(tmp_path / "half.usda").values():
+        assert sorted(values) == [10.0, 10.5, 11.0, 11.5, 12.0]
+
+
+def test_dent_pulls_and_writes_only_the_samples_in_the_range(tmp_path, dent_shot):
+    out, part = tmp_path / "full.usda", tmp_path / "range.usda"
+    args = ["--region", "primvars:palooza:dentMask"]
+    assert palooza("dent", dent_shot, "-o", out, *args) == 0
+    assert palooza("dent", dent_shot, "-o", part, *args, "--frames", "2-3") == 0
+    full, = samples(out).values()
+    ranged, = samples(part).values()
+    assert sorted(ranged) == [2.0, 3.0]
+    assert all(np.array_equal(ranged[t], full[t]) for t in ranged)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("20-10", "end before start"), ("ten", "expected A-B"), ("1-500", "reach outside"),
+    ("5-9x0", "step must be positive")])
+def test_a_bad_frame_range_is_a_one_line_error_and_writes_nothing(tmp_path, shot, capsys,
+                                                                   text, message):
+    assert run_command("roll", shot, tmp_path / "out.usda", "--frames", text) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and "\n" not in err
+    assert not (tmp_path / "out.usda").exists()
+
+
+@pytest.mark.parametrize("name", list(COMMANDS))
+def test_every_command_reports_what_it_read_wrote_and_measured(tmp_path, shot, name):
+    out, report = tmp_path / "out.usda", tmp_path / "report.json"
+    assert run_command(name, shot, out, "--report", report) == 0
+    doc = json.loads(report.read_text())
+    assert doc["schema"] == "palooza.report/1" and doc["status"] == "ok"
+    assert doc["command"] == name.split("-")[0]
+    assert doc["read"] == [str(shot.resolve())] and doc["written"] == [str(out)]
+    stamp = Sdf.Layer.OpenAsAnonymous(str(out)).customLayerData["palooza"]
+    assert stamp["hash"] == doc["hash"] and stamp["command"] == doc["command"]
+    assert doc["timings"]["total_s"] > 0
+    assert doc["figures"], "no figures"
+
+
+def test_contact_reports_per_frame_gaps_and_fails_above_a_threshold(tmp_path, shot, capsys):
+    out, report = tmp_path / "out.usda", tmp_path / "report.json"
+    assert run_command("contact", shot, out, "--report", report, "--fail-above", "1e-6") == 1
+    doc = json.loads(report.read_text())
+    assert doc["status"] == "failed-check" and out.exists()
+    gaps = next(s for s in doc["per_frame"] if s["name"] == "/World/Ball gap")
+    assert len(gaps["frames"]) == len(gaps["values"]) == 30
+    assert doc["figures"]["checked"]["value"] > 1e-6
+    assert "exceeds --fail-above" in capsys.readouterr().err
+    assert run_command("contact", shot, out, "--report", report, "--fail-above", "10") == 0
+    assert json.loads(report.read_text())["status"] == "ok"
+
+
+def test_float_report_measures_each_frame_of_a_range_and_fails_above_a_threshold(tmp_path,
+                                                                                 shot):
+    report, png = tmp_path / "floats.json", tmp_path / "floats.png"
+    args = ["float-report", shot, "--ground", "/World/Ground", "--frames", "1-3",
+            "--density", "1", "--report", report, "--png", png]
+    assert palooza(*args, "--fail-above", "10") == 0
+    doc = json.loads(report.read_text())
+    highest = next(s for s in doc["per_frame"] if s["name"] == "largest height")
+    assert highest["frames"] == [1.0, 2.0, 3.0] and doc["written"] == [str(png)]
+    assert palooza(*args, "--fail-above", "1e-9") == 1
+    assert json.loads(report.read_text())["status"] == "failed-check"
+
+
+def test_dent_and_demo_report_their_files(tmp_path, dent_shot):
+    report = tmp_path / "dent.json"
+    assert palooza("dent", dent_shot, "-o", tmp_path / "out.usda", "--region",
+                   "primvars:palooza:dentMask", "--report", report) == 0
+    assert json.loads(report.read_text())["figures"]["frames"] == 4
+    assert palooza("demo", "--out", tmp_path / "demo", "--report", tmp_path / "demo.json") == 0
+    written = json.loads((tmp_path / "demo.json").read_text())["written"]
+    assert str(tmp_path / "demo" / "walking.usda") in written
+
+
+def test_skip_unchanged_leaves_an_up_to_date_output_and_reruns_a_changed_one(tmp_path, shot,
+                                                                            capsys):
+    src = tmp_path / "shot.usda"
+    src.write_bytes(shot.read_bytes())
+    out = tmp_path / "out.usda"
+    assert run_command("roll", src, out, "--skip-unchanged") == 0
+    before = out.stat().st_mtime_ns
+    capsys.readouterr()
+    assert run_command("roll", src, out, "--skip-unchanged") == 0
+    assert "up to date" in capsys.readouterr().out and out.stat().st_mtime_ns == before
+    assert run_command("roll", src, out, "--skip-unchanged", "--frames", "5-9") == 0
+    assert "up to date" not in capsys.readouterr().out
+    build(src, Variation.random(4, (30, 30)))
+    assert run_command("roll", src, out, "--skip-unchanged", "--frames", "5-9") == 0
+    assert "up to date" not in capsys.readouterr().out
