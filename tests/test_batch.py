@@ -138,14 +138,15 @@ def test_a_failing_shot_is_isolated_reported_and_makes_the_batch_exit_non_zero(t
     assert "broken.usda" in page and "no prim at /World/Ball" in page
 
 
+def float_report_plan(folder, option):
+    """One shot and one float-report step with the extra ``option`` line."""
+    write_shots(folder, n=1)
+    steps = f'[[step]]\nrun = "float-report"\nground = "/World/Ground"\n{option}\n'
+    return batch.load_plan(write_plan(folder, steps), COMMANDS)
+
+
 def test_float_report_pictures_are_in_the_html_report(tmp_path, client):
-    write_shots(tmp_path, n=1)
-    plan = batch.load_plan(write_plan(tmp_path, """
-        [[step]]
-        run = "float-report"
-        ground = "/World/Ground"
-        density = 1
-        """), COMMANDS)
+    plan = float_report_plan(tmp_path, "density = 1")
     results, seconds = batch.run_plan(plan, main, client=client)
     _, page = batch.write_report(plan, results, seconds, 2)
     assert (tmp_path / "out" / "s0.float-report.png").is_file()
@@ -153,13 +154,7 @@ def test_float_report_pictures_are_in_the_html_report(tmp_path, client):
 
 
 def test_a_worker_killed_mid_task_is_retried_and_leaves_no_partial_file(tmp_path, client):
-    write_shots(tmp_path, n=1)
-    plan = batch.load_plan(write_plan(tmp_path, """
-        [[step]]
-        run = "float-report"
-        ground = "/World/Ground"
-        frames = "1-10"
-        """), COMMANDS)
+    plan = float_report_plan(tmp_path, 'frames = "1-10"')
     killed = []
 
     def kill_the_first_busy_worker():
