@@ -13,12 +13,13 @@ from pathlib import Path
 
 import pytest
 from conftest import run_cli
+from pxr import Sdf
 
 import palooza
 from palooza.apps import batch
 from palooza.apps.cli import main
 from palooza.apps.cli.commands import COMMANDS
-from palooza.apps.demo.scene import Variation, build
+from palooza.apps.demo.scene import Variation, ball_keys, build
 from palooza.errors import PaloozaError
 
 distributed = pytest.importorskip("distributed")
@@ -107,10 +108,14 @@ def test_a_rerun_skips_everything_and_a_changed_shot_reruns_only_its_own_steps(t
     before = {p: p.stat().st_mtime_ns for p in (tmp_path / "out").glob("*.usda")}
     assert {r.status for r in run(plan, client).values()} == {"up-to-date"}
     assert {p: p.stat().st_mtime_ns for p in before} == before
-    build(shots[1], Variation.random(10, (20, 30)))
+    changed = Variation.random(10, (20, 30))
+    build(shots[1], changed)
     again = run(plan, client)
     for (stem, step), r in again.items():
         assert r.status == ("ok" if stem == "s1" else "up-to-date"), (stem, step)
+    rolled = Sdf.Layer.OpenAsAnonymous(str(tmp_path / "out" / "s1.roll.usda"))
+    first = rolled.QueryTimeSample("/World/Ball.xformOp:translate:palooza", 1.0)
+    assert list(first) == pytest.approx(ball_keys(variation=changed)[1][0])
 
 
 def test_a_changed_step_option_reruns_that_step_and_the_steps_after_it(tmp_path, client):
@@ -120,22 +125,6 @@ def test_a_changed_step_option_reruns_that_step_and_the_steps_after_it(tmp_path,
                 client)
     assert [again["s0", s].status for s in ("roll", "orient", "contact")] == \
         ["up-to-date", "ok", "ok"]
-
-
-def test_a_failing_shot_is_isolated_reported_and_makes_the_batch_exit_non_zero(tmp_path):
-    write_shots(tmp_path, n=2, frames=(20, 20))
-    (tmp_path / "shots" / "broken.usda").write_text("#usda 1.0\n(\n upAxis = \"Y\"\n)\n")
-    plan = write_plan(tmp_path, STEPS.split("[[step]]\nrun = \"contact\"")[0])
-    proc = run_cli("batch", plan, "--workers", "1")
-    assert proc.returncode == 1
-    assert "broken.usda roll: error: no prim at /World/Ball" in proc.stdout
-    assert "1 of 3 shots failed: broken.usda" in proc.stderr
-    doc = json.loads((tmp_path / "batch-report.json").read_text())
-    status = {Path(s["shot"]).name: [t["status"] for t in s["steps"]] for s in doc["shots"]}
-    assert status == {"broken.usda": ["error", "blocked"], "s0.usda": ["ok", "ok"],
-                      "s1.usda": ["ok", "ok"]}
-    page = (tmp_path / "batch-report.html").read_text()
-    assert "broken.usda" in page and "no prim at /World/Ball" in page
 
 
 def float_report_plan(folder, option):
@@ -216,12 +205,40 @@ def test_a_plan_naming_a_missing_shot_or_broken_toml_is_a_one_line_error(tmp_pat
         batch.load_plan(plan, COMMANDS)
 
 
+def test_outputs_beside_the_shots_are_not_taken_for_shots_on_the_next_run(tmp_path):
+    shots = write_shots(tmp_path, n=2, frames=(20, 20))
+    (tmp_path / "shots" / "s0.roll.usda").write_bytes(shots[0].read_bytes())
+    plan = batch.load_plan(write_plan(tmp_path, output='"{dir}/{stem}.{step}.usda"'),
+                           COMMANDS)
+    assert plan.shots == [s.resolve() for s in shots]
+
+
 def test_the_batch_command_line_refuses_a_bad_plan_with_status_2(tmp_path):
     plan = write_plan(tmp_path, '[[step]]\nrun = "fly"\n', shots='["*.usda"]')
     build(tmp_path / "a.usda", Variation(last=20))
     proc = run_cli("batch", plan)
     assert proc.returncode == 2
     assert proc.stderr.strip().startswith("error:") and "unknown command 'fly'" in proc.stderr
+
+
+def test_on_a_running_cluster_a_failing_shot_is_isolated_and_the_batch_exits_non_zero(
+        tmp_path, client):
+    # Last of the tests on the shared cluster: it ships this palooza to its workers.
+    write_shots(tmp_path, n=2, frames=(20, 20))
+    (tmp_path / "shots" / "broken.usda").write_text("#usda 1.0\n(\n upAxis = \"Y\"\n)\n")
+    plan = write_plan(tmp_path, STEPS.split("[[step]]\nrun = \"contact\"")[0])
+    proc = run_cli("batch", plan, "--scheduler", client.scheduler.address)
+    assert proc.returncode == 1
+    assert "broken.usda roll: error: no prim at /World/Ball" in proc.stdout
+    assert "1 of 3 shots failed: broken.usda" in proc.stderr
+    doc = json.loads((tmp_path / "batch-report.json").read_text())
+    status = {Path(s["shot"]).name: [t["status"] for t in s["steps"]] for s in doc["shots"]}
+    assert status == {"broken.usda": ["error", "blocked"], "s0.usda": ["ok", "ok"],
+                      "s1.usda": ["ok", "ok"]}
+    page = (tmp_path / "batch-report.html").read_text()
+    assert "broken.usda" in page and "no prim at /World/Ball" in page
+    shipped = client.run(lambda: __import__("palooza").__file__)
+    assert all(".zip" in f for f in shipped.values()), shipped
 
 
 if sys.platform == "win32":  # pragma: no cover

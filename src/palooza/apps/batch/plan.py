@@ -209,6 +209,9 @@ def load_plan(path, commands):
         _check_options(command, options, path, keys)
         writes = any(p.name == "output" for p in command.params)
         plan.steps.append(Step(name, run, options, keys["[[step]]"], writes))
+    # Outputs beside the shots match the shots' glob on a second run: not shots.
+    produced = {plan.output_of(shot, step) for shot in shots for step in plan.steps}
+    plan.shots = shots = [shot for shot in shots if shot not in produced]
     outputs = {}
     for shot in shots:
         for step in plan.steps:

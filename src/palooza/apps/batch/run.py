@@ -12,6 +12,7 @@ written to a temporary file and renamed) and Dask runs the task again elsewhere.
 
 import contextlib
 import io
+import json
 import os
 import shutil
 import tempfile
@@ -49,12 +50,19 @@ def _last_line(text):
 
 
 def _read_report(path):
-    import json
-
     try:
         return json.loads(Path(path).read_text())
     except (OSError, ValueError):
         return None
+
+
+def _stamp(path):
+    """(mtime, size) of a file, None if absent: tells whether a command rewrote it."""
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return st.st_mtime_ns, st.st_size
 
 
 def _sweep_temporaries(target):
@@ -80,6 +88,7 @@ def run_step(entry, shot, step, argv, outputs, upstream=None):
     for target in outputs:
         _sweep_temporaries(target)
     out, err = io.StringIO(), io.StringIO()
+    before = _stamp(outputs[-1])
     start = time.perf_counter()
     code = 0
     with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
@@ -93,7 +102,9 @@ def run_step(entry, shot, step, argv, outputs, upstream=None):
     seconds = time.perf_counter() - start
     report = _read_report(outputs[-1])
     if code == 0:
-        status = report.get("status", OK) if report else OK
+        # A command that runs always writes its report; one skipped as up to date
+        # leaves the earlier report (or none) as it was.
+        status = OK if _stamp(outputs[-1]) != before else UP_TO_DATE
         error = None
     else:
         status = FAILED_CHECK if code == 1 and report and report["status"] == FAILED_CHECK \

@@ -74,11 +74,13 @@ class Run:
 
     def __init__(self, command, params, inputs, outputs):
         self.command = command
-        self.inputs = {k: params[k] for k in inputs if params.get(k)}
+        # An input that names no file (dent's --region as a primvar) is an option.
+        self.inputs = {k: params[k] for k in inputs if params.get(k)
+                       and Path(params[k]).is_file()}
         self.outputs = {k: params[k] for k in outputs if params.get(k)}
         self.options = _jsonable({k: v for k, v in params.items()
-                                  if k not in (*NOT_RESULT, *inputs, *outputs)})
-        self.read = [p for value in self.inputs.values() if Path(value).is_file()
+                                  if k not in (*NOT_RESULT, *self.inputs, *outputs)})
+        self.read = [p for value in self.inputs.values()
                      for p in provenance.layer_files(value)]
         self.hash = provenance.digest(command, self.options, self.read, palooza.__version__)
         self.written, self.per_frame, self.figures, self.warnings = [], [], {}, []
@@ -169,17 +171,7 @@ class Run:
             return True
         earlier = _read_json(report_path) if report_path else None
         return bool(earlier and earlier.get("hash") == self.hash
-                    and earlier.get("status") in ("ok", "up-to-date"))
-
-    def skipped(self, report_path, seconds):
-        """The report of a run skipped as up to date: the earlier run's figures (when
-        its report has this hash) with status ``up-to-date``."""
-        earlier = _read_json(report_path)
-        doc = earlier if earlier and earlier.get("hash") == self.hash else \
-            self.document(seconds)
-        doc["status"] = "up-to-date"
-        doc["timings"] = {**doc.get("timings", {}), "check_s": round(seconds, 6)}
-        return doc
+                    and earlier.get("status") == "ok")
 
     def document(self, seconds):
         return {
@@ -202,15 +194,18 @@ def _read_json(path):
 
 
 def write_report(path, document):
-    """Write a report JSON atomically."""
+    """Write a report JSON atomically (compact: machines read it, and a batch writes
+    thousands)."""
     with atomic_path(path) as tmp:
-        Path(tmp).write_text(json.dumps(document, indent=1, allow_nan=False) + "\n")
+        Path(tmp).write_text(json.dumps(document, separators=(",", ":"), allow_nan=False)
+                             + "\n")
 
 
 def reported(inputs=("shot", "asset"), outputs=("output",), check=None):
     """Decorator for a command: adds ``--report`` and ``--skip-unchanged`` (and, with
     ``check``, a help text, ``--fail-above``) and calls the command with a :class:`Run`
-    as its first argument.
+    as its first argument. A run skipped as up to date prints ``up to date: ...`` and
+    writes nothing, its report included.
 
     inputs, outputs: names of the command's parameters that are files it reads (USD
     ones with every layer they compose) and writes.
@@ -226,11 +221,9 @@ def reported(inputs=("shot", "asset"), outputs=("output",), check=None):
             run = Run(click.get_current_context().info_name, params, inputs, outputs)
             run.fail_above = fail_above
             if skip and run.up_to_date(report_path):
+                # The report stays that of the run that made the outputs.
                 Console(highlight=False, soft_wrap=True).print(
                     f"up to date: {', '.join(map(str, run.outputs.values()))}")
-                if report_path:
-                    write_report(report_path, run.skipped(report_path,
-                                                          time.perf_counter() - start))
                 return
             try:
                 command(run, **params)
