@@ -2,7 +2,8 @@
 
 An output layer records, in ``customLayerData["palooza"]``, the palooza version, the
 command, its options and a hash of all of them together with the bytes of every
-input file (the shot and every layer it composes: sublayers, references, payloads).
+input file (the shot and every file it names as an asset: sublayers, references,
+payloads, value clips).
 Running the same command on unchanged inputs gives the same hash, so a batch (or a
 shell loop with ``--skip-unchanged``) can tell that an output is up to date.
 """
@@ -10,6 +11,7 @@ shell loop with ``--skip-unchanged``) can tell that an output is up to date.
 import hashlib
 import json
 import os
+import re
 from pathlib import Path
 
 from pxr import Sdf
@@ -18,23 +20,39 @@ KEY = "palooza"
 
 
 def layer_files(path):
-    """The file ``path`` and every layer file it composes, recursively (absolute paths,
-    in the order found). Dependencies that do not exist are left out."""
+    """The file ``path`` and every file it names as an asset, recursively (absolute
+    paths, in the order found): sublayers, references, payloads, value-clip assets.
+    Assets that do not exist as files are left out.
+
+    A text layer (``.usda``) is scanned for its ``@asset@`` paths, which finds all of
+    them (clips too) without parsing the layer; a binary one is opened with Sdf.
+    """
     found, todo = [], [Path(path).resolve()]
     while todo:
         current = todo.pop(0)
         if current in found or not current.is_file():
             continue
         found.append(current)
-        if current.suffix.lower() not in (".usd", ".usda", ".usdc"):
-            continue
-        # A fresh read: the layer registry may hold an older copy of an edited file.
-        layer = Sdf.Layer.OpenAsAnonymous(str(current))
-        if layer is None:
-            continue
-        for dep in layer.GetCompositionAssetDependencies():
-            todo.append((current.parent / dep).resolve())
+        todo.extend((current.parent / dep).resolve() for dep in _asset_paths(current))
     return found
+
+
+# @path@, and @@@path@@@ for paths holding an @ (anchored at its first @).
+_ASSET = re.compile(rb"@@@(.*?)@@@|@([^@\n]+)@")
+
+
+def _asset_paths(path):
+    if path.suffix.lower() not in (".usd", ".usda", ".usdc"):
+        return []
+    data = path.read_bytes()
+    if data.startswith(b"#usda"):
+        return [(a or b).decode("utf-8", "replace") for a, b in _ASSET.findall(data)]
+    # A fresh read: the layer registry may hold an older copy of an edited file.
+    layer = Sdf.Layer.OpenAsAnonymous(str(path))
+    if layer is None:
+        return []
+    return list(layer.GetCompositionAssetDependencies()) + \
+        list(layer.GetExternalAssetDependencies())
 
 
 def file_digest(path):
