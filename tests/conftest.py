@@ -7,9 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from dent_cases import grid_faces
 from pxr import Gf, Usd, UsdGeom
-
-from palooza.dent.cases import grid_faces
 
 
 def write_ball_shot(path, up_axis="Y", frames=range(1, 25), radius=0.5, parent_xform=True,
@@ -53,6 +52,17 @@ def run_cli(*args, cwd=None):
     """Run the installed ``palooza`` command line for real; returns the CompletedProcess."""
     return subprocess.run([sys.executable, "-m", "palooza", *map(str, args)],
                           capture_output=True, text=True, cwd=cwd, timeout=300)
+
+
+def error_line(stderr):
+    """The one ``error: ...`` line of a failed command's stderr; a usage error may add
+    click's ``Try 'palooza X --help' for help.`` under it, and nothing else is allowed."""
+    lines = stderr.strip().splitlines()
+    if len(lines) == 2 and lines[1].startswith("Try 'palooza ") and \
+            lines[1].endswith(" --help' for help."):
+        lines = lines[:1]
+    assert len(lines) == 1 and lines[0].startswith("error: "), stderr
+    return lines[0]
 
 
 def squeezed_limb(nu=40, nv=60, seed=0):

@@ -176,7 +176,7 @@ BAD_PLANS = {
     "unknown option": ('[[step]]\nrun = "roll"\nball = "/World/Ball"\nbal = "x"\n', 7,
                        "roll has no option 'bal'"),
     "bad option value": ('[[step]]\nrun = "roll"\nball = "/W/B"\nradius = "big"\n', 7,
-                         "'big' is not a valid float"),
+                         "must be a positive number (got 'big')"),
     "missing option": ('[[step]]\nrun = "orient"\nball = "/W/B"\n', 4, "--prim"),
     "bad frame range": ('[[step]]\nrun = "roll"\nball = "/W/B"\nframes = "9-1"\n', 4,
                         "end before start"),

@@ -128,7 +128,7 @@ def test_every_command_reports_what_it_read_wrote_and_measured(tmp_path, shot, n
 
 def test_contact_reports_per_frame_gaps_and_fails_above_a_threshold(tmp_path, shot, capsys):
     out, report = tmp_path / "out.usda", tmp_path / "report.json"
-    assert run_command("contact", shot, out, "--report", report, "--fail-above", "1e-6") == 1
+    assert run_command("contact", shot, out, "--report", report, "--fail-above", "1e-6") == 3
     doc = json.loads(report.read_text())
     assert doc["status"] == "failed-check" and out.exists()
     gaps = next(s for s in doc["per_frame"] if s["name"] == "/World/Ball gap")
@@ -148,7 +148,7 @@ def test_float_report_measures_each_frame_of_a_range_and_fails_above_a_threshold
     doc = json.loads(report.read_text())
     highest = next(s for s in doc["per_frame"] if s["name"] == "largest height")
     assert highest["frames"] == [1.0, 2.0, 3.0] and doc["written"] == [str(png)]
-    assert palooza(*args, "--fail-above", "1e-9") == 1
+    assert palooza(*args, "--fail-above", "1e-9") == 3
     assert json.loads(report.read_text())["status"] == "failed-check"
 
 

@@ -3,21 +3,24 @@
 import numpy as np
 import pytest
 from conftest import squeezed_limb
+from dent_cases import belly, elbow, grid_faces, neck, plane_trough
 
 from palooza import PaloozaError
-from palooza.dent import DEFAULT, METHODS, pull
-from palooza.dent.cases import belly, elbow, grid_faces, neck, plane_trough
+from palooza.dent import DEFAULT, METHODS, Puller, pull
 from palooza.dent.fairing import (
     BASES,
+    CANDIDATES,
+    MARGIN,
     PolyharmonicFill,
     ValidatedFill,
     region_parts,
     validated_fill,
+    validation_scores,
 )
 from palooza.dent.geodesic import dent_directions, total_curvature, trace_length
 from palooza.dent.loft import LoftBase
 from palooza.dent.pull import DentPatch
-from palooza.dent.topology import edge_keys, triangulate
+from palooza.polymesh import edge_table, face_arrays, half_edges, triangulate
 
 FAST = {"geodesic": 5, "laplacian": 20, "taubin": 20, "flow": 3}
 
@@ -42,8 +45,9 @@ def width(case, X):
 
 @pytest.mark.parametrize("method", list(METHODS))
 def test_only_region_vertices_move(trough, method):
+    rest = trough.truth if method == "deltamush" else None
     X = pull(trough.dented, trough.F, np.flatnonzero(trough.region), method=method,
-             iterations=FAST.get(method))
+             iterations=FAST.get(method), rest=rest)
     np.testing.assert_array_equal(X[~trough.region], trough.dented[~trough.region])
     assert np.abs(X[trough.region] - trough.dented[trough.region]).max() > 1e-3
 
@@ -125,24 +129,37 @@ def best_rms(case, method, ladder):
     return best
 
 
-@pytest.mark.parametrize("orientation", ["across", "along"])
-def test_default_beats_every_baseline_on_a_bent_neck(orientation):
-    case = neck(orientation, scale=0.6)
-    ladders = {"biharmonic": [1, 2], "laplacian": [1, 5, 20, 100], "taubin": [1, 5, 20, 100],
-               "flow": [1, 3, 10]}
-    default = rms(case, pull(case.dented, case.F, case.region))
-    baselines = {m: best_rms(case, m, ladder) for m, ladder in ladders.items()}
-    assert default < 0.5 * rms(case, case.dented)
-    assert all(default < value for value in baselines.values()), (default, baselines)
-    assert default < 0.5 * baselines["biharmonic"]
+def test_default_falls_back_to_the_biharmonic_fill_on_a_bent_neck():
+    # No base applies at two left-out hole sizes, so validation cannot tell: the safe fill.
+    case = neck("along", scale=0.6)
+    default = pull(case.dented, case.F, case.region)
+    np.testing.assert_array_equal(default, pull(case.dented, case.F, case.region,
+                                                method="biharmonic"))
+    assert rms(case, default) < 0.5 * rms(case, case.dented)
 
 
-def test_default_halves_the_best_baseline_error_on_a_dented_belly():
+def test_default_beats_the_smoothing_baselines_tenfold_on_a_dented_belly():
     case = belly(scale=0.5)
-    default = best_rms(case, "fair", [1, 2])
-    ladders = {"biharmonic": [1, 2], "taubin": [1, 5, 20, 100], "flow": [1, 3]}
+    default = rms(case, pull(case.dented, case.F, case.region))
+    ladders = {"laplacian": [1, 5, 20, 100], "taubin": [1, 5, 20, 100], "flow": [1, 3]}
     baselines = {m: best_rms(case, m, ladder) for m, ladder in ladders.items()}
-    assert all(default < 0.5 * value for value in baselines.values()), (default, baselines)
+    assert all(default < 0.1 * value for value in baselines.values()), (default, baselines)
+
+
+def test_the_safe_fill_is_kept_where_a_candidate_validates_better_but_not_by_the_margin():
+    case = belly(scale=0.5)
+    patch = DentPatch(case.dented, case.F, case.region)
+    V = patch.V[patch.vertices]
+    for part in region_parts(patch.faces, patch.free):
+        ratios = [min(s.values()) / s[None, 2]
+                  for s in (validation_scores(V, patch.faces, part, b) for b in (2, 3, 4))]
+        # Better than the safe fill at every left-out hole size, not by the margin at all.
+        assert MARGIN < max(ratios) < 1.0
+        assert validated_fill(V, patch.faces, part) == (None, 2)
+    # Its three parts are filled one after another, the biharmonic method's all at once.
+    np.testing.assert_allclose(pull(case.dented, case.F, case.region),
+                               pull(case.dented, case.F, case.region, method="biharmonic"),
+                               rtol=0, atol=1e-13)
 
 
 def candidate_fill(V, F, part, base, order):
@@ -164,21 +181,20 @@ def candidate_errors(case, base_names):
         errors = {}
         for base in (None,) + base_names:
             for order in (2, 3):
+                if base and not BASES[base](V, patch.faces, part, 3).applies:
+                    continue
                 X = patch.V.copy()
                 X[patch.vertices] = candidate_fill(V, patch.faces, part, base, order)
                 errors[base, order] = np.sqrt(np.mean(case.distance(X[patch.vertices[part]]) ** 2))
         yield patch, V, part, errors
 
 
-@pytest.mark.parametrize("make", [lambda: neck("along", 0.5), lambda: belly(0.5)],
-                         ids=["neck along", "belly"])
-def test_rim_validation_picks_the_candidate_with_the_smallest_error_on_each_dent(make):
-    case = make()
-    parts = list(candidate_errors(case, ("cubic",)))
-    assert len(parts) == (3 if case.name == "belly" else 1)
-    for patch, V, part, errors in parts:
-        assert validated_fill(V, patch.faces, part) == min(errors, key=errors.get)
-        assert max(errors.values()) > 1.5 * min(errors.values())
+def test_rim_validation_picks_the_candidate_with_the_smallest_error_on_a_skinned_elbow():
+    case = elbow(scale=0.5)
+    ((patch, V, part, errors),) = candidate_errors(case, ("cubic", "loft"))
+    errors = {c: e for c, e in errors.items() if c in CANDIDATES}
+    assert validated_fill(V, patch.faces, part) == min(errors, key=errors.get) == ("loft", 2)
+    assert errors[None, 2] > 10 * errors["loft", 2]
 
 
 def test_default_beats_every_baseline_on_a_skinned_elbow_without_widening_it():
@@ -317,16 +333,15 @@ def bad_input_cases():
     degenerate = np.concatenate((F, [[0, 0, 1], [2, 3, 4]]))
     collinear = V.copy()
     collinear[[2, 3, 4]] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]]
-    keys, counts = np.unique(edge_keys(F, n), return_counts=True)
-    interior = keys[counts == 2][len(keys) // 4]
-    fin = np.concatenate((F, [[interior // n, interior % n, n]]))
+    edges, _, count = edge_table(half_edges(*face_arrays(F)), n)
+    fin = np.concatenate((F, [[*edges[count == 2][len(edges) // 4], n]]))
     fin_v = np.concatenate((V, [[0.0, 0.0, 5.0]]))
     bowtie_v = np.concatenate((V, [[5.0, 5.0, 0.0], [5.0, 6.0, 0.0], [6.0, 5.0, 0.0],
                                    [6.0, 6.0, 0.0]]))
     bowtie = np.concatenate((F, [[0, n, n + 1], [0, n + 2, n + 3]]))
     return [
         ("nan", nan, F, [10], "NaN or infinite coordinates (first: 7)"),
-        ("repeated corner", V, degenerate, [10], f"triangles {len(F)}, {len(F) + 1}"),
+        ("repeated corner", V, degenerate, [10], f"face {len(F)} uses vertex 0 more than once"),
         ("zero area", collinear, np.concatenate((F, [[2, 3, 4]])), [10], "degenerate faces"),
         ("edge with three faces", fin_v, fin, [10], "shared by more than two faces"),
         ("bowtie vertex", bowtie_v, bowtie, [10], "separate fans of faces (vertices 0)"),
@@ -346,3 +361,29 @@ def test_bad_input_is_a_clear_one_line_error(name, V, F, region, message):
         pull(V, F, region, method=method)
     assert message in str(info.value)
     assert "\n" not in str(info.value)
+
+
+@pytest.mark.parametrize("method", ["fair", "biharmonic", "laplacian", "taubin"])
+def test_a_puller_set_up_once_gives_pull_on_each_frame(trough, method):
+    frames = [trough.dented + 0.05 * t * np.sin(3.0 * trough.dented[:, [1, 2, 0]])
+              for t in range(3)]
+    puller = Puller(frames[0], trough.F, trough.region, method=method, iterations=FAST.get(method))
+    for t, P in enumerate(frames):
+        expected = pull(P, trough.F, trough.region, method=method, iterations=FAST.get(method))
+        if method == "fair" and t > 0:
+            # The default is validated and factored once, on the first frame.
+            patch = DentPatch(P, trough.F, trough.region)
+            fill = ValidatedFill(frames[0][patch.vertices], patch.faces, patch.free)
+            expected = patch.blend(P, fill(P[patch.vertices]))
+            assert np.abs(expected - pull(P, trough.F, trough.region)).max() > 1e-6
+        np.testing.assert_array_equal(puller(P), expected)
+
+
+def test_a_puller_refans_polygons_as_each_frame_needs():
+    V, quads, region = quad_grid()
+    frames = [V, V + np.c_[0.3 * V[:, 1] ** 2, np.zeros((len(V), 2))]]
+    puller = Puller(frames[0], quads, region, method="laplacian", iterations=5)
+    assert not np.array_equal(triangulate(quads, frames[0]), triangulate(quads, frames[1]))
+    for P in frames:
+        np.testing.assert_array_equal(puller(P), pull(P, quads, region, method="laplacian",
+                                                      iterations=5))

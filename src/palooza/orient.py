@@ -8,6 +8,7 @@ where it goes.
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
+from palooza import limits
 from palooza.errors import PaloozaError
 from palooza.geometry import frames
 from palooza.geometry import quaternion as quat
@@ -15,12 +16,16 @@ from palooza.geometry.path import check_directions, check_positions, ground_step
 
 __all__ = ["aim"]
 
+# Narrower Gaussians weigh the centre frame alone (and underflow scipy's kernel).
+MIN_SMOOTHING = 1e-3
+
 
 def _rest_axes(forward, up):
     f = check_directions(forward, 1, "forward")[0]
     u = check_directions(up, 1, "up")[0]
     if abs(np.dot(f, u)) > 1e-6:
-        raise PaloozaError(f"forward {tuple(f)} and up {tuple(u)} must be perpendicular")
+        shown = [f"({', '.join(f'{x:.6g}' for x in v)})" for v in (f, u)]
+        raise PaloozaError(f"forward {shown[0]} and up {shown[1]} must be perpendicular")
     return f, u
 
 
@@ -74,7 +79,12 @@ def aim(positions, normals=None, forward=(0, 0, 1), up=(0, 1, 0), min_speed=None
     d = ground_steps(p, None)
     if n > 1:
         d[0] = d[1]
-    if smoothing > 0.0:
+    if smoothing >= MIN_SMOOTHING:
+        # scipy's kernel spans 4 standard deviations each side and each line is padded
+        # by it: float64 weights plus a padded line buffer, besides the (n, 3) arrays.
+        width = 8.0 * smoothing + 1.0
+        limits.require((2 * width + 12 * n) * 8,
+                       f"smoothing {smoothing:g} (a {width:.3g}-frame Gaussian kernel)")
         d = gaussian_filter1d(d, smoothing, axis=0, mode="nearest")
     if nrm is not None:
         d -= np.einsum("ij,ij->i", d, nrm)[:, None] * nrm

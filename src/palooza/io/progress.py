@@ -1,11 +1,12 @@
 """Progress bars for long per-frame loops, on stderr and only when it is a terminal.
 
 Library loops (reading or authoring every frame of a shot) call :func:`bar`; in
-scripts and CI, where stderr is not a terminal, it is a plain pass-through.
+scripts and CI, where stderr is not a terminal, it is a plain pass-through. The
+description (it names prims) is shown as it is, never read as rich markup.
 """
 
 from rich.console import Console
-from rich.progress import track as rich_track
+from rich.progress import BarColumn, Progress, TaskProgressColumn, TextColumn, TimeRemainingColumn
 
 _console = Console(stderr=True)
 MIN_ITEMS = 200
@@ -16,6 +17,13 @@ def bar(sequence, description, min_items=MIN_ITEMS, total=None):
     least ``min_items`` items (lower it where each item is slow, about 0.1 s). total:
     the item count of a sequence without a length (an iterator of results)."""
     total = len(sequence) if total is None else total
-    quiet = not _console.is_terminal or total < min_items
-    return rich_track(sequence, description=description, total=total, console=_console,
-                      transient=True, disable=quiet)
+    if not _console.is_terminal or total < min_items:
+        return sequence
+    return _shown(sequence, description, total)
+
+
+def _shown(sequence, description, total):
+    columns = (TextColumn("{task.description}", markup=False), BarColumn(),
+               TaskProgressColumn(), TimeRemainingColumn())
+    with Progress(*columns, console=_console, transient=True) as progress:
+        yield from progress.track(sequence, total=total, description=description)

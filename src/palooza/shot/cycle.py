@@ -45,9 +45,9 @@ def _animated(layer_handle):
 
 def cycle_asset(path, prim_path=None):
     """The cycle in the USD file at ``path``: its ``prim_path``, else its defaultPrim."""
-    asset = Sdf.Layer.FindOrOpen(str(path)) if Path(path).is_file() else None
-    if asset is None:
+    if not Path(path).is_file():
         raise PaloozaError(f"{path}: no such cycle asset")
+    asset = stage.open_layer(path)
     if not _animated(asset):
         raise PaloozaError(f"{path}: no time samples, so it is not a cycle")
     if prim_path is None or prim_path.isEmpty:
@@ -66,7 +66,7 @@ def referenced_cycle(prim):
         for spec in holder.GetPrimStack():
             for ref in spec.referenceList.GetAddedOrExplicitItems():
                 path = ref.assetPath and spec.layer.ComputeAbsolutePath(ref.assetPath)
-                asset = Sdf.Layer.FindOrOpen(path) if path and Path(path).is_file() else None
+                asset = stage.open_layer(path) if path and Path(path).is_file() else None
                 if asset is not None and _animated(asset):
                     found[holder.GetPath(), path] = cycle_asset(path, ref.primPath)
     if len(found) > 1:
@@ -145,8 +145,7 @@ def cycle_stage(shot_stage, prim_path, stride, cycle_length, forward=(0, 0, 1), 
     prim = shot_stage.OverridePrim(prim_path)
     if found is None:
         attr = prim.CreateAttribute(CYCLE_FRAME, Sdf.ValueTypeNames.Double)
-        for t, c in zip(times, np.mod(phase, cycle_length), strict=True):
-            attr.Set(float(c), Usd.TimeCode(float(t)))
+        layer.set_samples(attr, times, np.mod(phase, cycle_length))
     else:
         holder, clip = found
         relative = layer.asset_path(shot_stage, clip.path)
@@ -160,7 +159,7 @@ def cycle_stage(shot_stage, prim_path, stride, cycle_length, forward=(0, 0, 1), 
 def cycle_shot(input_path, prim_path, output_path, stride, cycle_length, **options):
     """:func:`cycle_stage` on the shot at ``input_path``, written as a layer over it."""
     return layer.write_over(input_path, output_path, cycle_stage, prim_path, stride,
-                            cycle_length, **options)
+                            cycle_length, inputs=[options.get("asset")], **options)
 
 
 def retime_stage(shot_stage, prim_path, stride, cycle_length, ease=0.0, min_speed=None,
@@ -191,8 +190,7 @@ def retime_stage(shot_stage, prim_path, stride, cycle_length, ease=0.0, min_spee
     attr = shot_stage.GetPrimAtPath(prim_path).CreateAttribute(SOURCE_TIME,
                                                                Sdf.ValueTypeNames.Double)
     rows = slice(None) if written is None else written
-    for t, src in zip(out[rows], first + source[rows], strict=True):
-        attr.Set(float(src), Usd.TimeCode(float(t)))
+    layer.set_samples(attr, out[rows], first + source[rows])
     layer.extend_end_time(shot_stage, out[-1])
     return out[rows], first + source[rows]
 

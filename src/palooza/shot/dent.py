@@ -9,34 +9,26 @@ from pathlib import Path
 
 import numpy as np
 
-from palooza.dent import DEFAULT, METHODS, meshio
-from palooza.dent.fairing import ValidatedFill
-from palooza.dent.pull import DentPatch, pull, region_weights
-from palooza.dent.topology import validate
+from palooza.dent import DEFAULT, Puller, pull
+from palooza.dent.pull import region_weights
 from palooza.errors import PaloozaError
-from palooza.io import progress
+from palooza.io import meshio, progress
 from palooza.usd import layer, mesh
 from palooza.usd.frames import FrameRange
 
 USD_SUFFIXES = (".usd", ".usda", ".usdc")
 
 
-def _check_method(method):
-    if method not in METHODS:
-        raise PaloozaError(f"unknown dent method {method!r}; choose from {', '.join(METHODS)}")
-
-
 def dent_file(input_path, output_path, region, prim_path=None, method=DEFAULT, iterations=None,
               **options):
     """Pull the dents of a mesh file; returns (vertex count, region size, frame count).
 
-    region: a path to a vertex-index file (see :func:`palooza.dent.meshio.read_region`),
+    region: a path to a vertex-index file (see :func:`palooza.io.meshio.read_region`),
     or for USD the name of a per-vertex primvar of weights such as
     ``primvars:palooza:dentMask``. prim_path: the UsdGeom.Mesh to pull (USD only;
     default: the only mesh, or the only one carrying the primvar). options: USD only,
     ``frames`` (see :func:`dent_stage`) and :func:`palooza.usd.layer.write_over`'s.
     """
-    _check_method(method)
     if Path(input_path).suffix.lower() in USD_SUFFIXES:
         return dent_shot(input_path, output_path, region, prim_path, method, iterations,
                          **options)
@@ -44,11 +36,11 @@ def dent_file(input_path, output_path, region, prim_path=None, method=DEFAULT, i
         raise PaloozaError(f"{input_path}: a frame range needs an animated USD mesh")
     if not Path(region).is_file():
         raise PaloozaError(f"{region}: no such region file (primvars need a USD mesh)")
-    polygon_mesh = meshio.read_mesh(input_path)
-    n = len(polygon_mesh.V)
+    polygons = meshio.read_mesh(input_path)
+    n = len(polygons.V)
     weights = region_weights(meshio.read_region(region, n), n)
-    V = pull(polygon_mesh.V, polygon_mesh.faces, weights, method=method, iterations=iterations)
-    meshio.write_mesh(polygon_mesh, V, output_path)
+    V = pull(polygons.V, polygons.faces, weights, method=method, iterations=iterations)
+    meshio.write_mesh(polygons, V, output_path, inputs=[region])
     return len(V), int(np.count_nonzero(weights)), 1
 
 
@@ -57,14 +49,14 @@ def dent_stage(shot_stage, region, prim_path=None, method=DEFAULT, iterations=No
     """Pull every time sample of a USD mesh's points; author them into the edit target.
 
     region: a vertex-index file or a per-vertex primvar name (see :func:`dent_file`).
-    With the default method the fill is validated and factored on the first frame and
-    applied to all (linear in the points, over bases refitted smoothly per frame, so the
-    result changes only as much as the surroundings do); other methods run frame by frame.
+    One :class:`palooza.dent.Puller` set up on the first frame pulls every frame: with
+    the default method the fill is validated and factored there and applied to all
+    (linear in the points, over bases refitted smoothly per frame, so the result changes
+    only as much as the surroundings do); other methods run frame by frame.
     frames: a :class:`~palooza.usd.frames.FrameRange` naming the points samples to pull
-    and write (the fill is still factored on the first sample).
+    and write (the Puller is still set up on the first sample).
     Returns (vertex count, region size, frame count).
     """
-    _check_method(method)
     region_file = Path(region).is_file()
     prim = mesh.find_mesh(shot_stage, prim_path, None if region_file else region)
     times, samples = mesh.point_samples(prim)
@@ -79,26 +71,17 @@ def dent_stage(shot_stage, region, prim_path=None, method=DEFAULT, iterations=No
     n = len(samples[0])
     weights = (meshio.read_region(region, n) if region_file
                else mesh.vertex_weights(prim, region, n, times[0]))
-    patch = DentPatch(samples[0], faces, weights)
-    fill = None
-    if method == DEFAULT and iterations in (None, 1):
-        rest = samples[0][patch.vertices]
-        fill = ValidatedFill(rest, patch.faces, patch.free)
-    results = []
+    puller = Puller(samples[0], faces, weights, method=method, iterations=iterations)
     times = [t for t, keep in zip(times, picked, strict=True) if keep]
-    for P in progress.bar([P for P, keep in zip(samples, picked, strict=True) if keep],
-                          "pulling dents"):
-        if fill is None:
-            results.append(pull(P, faces, weights, method=method, iterations=iterations))
-        else:
-            validate(P, patch.triangles)
-            results.append(patch.blend(P, fill(P[patch.vertices])))
+    results = [puller(P) for P in progress.bar(
+        [P for P, keep in zip(samples, picked, strict=True) if keep], "pulling dents")]
     mesh.author_points(shot_stage, prim.GetPath(), times, results)
-    return n, int(np.count_nonzero(patch.weights)), len(times)
+    return n, int(np.count_nonzero(puller.patch.weights)), len(times)
 
 
 def dent_shot(input_path, output_path, region, prim_path=None, method=DEFAULT, iterations=None,
               **options):
     """:func:`dent_stage` on the shot at ``input_path``, written as a layer over it."""
     return layer.write_over(input_path, output_path, dent_stage, region, prim_path, method,
-                            iterations, **options)
+                            iterations, inputs=[region] if Path(region).is_file() else [],
+                            **options)

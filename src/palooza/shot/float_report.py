@@ -10,8 +10,8 @@ import numpy as np
 
 from palooza.errors import PaloozaError
 from palooza.io import progress
-from palooza.io.atomic import atomic_path
-from palooza.usd import stage
+from palooza.io.atomic import atomic_path, refuse_inputs
+from palooza.usd import layer, stage
 from palooza.usd.frames import FrameRange
 from palooza.usd.ground import Ground
 
@@ -81,18 +81,33 @@ def float_series_stage(shot_stage, ground_path, frames, density=3):
     return reports
 
 
-def float_report(input_path, ground_path, **options):
-    """:func:`float_report_stage` on the shot at ``input_path``."""
-    return float_report_stage(stage.open_stage(input_path), ground_path, **options)
+def float_report(input_path, ground_path, png=None, frame=None, **options):
+    """:func:`float_report_stage` on the shot at ``input_path``; with ``png``, its height
+    map written there too (see :func:`float_series`)."""
+    return float_series(input_path, ground_path, [frame], png, **options)[0]
 
 
-def float_series(input_path, ground_path, frames, **options):
-    """:func:`float_series_stage` on the shot at ``input_path``."""
-    return float_series_stage(stage.open_stage(input_path), ground_path, frames, **options)
+def float_series(input_path, ground_path, frames, png=None, **options):
+    """:func:`float_series_stage` on the shot at ``input_path``; with ``png``, the height
+    map of the frame where the stand-in floats highest written there (refused before any
+    work if that would overwrite an input)."""
+    inputs = layer.input_files(input_path)
+    if png is not None:
+        refuse_inputs(png, inputs)
+    reports = float_series_stage(stage.open_stage(input_path), ground_path, frames, **options)
+    if png is not None:
+        write_height_map(highest(reports), png, inputs)
+    return reports
 
 
-def write_height_map(report, path):
-    """A PNG, seen from above, of the stand-in's height over the limit surface."""
+def highest(reports):
+    """The report, of several frames', where the stand-in floats highest."""
+    return max(reports, key=lambda r: r.heights[r.highest])
+
+
+def write_height_map(report, path, inputs=()):
+    """A PNG, seen from above, of the stand-in's height over the limit surface, at
+    ``path``, which may be none of ``inputs``."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -114,6 +129,6 @@ def write_height_map(report, path):
     ax.set_title(f"{report.ground}: stand-in height above the limit surface "
                  f"(frame {report.frame:g})", fontsize=9)
     fig.colorbar(art, ax=ax, label="height (stage units)")
-    with atomic_path(path) as tmp:
+    with atomic_path(path, inputs) as tmp:
         fig.savefig(tmp, format="png")
     plt.close(fig)

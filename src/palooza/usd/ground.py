@@ -6,13 +6,17 @@ The stand-in polygons are what the animator sees; the limit surface is what rend
 
 import numpy as np
 
+from palooza import limits
 from palooza.errors import PaloozaError
 from palooza.io import progress
+from palooza.polymesh import fan_faces, fan_triangles
 from palooza.subdiv.queries import Hit, LimitSurface
 from palooza.usd import stage
 from palooza.usd.mesh import is_deforming, subdiv_mesh
 
 _REST_ITERATIONS = 16
+# Peak memory of one closest-point query, per point (measured on the demo ground).
+BYTES_PER_SAMPLE = 4096
 
 
 class Ground:
@@ -106,14 +110,13 @@ class Ground:
         heights (n,), face (n,) USD face index, weight (n,) area share)``.
         """
         _, mesh, world = self.surface(frame)
-        topo = mesh.topology
-        faces = np.flatnonzero(~mesh.hole)
-        fan = np.repeat(faces, topo.counts[faces] - 2)
-        k = np.arange(len(fan)) - np.repeat(np.cumsum(topo.counts[faces] - 2)
-                                            - (topo.counts[faces] - 2), topo.counts[faces] - 2)
-        start = topo.offsets[fan]
-        corners = world[np.stack((topo.vert[start], topo.vert[start + k + 1],
-                                  topo.vert[start + k + 2]), axis=1)]
+        fan = fan_faces(mesh.topology.counts)
+        keep = ~mesh.hole[fan]
+        corners = world[fan_triangles(mesh.topology.counts, mesh.topology.vert)[keep]]
+        fan = fan[keep]
+        samples = len(fan) * (density + 1) * (density + 2) // 2
+        limits.require(samples * BYTES_PER_SAMPLE,
+                       f"density {density} ({samples:,} samples on {len(fan):,} triangles)")
         i, j = np.meshgrid(np.arange(density + 1), np.arange(density + 1), indexing="ij")
         keep = (i + j) <= density
         bary = np.stack((density - i[keep] - j[keep], i[keep], j[keep]), 1) / density
@@ -175,6 +178,13 @@ def signed_distance(hit, points):
     return np.where(side < 0.0, -hit.distance, hit.distance)
 
 
+def check_tolerance(tolerance):
+    """``tolerance`` as a float; bad input unless finite and non-negative (None stays)."""
+    if tolerance is not None and not (np.isfinite(tolerance) and tolerance >= 0):
+        raise PaloozaError(f"tolerance must be finite and non-negative (got {tolerance})")
+    return tolerance
+
+
 def rest_ball(ground, frames, centres, radii, tolerance=None):
     """Ball centres moved along the limit normal until each touches the ground.
 
@@ -185,6 +195,7 @@ def rest_ball(ground, frames, centres, radii, tolerance=None):
     and keep their centre (None: every frame is placed). Returns ``(centres, gap,
     contact)``.
     """
+    check_tolerance(tolerance)
     centres = np.asarray(centres, dtype=float)
     radii = np.broadcast_to(np.asarray(radii, dtype=float), (len(centres),))
     placed, gap = centres.copy(), np.empty(len(centres))
@@ -219,7 +230,7 @@ def ball_contact(ground, frames, centres, radii, tolerance=None):
     default :meth:`Ground.air_tolerance` (a ball resting on the polygons is that close).
     Returns ``(normals (N, 3), contact (N,), gap (N,))``.
     """
-    if tolerance is None:
+    if check_tolerance(tolerance) is None:
         tolerance = ground.air_tolerance(frames[0])
     hit = ground.closest_point(frames, centres)
     gap = signed_distance(hit, centres) - radii

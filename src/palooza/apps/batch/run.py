@@ -107,7 +107,8 @@ def run_step(entry, shot, step, argv, outputs, upstream=None):
         status = OK if _stamp(outputs[-1]) != before else UP_TO_DATE
         error = None
     else:
-        status = FAILED_CHECK if code == 1 and report and report["status"] == FAILED_CHECK \
+        # Exit status 3 is a --fail-above check (see palooza.apps.cli.report.CheckFailed).
+        status = FAILED_CHECK if code == 3 and report and report["status"] == FAILED_CHECK \
             else ERROR
         error = _last_line(err.getvalue())
     return StepResult(shot, step, status, error, seconds, str(outputs[0]), report, argv,

@@ -10,22 +10,27 @@ import webbrowser
 from pathlib import Path
 
 import click
-from rich.console import Console
 from rich.table import Table
 
 from palooza.apps import batch
 from palooza.apps.cli.options import (
     AIR_TOLERANCE,
     BALL_RADIUS,
+    COUNT,
     CYCLE_LENGTH,
+    FINITE,
+    MIN_SPEED,
+    NON_NEGATIVE,
     OUTPUT_LAYER,
     PRIM,
     SHOT,
     STRIDE,
     parse_axis,
+    parse_numbers,
     parse_ranges,
     parse_vector,
 )
+from palooza.apps.cli.output import say
 from palooza.apps.cli.report import FRAMES, reported
 from palooza.apps.demo import scene as demo
 from palooza.apps.demo.run import run as run_demo
@@ -33,10 +38,11 @@ from palooza.apps.viewer.scene import export_scene
 from palooza.apps.viewer.server import ViewerServer, bundle_files
 from palooza.dent import DEFAULT, METHODS
 from palooza.errors import PaloozaError
+from palooza.io.atomic import Interrupted
 from palooza.shot.contact import contact_shot
 from palooza.shot.cycle import cycle_shot, retime_shot
 from palooza.shot.dent import dent_file
-from palooza.shot.float_report import float_series, write_height_map
+from palooza.shot.float_report import float_series
 from palooza.shot.orient import orient_shot
 from palooza.shot.rig import GuideSpec, rig_shot
 from palooza.shot.roll import roll_shot
@@ -61,8 +67,8 @@ def roll_command(run, shot, ball, radius, disable, ground, tolerance, frames, ou
                          layer_data=run.layer_data)
     run.wrote(output)
     written = run.frames(track.written_frames)
-    Console().print(f"rolled {ball} over {len(written)} frames "
-                    f"({written[0]:g}-{written[-1]:g}) -> {output}")
+    say(f"rolled {ball} over {len(written)} frames "
+        f"({written[0]:g}-{written[-1]:g}) -> {output}")
 
 
 def parse_guide(text, rolls):
@@ -70,10 +76,7 @@ def parse_guide(text, rolls):
     prim, _, angles = text.partition("@")
     placement = None
     if angles:
-        try:
-            az, el = (float(a) for a in angles.split(","))
-        except ValueError:
-            raise PaloozaError(f"bad guide {text!r}: expected PRIM@AZIMUTH,ELEVATION") from None
+        az, el = parse_numbers(angles, f"guide {text!r}: PRIM@AZIMUTH,ELEVATION", 2)
         placement = (math.radians(az), math.radians(el))
     ranges = rolls.get(prim, "")
     return GuideSpec(prim, placement, lambda frames: parse_ranges(ranges, frames))
@@ -100,7 +103,7 @@ def parse_rolls(items):
 @click.option("--roll", "rolls", multiple=True,
               help="PRIM=RANGES: frames on which that guide rolls with the ball (else slides).")
 @click.option("--offset", default=None, help="Character root minus ball centre, x,y,z.")
-@click.option("--thickness", type=float, default=None,
+@click.option("--thickness", type=NON_NEGATIVE, default=None,
               help="Shell thickness in stage units (default 2 cm).")
 @BALL_RADIUS
 @FRAMES
@@ -119,7 +122,7 @@ def rig_command(run, shot, ball, character, guides, rolls, offset, thickness, ra
                       layer_data=run.layer_data)
     run.wrote(output)
     run.figure("guides", len(tracks))
-    Console().print(f"rigged {character} in {ball} with {len(tracks)} guides -> {output}")
+    say(f"rigged {character} in {ball} with {len(tracks)} guides -> {output}")
 
 
 @click.command("orient")
@@ -129,9 +132,8 @@ def rig_command(run, shot, ball, character, guides, rolls, offset, thickness, ra
 @click.option("--forward", default="+Z", show_default=True,
               help="The character's forward axis at rest: +X, -Z, ... or x,y,z.")
 @click.option("--ball", default=None, help="Aim along this ball's motion instead.")
-@click.option("--min-speed", type=float, default=None,
-              help="Hold the heading below this speed (units per frame).")
-@click.option("--smoothing", type=float, default=0.0, show_default=True,
+@MIN_SPEED
+@click.option("--smoothing", type=NON_NEGATIVE, default=0.0, show_default=True,
               help="Centred Gaussian smoothing of the velocity, in frames.")
 @FRAMES
 @OUTPUT_LAYER
@@ -142,8 +144,8 @@ def orient_command(run, shot, prim, forward, ball, min_speed, smoothing, frames,
                            frames=frames, layer_data=run.layer_data)
     run.wrote(output)
     written = run.frames(track.written_frames)
-    Console().print(f"oriented {prim} over {len(written)} frames "
-                    f"({written[0]:g}-{written[-1]:g}) -> {output}")
+    say(f"oriented {prim} over {len(written)} frames "
+        f"({written[0]:g}-{written[-1]:g}) -> {output}")
 
 
 @click.command("cycle")
@@ -154,7 +156,7 @@ def orient_command(run, shot, prim, forward, ball, min_speed, smoothing, frames,
 @CYCLE_LENGTH
 @click.option("--forward", default="+Z", show_default=True,
               help="The character's forward axis at rest (moving against it runs backwards).")
-@click.option("--start", type=float, default=0.0, show_default=True,
+@click.option("--start", type=FINITE, default=0.0, show_default=True,
               help="Cycle frame shown on the first frame.")
 @click.option("--asset", default=None, type=click.Path(dir_okay=False),
               help="Cycle asset (USD) to attach as PRIM/Cycle; default: the animated asset "
@@ -174,7 +176,7 @@ def cycle_command(run, shot, prim, stride, cycle_length, forward, start, asset, 
     run.series("cycle frame", run.frames(frames), phase % cycle_length, "frames")
     how = f"value clips of {found[1].path.name} on {found[0]}" if found else \
         "palooza:cycleFrame"
-    Console().print(f"linked {prim} over {len(frames)} frames, {phase[-1] - phase[0]:.1f} "
+    say(f"linked {prim} over {len(frames)} frames, {phase[-1] - phase[0]:.1f} "
                     f"cycle frames, as {how} -> {output}")
 
 
@@ -184,10 +186,9 @@ def cycle_command(run, shot, prim, stride, cycle_length, forward, start, asset, 
 @PRIM
 @STRIDE
 @CYCLE_LENGTH
-@click.option("--ease", type=float, default=0.0, show_default=True,
+@click.option("--ease", type=NON_NEGATIVE, default=0.0, show_default=True,
               help="Frames of ease in and out at each start and stop.")
-@click.option("--min-speed", type=float, default=None,
-              help="Source frames moving less than this are holds (units per frame).")
+@MIN_SPEED
 @FRAMES
 @OUTPUT_LAYER
 def retime_command(run, shot, prim, stride, cycle_length, ease, min_speed, frames, output):
@@ -196,7 +197,7 @@ def retime_command(run, shot, prim, stride, cycle_length, ease, min_speed, frame
                                  min_speed=min_speed, frames=frames, layer_data=run.layer_data)
     run.wrote(output)
     run.series("source time", run.frames(frames), source, "frames")
-    Console().print(f"retimed {prim}: {source[-1] - source[0] + 1:g} source frames -> "
+    say(f"retimed {prim}: {source[-1] - source[0] + 1:g} source frames -> "
                     f"{len(frames)} frames ({frames[0]:g}-{frames[-1]:g}) -> {output}")
 
 
@@ -216,28 +217,27 @@ def contact_command(run, shot, ground, ball, radius, feet, tolerance, frames, ou
     corrections = contact_shot(shot, ground, output, ball_path=ball, feet=feet, radius=radius,
                                tolerance=tolerance, frames=frames, layer_data=run.layer_data)
     run.wrote(output)
-    console = Console(highlight=False, soft_wrap=True)
     for c in corrections:
         run.contact(c)
         (up, up_at), (down, down_at) = c.largest_float, c.largest_sink
-        console.print(f"{c.path}: {int(c.moved.sum())} of {len(c.frames)} frames put on the "
+        say(f"{c.path}: {int(c.moved.sum())} of {len(c.frames)} frames put on the "
                       f"limit surface ({int((~c.moved).sum())} in the air); largest float "
                       f"corrected {up:.6g} (frame {up_at:g}), deepest sink {down:.6g} "
                       f"(frame {down_at:g})")
-    console.print(f"-> {output}")
+    say(f"-> {output}")
 
 
 @click.command("float-report")
 @reported(outputs=("png",), check="the stand-in's largest height above the limit surface")
 @SHOT
 @click.option("--ground", required=True, help="Prim path of the ground (a UsdGeom.Mesh).")
-@click.option("--frame", type=float, default=None,
+@click.option("--frame", type=FINITE, default=None,
               help="Time code to measure at; default: the stage's start.")
 @FRAMES
-@click.option("--density", type=int, default=3, show_default=True,
+@click.option("--density", type=COUNT, default=3, show_default=True,
               help="Samples per triangle side on the stand-in polygons.")
 @click.option("--png", type=click.Path(dir_okay=False), default=None,
-              help="Write a height-map PNG here.")
+              help="Write a height-map PNG here (of the highest-floating frame).")
 def float_report_command(run, shot, ground, frame, frames, density, png):
     """Print the stand-in's height above GROUND's limit surface in SHOT (max, mean, where).
 
@@ -247,7 +247,7 @@ def float_report_command(run, shot, ground, frame, frames, density, png):
     if frame is not None and frames is not None:
         raise PaloozaError("give --frame or --frames, not both")
     reports = float_series(shot, ground, frames if frames is not None else [frame],
-                           density=density)
+                           png=png, density=density)
     report = run.floats(reports)
     table = Table(title=f"{ground}: stand-in above the limit surface at frame {report.frame:g}")
     for name in ("", "height", "face", "where"):
@@ -256,13 +256,11 @@ def float_report_command(run, shot, ground, frame, frames, density, png):
         where = ", ".join(f"{x:.4g}" for x in report.points[i])
         table.add_row(label, f"{report.heights[i]:.6g}", str(int(report.face[i])), where)
     table.add_row("mean (area-weighted)", f"{report.mean:.6g}", "", "")
-    console = Console(highlight=False, soft_wrap=True)
-    console.print(table)
-    console.print(f"{len(report.heights)} samples on {len(set(report.face.tolist()))} faces")
+    say(table)
+    say(f"{len(report.heights)} samples on {len(set(report.face.tolist()))} faces")
     if png:
-        write_height_map(report, png)
         run.wrote(png)
-        console.print(f"height map -> {png}")
+        say(f"height map -> {png}")
 
 
 @click.command("dent")
@@ -276,7 +274,7 @@ def float_report_command(run, shot, ground, frame, frames, density, png):
 @click.option("--prim", default=None, help="USD: prim path of the mesh (default: the only one).")
 @click.option("--method", type=click.Choice(list(METHODS)), default=DEFAULT, show_default=True,
               help="Pulling method; the default measures best on benchmarks/bench_dent.py.")
-@click.option("--iterations", type=click.IntRange(min=1), default=None,
+@click.option("--iterations", type=COUNT, default=None,
               help="The method's iteration count (default: its own).")
 @FRAMES
 def dent_command(run, mesh, output, region, prim, method, iterations, frames):
@@ -287,23 +285,27 @@ def dent_command(run, mesh, output, region, prim, method, iterations, frames):
     run.figure("vertices", n)
     run.figure("region", k)
     run.figure("frames", frames)
-    Console().print(f"pulled {k} of {n} vertices with {method} over {frames} "
-                    f"frame{'s' if frames != 1 else ''} -> {output}")
+    say(f"pulled {k} of {n} vertices with {method} over {frames} "
+        f"frame{'s' if frames != 1 else ''} -> {output}")
 
 
 @click.command("demo")
 @reported(outputs=())
 @click.option("--out", "out_dir", default="demo-output", show_default=True,
               type=click.Path(file_okay=False), help="Folder for the files written.")
-def demo_command(run, out_dir):
+@click.option("--force", is_flag=True, help="Write into OUT even if it holds files already.")
+def demo_command(run, out_dir, force):
     """Build the demo shot, roll the ball, aim, rig and walk the character, draw a picture."""
-    files = run_demo(out_dir)
+    out = Path(out_dir)
+    if not force and out.is_dir() and any(out.iterdir()):
+        raise PaloozaError(f"{out}: the folder is not empty; its files would be replaced "
+                           "(pass --force to write there anyway)")
+    files = run_demo(out)
     run.wrote(*files.values())
-    console = Console()
-    console.print("[bold]palooza demo[/] wrote:")
+    say("palooza demo wrote:")
     for what, path in files.items():
-        console.print(f"  {what:8s} {path}")
-    console.print(f"open [bold]{files['walking']}[/] in usdview (or any USD app) to play it")
+        say(f"  {what:8s} {path}")
+    say(f"open {files['walking']} in usdview (or any USD app) to play it")
 
 
 def _demo_shot(directory):
@@ -334,7 +336,6 @@ def _prim_option(name, default, what):
 @click.option("--no-browser", is_flag=True, help="Print the URL instead of opening a browser.")
 def view_command(shot, ground, ball, character, contacts, port, no_browser):
     """Show SHOT's ground as its Catmull-Clark limit surface (default: the demo scene)."""
-    out = Console(highlight=False)
     bundle = bundle_files()
     with tempfile.TemporaryDirectory(prefix="palooza-view-") as tmp:
         path = shot if shot else _demo_shot(tmp)
@@ -344,12 +345,12 @@ def view_command(shot, ground, ball, character, contacts, port, no_browser):
     server = ViewerServer(bundle, scene, port=port)
     try:
         where = path if shot else "the demo scene"
-        out.print(f"palooza view: serving {where} at {server.url} (Ctrl-C to stop)", soft_wrap=True)
+        say(f"palooza view: serving {where} at {server.url} (Ctrl-C to stop)")
         if not no_browser:
             webbrowser.open(server.url)
         server.serve_forever()
-    except KeyboardInterrupt:
-        out.print("palooza view: stopped")
+    except (KeyboardInterrupt, Interrupted):
+        say("palooza view: stopped")
     finally:
         server.close()
 
@@ -376,20 +377,19 @@ def batch_command(plan, scheduler, workers, force, report):
     from palooza.apps.cli import main
 
     loaded = batch.load_plan(plan, COMMANDS)
-    console = Console(highlight=False, soft_wrap=True)
-    console.print(f"{len(loaded.shots)} shots x {len(loaded.steps)} steps")
+    say(f"{len(loaded.shots)} shots x {len(loaded.steps)} steps")
     with batch.connect(scheduler, workers) as client:
         n = len(client.scheduler_info(n_workers=-1)["workers"])
         results, seconds = batch.run_plan(loaded, main, client=client, force=force)
     for r in results:
         if r.status not in ("ok", "up-to-date", "blocked"):
-            console.print(f"{Path(r.shot).name} {r.step}: {r.status}: {r.error}")
+            say(f"{Path(r.shot).name} {r.step}: {r.status}: {r.error}")
     counts = {}
     for r in results:
         counts[r.status] = counts.get(r.status, 0) + 1
     json_path, page = batch.write_report(loaded, results, seconds, n, report)
-    console.print(f"{', '.join(f'{v} {k}' for k, v in sorted(counts.items()))} in "
-                  f"{seconds:.1f} s on {n} workers -> {json_path}, {page}")
+    say(f"{', '.join(f'{v} {k}' for k, v in sorted(counts.items()))} in "
+        f"{seconds:.1f} s on {n} workers -> {json_path}, {page}")
     failed = sorted({Path(r.shot).name for r in results if r.status not in ("ok", "up-to-date")})
     if failed:
         raise BatchFailed(f"{len(failed)} of {len(loaded.shots)} shots failed: "

@@ -19,6 +19,7 @@ import numpy as np
 from rich.console import Console
 
 import palooza
+from palooza.apps.cli.options import NON_NEGATIVE
 from palooza.errors import PaloozaError
 from palooza.io.atomic import atomic_path
 from palooza.usd import provenance
@@ -31,9 +32,10 @@ NOT_RESULT = ("report", "skip_unchanged", "fail_above")
 
 
 class CheckFailed(click.ClickException):
-    """A --fail-above threshold was exceeded: the output and report are written, exit 1."""
+    """A --fail-above threshold was exceeded: the output and report are written, exit 3
+    (apart from bad input, 2, and internal errors, 1, so a farm can tell a QC failure)."""
 
-    exit_code = 1
+    exit_code = 3
 
 
 def _frames_callback(ctx, param, value):
@@ -248,8 +250,8 @@ def reported(inputs=("shot", "asset"), outputs=("output",), check=None):
             help="Do nothing if the outputs exist and were made from the same inputs, "
                  "options and palooza version.")(wrapper)
         if check:
-            wrapper = click.option("--fail-above", type=float, default=None,
-                                   help=f"Exit with status 1 when {check} exceeds this "
+            wrapper = click.option("--fail-above", type=NON_NEGATIVE, default=None,
+                                   help=f"Exit with status 3 when {check} exceeds this "
                                         "(stage units).")(wrapper)
         return wrapper
 
