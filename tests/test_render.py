@@ -8,10 +8,10 @@ from matplotlib.image import imread
 from pxr import Gf, Usd, UsdGeom
 from viewer_support import grid_mesh, write_shot
 
-from palooza.apps.render import parse_frames
 from palooza.errors import PaloozaError
 from palooza.geometry.raster import look_at, project, rasterize
 from palooza.shot.render import gap_colors, render_stage
+from palooza.usd.frames import FrameRange
 
 RADIUS = 1.0
 # Rolling a twelfth of a turn per frame: sampled every 2 frames, the six gores turn by
@@ -145,10 +145,10 @@ def test_the_rasteriser_keeps_the_nearest_triangle_and_leaves_the_rest_empty():
 @pytest.mark.parametrize("text, frames", [("5", [5]), ("1-4", [1, 2, 3, 4]),
                                           ("1001-1017x8", [1001, 1009, 1017])])
 def test_frame_specs(text, frames):
-    np.testing.assert_array_equal(parse_frames(text), frames)
+    np.testing.assert_array_equal(FrameRange.parse(text).times(), frames)
 
 
 @pytest.mark.parametrize("text", ["4-1", "1-9x0", "a-b", "1-9x"])
 def test_bad_frame_specs_are_refused(text):
-    with pytest.raises(PaloozaError, match="--frames"):
-        parse_frames(text)
+    with pytest.raises(PaloozaError, match="bad frame range"):
+        FrameRange.parse(text)

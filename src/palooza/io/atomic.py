@@ -16,6 +16,7 @@ import os
 import signal
 import stat
 import tempfile
+import threading
 from pathlib import Path
 
 from palooza.errors import PaloozaError
@@ -51,8 +52,13 @@ def _on_signal(signum, frame):
 @contextlib.contextmanager
 def handle_signals():
     """Turn SIGINT, SIGTERM and SIGHUP into :class:`Interrupted` for the body (main
-    thread only). A signal held back after the body's last write is dropped: the body
+    thread only; in another thread, a Dask worker running ``palooza batch`` steps,
+    it handles nothing: Python delivers signals to the main thread only, and only it may
+    set handlers). A signal held back after the body's last write is dropped: the body
     finished, and its outputs are complete."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
     previous = {s: signal.signal(s, _on_signal) for s in SIGNALS}
     _Signals.active, _Signals.holding, _Signals.pending = True, False, None
     try:

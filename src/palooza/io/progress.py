@@ -12,15 +12,18 @@ _console = Console(stderr=True)
 MIN_ITEMS = 200
 
 
-def bar(sequence, description):
-    """Iterate ``sequence`` with a transient progress bar for long loops."""
-    if not _console.is_terminal or len(sequence) < MIN_ITEMS:
+def bar(sequence, description, min_items=MIN_ITEMS, total=None):
+    """Iterate ``sequence`` with a transient progress bar for long loops: those of at
+    least ``min_items`` items (lower it where each item is slow, about 0.1 s). total:
+    the item count of a sequence without a length (an iterator of results)."""
+    total = len(sequence) if total is None else total
+    if not _console.is_terminal or total < min_items:
         return sequence
-    return _shown(sequence, description)
+    return _shown(sequence, description, total)
 
 
-def _shown(sequence, description):
+def _shown(sequence, description, total):
     columns = (TextColumn("{task.description}", markup=False), BarColumn(),
                TaskProgressColumn(), TimeRemainingColumn())
     with Progress(*columns, console=_console, transient=True) as progress:
-        yield from progress.track(sequence, description=description)
+        yield from progress.track(sequence, total=total, description=description)

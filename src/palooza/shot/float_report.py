@@ -13,8 +13,10 @@ import numpy as np
 from pxr import Usd
 
 from palooza.errors import PaloozaError
+from palooza.io import progress
 from palooza.io.atomic import atomic_path, refuse_inputs
 from palooza.usd import layer, stage
+from palooza.usd.frames import FrameRange
 from palooza.usd.ground import Ground
 
 if TYPE_CHECKING:
@@ -63,29 +65,61 @@ def float_report_stage(shot_stage: Usd.Stage, ground_path: str, frame: float | N
     frame: a time code (default: the stage's start time code); density: samples per
     triangle side (see :meth:`Ground.stand_in_heights`).
     """
+    frame = float(shot_stage.GetStartTimeCode() if frame is None else frame)
+    return float_series_stage(shot_stage, ground_path, [frame], density)[0]
+
+
+def float_series_stage(shot_stage: Usd.Stage, ground_path: str,
+                       frames: "Sequence[float | None] | FrameRange | str",
+                       density: int = 3) -> list[FloatReport]:
+    """:func:`float_report_stage` on each time code of ``frames`` (a sequence, or a
+    :class:`~palooza.usd.frames.FrameRange` or its text ``"A-B[xSTEP]"``): a list of
+    :class:`FloatReport`, one per frame (None: the stage's start). The ground is read
+    once; a deforming or moving ground gets its limit surface rebuilt per frame."""
     if int(density) < 1:
         raise PaloozaError(f"density must be at least 1 (got {density})")
+    if isinstance(frames, (str, FrameRange)):
+        frames = FrameRange.of(frames).times()
+    frames = [float(shot_stage.GetStartTimeCode() if f is None else f) for f in frames]
+    bad = [f for f in frames if not np.isfinite(f)]
+    if bad:
+        raise PaloozaError(f"frame must be finite (got {bad[0]})")
     ground = Ground(shot_stage, ground_path)
-    frame = float(shot_stage.GetStartTimeCode() if frame is None else frame)
-    if not np.isfinite(frame):
-        raise PaloozaError(f"frame must be finite (got {frame})")
-    points, heights, face, weight = ground.stand_in_heights(frame, int(density))
     info = stage.stage_info(shot_stage)
-    return FloatReport(ground_path, frame, points, heights, face, weight, info.up,
-                       info.meters_per_unit)
+    reports = []
+    for frame in progress.bar(frames, f"measuring {ground_path}", min_items=10):
+        points, heights, face, weight = ground.stand_in_heights(frame, int(density))
+        reports.append(FloatReport(ground_path, frame, points, heights, face, weight,
+                                   info.up, info.meters_per_unit))
+    return reports
 
 
 def float_report(input_path: str | os.PathLike, ground_path: str,
-                 png: str | os.PathLike | None = None, **options: Any) -> FloatReport:
+                 png: str | os.PathLike | None = None, frame: float | None = None,
+                 **options: Any) -> FloatReport:
     """:func:`float_report_stage` on the shot at ``input_path``; with ``png``, its height
-    map written there too (refused before any work if that would overwrite an input)."""
+    map written there too (see :func:`float_series`)."""
+    return float_series(input_path, ground_path, [frame], png, **options)[0]
+
+
+def float_series(input_path: str | os.PathLike, ground_path: str,
+                 frames: "Sequence[float | None] | FrameRange | str",
+                 png: str | os.PathLike | None = None, **options: Any) -> list[FloatReport]:
+    """:func:`float_series_stage` on the shot at ``input_path``; with ``png``, the height
+    map of the frame where the stand-in floats highest written there (refused before any
+    work if that would overwrite an input)."""
     inputs = layer.input_files(input_path)
     if png is not None:
         refuse_inputs(png, inputs)
-    report = float_report_stage(stage.open_stage(input_path), ground_path, **options)
+    reports = float_series_stage(stage.open_stage(input_path), ground_path, frames, **options)
     if png is not None:
-        write_height_map(report, png, inputs)
-    return report
+        write_height_map(highest(reports), png, inputs)
+    return reports
+
+
+def highest(reports: Sequence[FloatReport]) -> FloatReport:
+    """The report, of several frames', where the stand-in floats highest."""
+    return max(reports, key=lambda r: r.heights[r.highest])
 
 
 UNIT_NAMES = {1.0: "m", 0.1: "dm", 0.01: "cm", 0.001: "mm"}

@@ -18,6 +18,7 @@ from palooza import rig
 from palooza.geometry import quaternion as quat
 from palooza.geometry import sphere
 from palooza.usd import layer, stage
+from palooza.usd.frames import FrameRange
 from palooza.usd.track import author_track, read_ball, read_track
 
 DEFAULT_THICKNESS_METERS = 0.02
@@ -37,19 +38,24 @@ class GuideSpec:
 def rig_stage(shot_stage: Usd.Stage, ball_path: str, character_path: str,
               guides: Sequence[GuideSpec] = (), offset: ArrayLike | None = None,
               thickness: float | None = None, radius: float | None = None,
-              forward: ArrayLike = (0.0, 0.0, 1.0)) -> dict[str, rig.GuideTrack]:
+              forward: ArrayLike = (0.0, 0.0, 1.0),
+              frames: "FrameRange | str | None" = None) -> dict[str, rig.GuideTrack]:
     """Make the character ride the ball and keep its guides on the inner shell.
 
     offset: character root minus ball centre, (3,) stage units; default the offset at
     the first frame. thickness: shell thickness in stage units; default 2 cm (through
-    the stage's metersPerUnit). Returns {guide prim path: GuideTrack}.
+    the stage's metersPerUnit). frames: a :class:`~palooza.usd.frames.FrameRange` to
+    write; guides are integrated from the first frame, so every frame is solved and
+    only the range authored. Returns {guide prim path: GuideTrack} over the solved
+    frames.
     """
     info = stage.stage_info(shot_stage)
-    ball, radii = read_ball(shot_stage, ball_path, radius)
+    ball, radii = read_ball(shot_stage, ball_path, radius, span=frames)
     frames = ball.frames
     ball_prim = shot_stage.GetPrimAtPath(ball_path)
     orient = stage.world_rotations(stage.world_matrices(ball_prim, frames))
     char = read_track(shot_stage, character_path, frames)
+    char.written = ball.written
     if offset is None:
         offset = char.positions[0] - ball.positions[0]
     root = rig.follow(ball.positions, offset)
@@ -69,8 +75,9 @@ def rig_stage(shot_stage: Usd.Stage, ball_path: str, character_path: str,
         tracks[spec.prim] = rig.guide(start, ball.positions, orient, shell, rolls,
                                       character=char_orient, up=info.up, forward=forward)
     author_track(shot_stage, character_path, char, root, char_orient)
+    rows = np.ones(len(frames), bool) if ball.written is None else ball.written
     for path, track in tracks.items():
-        _author_guide(shot_stage, path, frames, track)
+        _author_guide(shot_stage, path, frames, track, rows)
     return tracks
 
 
@@ -82,16 +89,19 @@ def rig_shot(input_path: str | os.PathLike, ball_path: str, character_path: str,
                             guides, **options)
 
 
-def _author_guide(out, path, frames, track):
+def _author_guide(out, path, frames, track, rows):
     """The guide prim becomes a locator at the guide's world position, with its
-    parameters and mode as time-sampled ``palooza:guide:*`` attributes."""
+    parameters and mode as time-sampled ``palooza:guide:*`` attributes, on the
+    ``rows`` of ``frames``."""
     prim = out.OverridePrim(path)
+    frames = frames[rows]
     parents = stage.parent_matrices(prim, frames)
-    layer.author_world_pose(prim, frames, track.positions, None, parents)
+    layer.author_world_pose(prim, frames, track.positions[rows], None, parents)
     attrs = {
         "palooza:guide:azimuth": (Sdf.ValueTypeNames.Double, track.azimuth),
         "palooza:guide:elevation": (Sdf.ValueTypeNames.Double, track.elevation),
         "palooza:guide:rolls": (Sdf.ValueTypeNames.Bool, track.rolls),
     }
     for name, (type_name, values) in attrs.items():
-        layer.set_samples(prim.CreateAttribute(name, type_name, custom=True), frames, values)
+        layer.set_samples(prim.CreateAttribute(name, type_name, custom=True), frames,
+                          values[rows])

@@ -12,6 +12,7 @@ from pxr import Usd
 
 from palooza import limits
 from palooza.errors import PaloozaError
+from palooza.io import progress
 from palooza.polymesh import fan_faces, fan_triangles
 from palooza.subdiv.mesh import Mesh
 from palooza.subdiv.queries import Hit, LimitSurface
@@ -79,7 +80,9 @@ class Ground:
         """(rows, surface) for each distinct surface over ``frames`` (one if static)."""
         frames = np.asarray(frames, dtype=float)
         keys = frames if (self.deforming or self.moving) else np.zeros(len(frames))
-        for key in np.unique(keys):
+        # A deforming ground rebuilds its query structure per frame, about 0.1 s each.
+        for key in progress.bar(np.unique(keys), f"limit surface of {self.prim.GetPath()}",
+                                min_items=10):
             rows = np.flatnonzero(keys == key)
             yield rows, self.surface(frames[rows[0]])[0]
 

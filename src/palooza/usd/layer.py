@@ -34,7 +34,7 @@ def input_files(input_path):
 
 
 @contextlib.contextmanager
-def override_stage(input_path, output_path, inputs=()):
+def override_stage(input_path, output_path, inputs=(), layer_data=None):
     """Yield a stage whose root layer sublayers ``input_path``; save it to ``output_path``.
 
     The stage's edit target is that new root layer, so a stage-form job run on it
@@ -42,7 +42,9 @@ def override_stage(input_path, output_path, inputs=()):
     the pair can move together. The layer is composed and saved at a temporary path
     beside the output, then renamed; nothing is written if the body raises. The output
     may be none of the files the input depends on (:func:`input_files`) nor of
-    ``inputs``, the other files the job reads.
+    ``inputs``, the other files the job reads. layer_data: a dict for the layer's
+    ``customLayerData`` (the command line records where the layer came from there,
+    :mod:`palooza.usd.provenance`).
     """
     source = open_stage(input_path).GetRootLayer()
     output_path = Path(output_path)
@@ -54,6 +56,8 @@ def override_stage(input_path, output_path, inputs=()):
         layer = Sdf.Layer.CreateNew(str(tmp))
         layer.subLayerPaths.append(os.path.relpath(input_path, tmp.resolve().parent))
         _copy_stage_metadata(source, layer)
+        if layer_data:
+            layer.customLayerData = layer_data
         yield Usd.Stage.Open(layer)
         try:
             saved = layer.Save()
@@ -64,14 +68,15 @@ def override_stage(input_path, output_path, inputs=()):
             raise PaloozaError(f"{output_path}: could not write the layer")
 
 
-def write_over(input_path, output_path, job, *args, inputs=(), **options):
+def write_over(input_path, output_path, job, *args, inputs=(), layer_data=None, **options):
     """Run the stage-form ``job(stage, *args, **options)`` on a new layer over
     ``input_path`` and save it atomically to ``output_path``; returns the job's result.
 
     This is every job's path form: open, edit a new layer that sublayers the input,
-    save (see :func:`override_stage`; ``inputs``: other files the job reads).
+    save (see :func:`override_stage`; ``inputs``: other files the job reads;
+    ``layer_data``: the layer's ``customLayerData``).
     """
-    with override_stage(input_path, output_path, inputs) as out:
+    with override_stage(input_path, output_path, inputs, layer_data) as out:
         return job(out, *args, **options)
 
 
@@ -125,7 +130,7 @@ def set_samples(attr, times, values):
 
 
 def author_world_pose(prim, times, positions, orientations=None, parents=None, scale=None,
-                      keep=()):
+                      keep=(), write=None):
     """Override ``prim``'s transform so its world pose follows the given samples.
 
     positions: (N, 3) world origin per time; orientations: (N, 4) world (w, x, y, z)
@@ -133,8 +138,14 @@ def author_world_pose(prim, times, positions, orientations=None, parents=None, s
     identity when None; scale: (3,) local scale kept on the prim, or None. Authors a
     translate op and, with orientations, an orient op (quatf), both time-sampled, and
     replaces the prim's xformOpOrder with them, followed by the ops in ``keep`` (the
-    names of the animator's custom ops, which then compose inside the new pose).
+    names of the animator's custom ops, which then compose inside the new pose). write:
+    indices or a mask of the samples to author (None: all); the orientations' hemisphere
+    is still chosen along every sample, so a partial write equals a full one there.
     """
+    if write is not None:
+        mask = np.zeros(len(times), dtype=bool)
+        mask[write] = True
+        write = mask
     require_finite(positions, prim, "position", times)
     if orientations is not None:
         require_finite(orientations, prim, "orientation", times)
@@ -157,7 +168,9 @@ def author_world_pose(prim, times, positions, orientations=None, parents=None, s
     for i, t in enumerate(progress.bar(times, f"writing {prim.GetPath()}")):
         code = Usd.TimeCode(float(t))
         m = Gf.Matrix4d(local[i].tolist())
-        t_op.Set(Gf.Vec3d(*m.ExtractTranslation()), code)
+        authored = write is None or write[i]
+        if authored:
+            t_op.Set(Gf.Vec3d(*m.ExtractTranslation()), code)
         if r_op is not None:
             q = m.RemoveScaleShear().ExtractRotationQuat()
             # ExtractRotationQuat picks either sign; tools that interpolate the components
@@ -165,7 +178,8 @@ def author_world_pose(prim, times, positions, orientations=None, parents=None, s
             if previous is not None and _quat_dot(q, previous) < 0.0:
                 q = -q
             previous = q
-            r_op.Set(Gf.Quatf(q), code)
+            if authored:
+                r_op.Set(Gf.Quatf(q), code)
 
 
 def _quat_dot(a, b):

@@ -12,6 +12,7 @@ from pathlib import Path
 import click
 from rich.table import Table
 
+from palooza.apps import batch
 from palooza.apps.cli.options import (
     AIR_TOLERANCE,
     BALL_RADIUS,
@@ -30,9 +31,10 @@ from palooza.apps.cli.options import (
     parse_vector,
 )
 from palooza.apps.cli.output import say, warning
+from palooza.apps.cli.report import FRAMES, reported
 from palooza.apps.demo import scene as demo
 from palooza.apps.demo.run import run as run_demo
-from palooza.apps.render import parse_frames, render_sheet
+from palooza.apps.render import render_sheet
 from palooza.apps.viewer.scene import export_scene
 from palooza.apps.viewer.server import HOST, ViewerServer, bundle_files, is_loopback
 from palooza.apps.viewer.watch import ShotWatcher, version_file
@@ -42,13 +44,15 @@ from palooza.io.atomic import Interrupted, deliver_held
 from palooza.shot.contact import contact_shot
 from palooza.shot.cycle import cycle_shot, retime_shot
 from palooza.shot.dent import dent_file
-from palooza.shot.float_report import float_report
+from palooza.shot.float_report import float_series
 from palooza.shot.orient import orient_shot
 from palooza.shot.rig import GuideSpec, rig_shot
 from palooza.shot.roll import roll_shot
+from palooza.usd.frames import FrameRange
 
 
 @click.command("roll")
+@reported()
 @SHOT
 @click.option("--ball", required=True, help="Prim path of the ball (any Xformable).")
 @BALL_RADIUS
@@ -56,14 +60,18 @@ from palooza.shot.roll import roll_shot
 @click.option("--ground", default=None,
               help="Ground mesh prim: roll on its limit surface (normals, air time).")
 @AIR_TOLERANCE
+@FRAMES
 @OUTPUT_LAYER
-def roll_command(shot, ball, radius, disable, ground, tolerance, output):
+def roll_command(run, shot, ball, radius, disable, ground, tolerance, frames, output):
     """Roll the ball in SHOT from its motion alone and write OUTPUT over SHOT."""
     track, _ = roll_shot(shot, ball, output, radius=radius,
                          disabled=lambda frames: parse_ranges(disable, frames),
-                         ground=ground, tolerance=tolerance)
-    say(f"rolled {ball} over {len(track.frames)} frames "
-                    f"({track.frames[0]:g}-{track.frames[-1]:g}) -> {output}")
+                         ground=ground, tolerance=tolerance, frames=frames,
+                         layer_data=run.layer_data)
+    run.wrote(output)
+    written = run.frames(track.written_frames)
+    say(f"rolled {ball} over {len(written)} frames "
+        f"({written[0]:g}-{written[-1]:g}) -> {output}")
 
 
 def parse_guide(text, rolls):
@@ -89,6 +97,7 @@ def parse_rolls(items):
 
 
 @click.command("rig")
+@reported()
 @SHOT
 @click.option("--ball", required=True, help="Prim path of the (rolled) ball.")
 @click.option("--character", required=True, help="Prim path of the character's root.")
@@ -100,8 +109,10 @@ def parse_rolls(items):
 @click.option("--thickness", type=NON_NEGATIVE, default=None,
               help="Shell thickness in stage units (default 2 cm).")
 @BALL_RADIUS
+@FRAMES
 @OUTPUT_LAYER
-def rig_command(shot, ball, character, guides, rolls, offset, thickness, radius, output):
+def rig_command(run, shot, ball, character, guides, rolls, offset, thickness, radius, frames,
+                output):
     """Make CHARACTER follow BALL and keep its guides on the shell; write OUTPUT over SHOT."""
     roll_ranges = parse_rolls(rolls)
     unknown = set(roll_ranges) - set(g.partition("@")[0] for g in guides)
@@ -110,11 +121,15 @@ def rig_command(shot, ball, character, guides, rolls, offset, thickness, radius,
     specs = [parse_guide(g, roll_ranges) for g in guides]
     offset = None if offset is None else parse_vector(offset, "--offset")
     tracks = rig_shot(shot, ball, character, output, specs, offset=offset,
-                      thickness=thickness, radius=radius)
+                      thickness=thickness, radius=radius, frames=frames,
+                      layer_data=run.layer_data)
+    run.wrote(output)
+    run.figure("guides", len(tracks))
     say(f"rigged {character} in {ball} with {len(tracks)} guides -> {output}")
 
 
 @click.command("orient")
+@reported()
 @SHOT
 @click.option("--prim", required=True, help="Prim path of the character (any Xformable).")
 @click.option("--forward", default="+Z", show_default=True,
@@ -123,16 +138,21 @@ def rig_command(shot, ball, character, guides, rolls, offset, thickness, radius,
 @MIN_SPEED
 @click.option("--smoothing", type=NON_NEGATIVE, default=0.0, show_default=True,
               help="Centred Gaussian smoothing of the velocity, in frames.")
+@FRAMES
 @OUTPUT_LAYER
-def orient_command(shot, prim, forward, ball, min_speed, smoothing, output):
+def orient_command(run, shot, prim, forward, ball, min_speed, smoothing, frames, output):
     """Orient the character in SHOT along its motion and write OUTPUT over SHOT."""
     track, _ = orient_shot(shot, prim, output, forward=parse_axis(forward, "--forward"),
-                           ball=ball, min_speed=min_speed, smoothing=smoothing)
-    say(f"oriented {prim} over {len(track.frames)} frames "
-                    f"({track.frames[0]:g}-{track.frames[-1]:g}) -> {output}")
+                           ball=ball, min_speed=min_speed, smoothing=smoothing,
+                           frames=frames, layer_data=run.layer_data)
+    run.wrote(output)
+    written = run.frames(track.written_frames)
+    say(f"oriented {prim} over {len(written)} frames "
+        f"({written[0]:g}-{written[-1]:g}) -> {output}")
 
 
 @click.command("cycle")
+@reported()
 @SHOT
 @PRIM
 @STRIDE
@@ -144,8 +164,9 @@ def orient_command(shot, prim, forward, ball, min_speed, smoothing, output):
 @click.option("--asset", default=None, type=click.Path(dir_okay=False),
               help="Cycle asset (USD) to attach as PRIM/Cycle; default: the animated asset "
                    "already referenced on the character or a child.")
+@FRAMES
 @OUTPUT_LAYER
-def cycle_command(shot, prim, stride, cycle_length, forward, start, asset, output):
+def cycle_command(run, shot, prim, stride, cycle_length, forward, start, asset, frames, output):
     """Link a walk cycle to the character's speed and write OUTPUT over SHOT.
 
     A cycle asset (--asset, or one referenced on the character) is played with USD
@@ -153,7 +174,9 @@ def cycle_command(shot, prim, stride, cycle_length, forward, start, asset, outpu
     """
     frames, phase, found = cycle_shot(shot, prim, output, stride, cycle_length,
                                       forward=parse_axis(forward, "--forward"), start=start,
-                                      asset=asset)
+                                      asset=asset, frames=frames, layer_data=run.layer_data)
+    run.wrote(output)
+    run.series("cycle frame", run.frames(frames), phase % cycle_length, "frames")
     how = f"value clips of {found[1].path.name} on {found[0]}" if found else \
         "palooza:cycleFrame"
     say(f"linked {prim} over {len(frames)} frames, {phase[-1] - phase[0]:.1f} "
@@ -161,6 +184,7 @@ def cycle_command(shot, prim, stride, cycle_length, forward, start, asset, outpu
 
 
 @click.command("retime")
+@reported()
 @SHOT
 @PRIM
 @STRIDE
@@ -168,29 +192,36 @@ def cycle_command(shot, prim, stride, cycle_length, forward, start, asset, outpu
 @click.option("--ease", type=NON_NEGATIVE, default=0.0, show_default=True,
               help="Frames of ease in and out at each start and stop.")
 @MIN_SPEED
+@FRAMES
 @OUTPUT_LAYER
-def retime_command(shot, prim, stride, cycle_length, ease, min_speed, output):
+def retime_command(run, shot, prim, stride, cycle_length, ease, min_speed, frames, output):
     """Retime the character's blocking to the cycle's natural speed; write OUTPUT over SHOT."""
     frames, source = retime_shot(shot, prim, output, stride, cycle_length, ease=ease,
-                                 min_speed=min_speed)
+                                 min_speed=min_speed, frames=frames, layer_data=run.layer_data)
+    run.wrote(output)
+    run.series("source time", run.frames(frames), source, "frames")
     say(f"retimed {prim}: {source[-1] - source[0] + 1:g} source frames -> "
                     f"{len(frames)} frames ({frames[0]:g}-{frames[-1]:g}) -> {output}")
 
 
 @click.command("contact")
+@reported(check="the largest gap corrected (float or sink)")
 @SHOT
 @click.option("--ground", required=True, help="Prim path of the ground (a UsdGeom.Mesh).")
 @click.option("--ball", default=None, help="Prim path of the ball to rest on the ground.")
 @BALL_RADIUS
 @click.option("--feet", default="", help="Contact points to put on the ground: /a,/b.")
 @AIR_TOLERANCE
+@FRAMES
 @OUTPUT_LAYER
-def contact_command(shot, ground, ball, radius, feet, tolerance, output):
+def contact_command(run, shot, ground, ball, radius, feet, tolerance, frames, output):
     """Move the ball and feet in SHOT onto GROUND's limit surface; write OUTPUT over SHOT."""
     feet = [p.strip() for p in feet.split(",") if p.strip()]
     corrections = contact_shot(shot, ground, output, ball_path=ball, feet=feet, radius=radius,
-                               tolerance=tolerance)
+                               tolerance=tolerance, frames=frames, layer_data=run.layer_data)
+    run.wrote(output)
     for c in corrections:
+        run.contact(c)
         (up, up_at), (down, down_at) = c.largest_float, c.largest_sink
         say(f"{c.path}: {int(c.moved.sum())} of {len(c.frames)} frames put on the "
                       f"limit surface ({int((~c.moved).sum())} in the air); largest float "
@@ -200,17 +231,27 @@ def contact_command(shot, ground, ball, radius, feet, tolerance, output):
 
 
 @click.command("float-report")
+@reported(outputs=("png",), check="the stand-in's largest height above the limit surface")
 @SHOT
 @click.option("--ground", required=True, help="Prim path of the ground (a UsdGeom.Mesh).")
 @click.option("--frame", type=FINITE, default=None,
               help="Time code to measure at; default: the stage's start.")
+@FRAMES
 @click.option("--density", type=COUNT, default=3, show_default=True,
               help="Samples per triangle side on the stand-in polygons.")
 @click.option("--png", type=click.Path(dir_okay=False), default=None,
-              help="Write a height-map PNG here.")
-def float_report_command(shot, ground, frame, density, png):
-    """Print the stand-in's height above GROUND's limit surface in SHOT (max, mean, where)."""
-    report = float_report(shot, ground, png=png, frame=frame, density=density)
+              help="Write a height-map PNG here (of the highest-floating frame).")
+def float_report_command(run, shot, ground, frame, frames, density, png):
+    """Print the stand-in's height above GROUND's limit surface in SHOT (max, mean, where).
+
+    With --frames, every frame of the range is measured and the table shows the frame
+    where the stand-in floats highest.
+    """
+    if frame is not None and frames is not None:
+        raise PaloozaError("give --frame or --frames, not both")
+    reports = float_series(shot, ground, frames if frames is not None else [frame],
+                           png=png, density=density)
+    report = run.floats(reports)
     table = Table(title=f"{ground}: stand-in above the limit surface at frame {report.frame:g}")
     for name in ("", "height", "face", "where"):
         table.add_column(name, justify="left" if not name else "right")
@@ -221,10 +262,12 @@ def float_report_command(shot, ground, frame, density, png):
     say(table)
     say(f"{len(report.heights)} samples on {len(set(report.face.tolist()))} faces")
     if png:
+        run.wrote(png)
         say(f"height map -> {png}")
 
 
 @click.command("dent")
+@reported(inputs=("mesh", "region"))
 @click.argument("mesh", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
               help="Output: a new .obj/.ply, or for USD a layer (.usda/.usdc) over MESH.")
@@ -236,25 +279,32 @@ def float_report_command(shot, ground, frame, density, png):
               help="Pulling method; the default measures best on benchmarks/bench_dent.py.")
 @click.option("--iterations", type=COUNT, default=None,
               help="The method's iteration count (default: its own).")
-def dent_command(mesh, output, region, prim, method, iterations):
+@FRAMES
+def dent_command(run, mesh, output, region, prim, method, iterations, frames):
     """Pull the dents out of REGION of MESH and write OUTPUT; MESH is never modified."""
     n, k, frames = dent_file(mesh, output, region, prim_path=prim, method=method,
-                             iterations=iterations)
+                             iterations=iterations, frames=frames, layer_data=run.layer_data)
+    run.wrote(output)
+    run.figure("vertices", n)
+    run.figure("region", k)
+    run.figure("frames", frames)
     say(f"pulled {k} of {n} vertices with {method} over {frames} "
         f"frame{'s' if frames != 1 else ''} -> {output}")
 
 
 @click.command("demo")
+@reported(outputs=())
 @click.option("--out", "out_dir", default="demo-output", show_default=True,
               type=click.Path(file_okay=False), help="Folder for the files written.")
 @click.option("--force", is_flag=True, help="Write into OUT even if it holds files already.")
-def demo_command(out_dir, force):
+def demo_command(run, out_dir, force):
     """Build the demo shot, roll the ball, aim, rig and walk the character, draw a picture."""
     out = Path(out_dir)
     if not force and out.is_dir() and any(out.iterdir()):
         raise PaloozaError(f"{out}: the folder is not empty; its files would be replaced "
                            "(pass --force to write there anyway)")
     files = run_demo(out)
+    run.wrote(*files.values())
     say("palooza demo wrote:")
     for what, path in files.items():
         say(f"  {what:8s} {path}")
@@ -347,14 +397,53 @@ def render_command(shot, ground, ball, character, frames, camera, contacts, colu
                    frame_dir, output):
     """Draw a contact sheet of SHOT in software: limit surface, ball, character, gaps."""
     pictures = render_sheet(shot, output, ground, ball=ball, character=character,
-                            frames=None if frames is None else parse_frames(frames),
+                            frames=None if frames is None else FrameRange.parse(frames).times(),
                             camera=camera, contacts=list(contacts) or None, columns=columns,
                             frame_dir=frame_dir)
     f = pictures.frames
     say(f"drew {len(f)} frames ({f[0]:g}-{f[-1]:g}) through "
         f"{pictures.camera or 'a framing camera'} -> {output}")
+class BatchFailed(click.ClickException):
+    """Some step of a batch failed: the others ran, the report says which; exit 1."""
+
+    exit_code = 1
+
+
+@click.command("batch")
+@click.argument("plan", type=click.Path(dir_okay=False))
+@click.option("--scheduler", default=None,
+              help="Address of a running Dask scheduler (tcp://host:8786); this palooza is "
+                   "shipped to its workers. Default: a LocalCluster on this machine.")
+@click.option("--workers", type=click.IntRange(min=1), default=None,
+              help="LocalCluster worker processes (default: one per core).")
+@click.option("--force", is_flag=True, help="Run every step, even those up to date.")
+@click.option("--report", type=click.Path(dir_okay=False), default=None,
+              help="The combined JSON report (an HTML page goes beside it); default: the "
+                   "plan's report, batch-report.json beside the plan.")
+def batch_command(plan, scheduler, workers, force, report):
+    """Run PLAN (TOML: shots, output template, [[step]] tables) on Dask distributed."""
+    from palooza.apps.cli import main
+
+    loaded = batch.load_plan(plan, COMMANDS)
+    say(f"{len(loaded.shots)} shots x {len(loaded.steps)} steps")
+    with batch.connect(scheduler, workers) as client:
+        n = len(client.scheduler_info(n_workers=-1)["workers"])
+        results, seconds = batch.run_plan(loaded, main, client=client, force=force)
+    for r in results:
+        if r.status not in ("ok", "up-to-date", "blocked"):
+            say(f"{Path(r.shot).name} {r.step}: {r.status}: {r.error}")
+    counts = {}
+    for r in results:
+        counts[r.status] = counts.get(r.status, 0) + 1
+    json_path, page = batch.write_report(loaded, results, seconds, n, report)
+    say(f"{', '.join(f'{v} {k}' for k, v in sorted(counts.items()))} in "
+        f"{seconds:.1f} s on {n} workers -> {json_path}, {page}")
+    failed = sorted({Path(r.shot).name for r in results if r.status not in ("ok", "up-to-date")})
+    if failed:
+        raise BatchFailed(f"{len(failed)} of {len(loaded.shots)} shots failed: "
+                          f"{', '.join(failed[:5])}{' ...' if len(failed) > 5 else ''}")
 
 
 COMMANDS = (roll_command, rig_command, orient_command, cycle_command, retime_command,
             contact_command, float_report_command, dent_command, demo_command, view_command,
-            render_command)
+            render_command, batch_command)

@@ -2,7 +2,6 @@
 in a grid, each titled with its frame and contact gaps, with the gap colour scale.
 """
 
-import re
 from pathlib import Path
 
 import matplotlib
@@ -14,30 +13,12 @@ from matplotlib.colors import ListedColormap, Normalize  # noqa: E402
 from numpy.typing import ArrayLike  # noqa: E402
 from pxr import Usd  # noqa: E402
 
-from palooza.errors import PaloozaError  # noqa: E402
 from palooza.io.atomic import atomic_path  # noqa: E402
 from palooza.shot.render import ShotPictures, gap_colors, render_stage  # noqa: E402
 from palooza.usd.stage import open_stage, stage_info, transform_times  # noqa: E402
 
 SHEET_FRAMES = 12
 _NUMBER = r"(-?\d+(?:\.\d+)?)"
-_SPEC = re.compile(rf"\s*{_NUMBER}\s*(?:-\s*{_NUMBER}\s*(?:x\s*{_NUMBER})?)?\s*")
-
-
-def parse_frames(text: str) -> np.ndarray:
-    """Frames of ``"A"``, ``"A-B"`` (every frame) or ``"A-BxSTEP"``."""
-    match = _SPEC.fullmatch(text or "")
-    if not match:
-        raise PaloozaError(f"bad --frames {text!r}: expected A, A-B or A-BxSTEP")
-    first, last, step = match.groups()
-    first = float(first)
-    last = first if last is None else float(last)
-    step = 1.0 if step is None else float(step)
-    if last < first or step <= 0:
-        raise PaloozaError(f"bad --frames {text!r}: the range must run forwards by a "
-                           "positive step")
-    return np.arange(first, last + step / 2, step)
-
 
 def shot_range(stage: Usd.Stage, prims: list[Usd.Prim]) -> tuple[float, float]:
     """(first, last): the stage's time range if authored, else the prims' transform
