@@ -23,23 +23,14 @@ from palooza.apps.cli import main
 from palooza.apps.cli.commands import COMMANDS
 from palooza.apps.demo.scene import Variation, build
 
+# The steps as inline tables, the plan format's compact form.
 PLAN = """shots = ["shots/*.usda"]
 output = "out/{stem}.{step}.usda"
-
-[[step]]
-run = "roll"
-ball = "/World/Ball"
-
-[[step]]
-run = "orient"
-prim = "/World/Rhino"
-ball = "/World/Ball"
-smoothing = 2.0
-
-[[step]]
-run = "contact"
-ground = "/World/Ground"
-ball = "/World/Ball"
+step = [
+  {run = "roll", ball = "/World/Ball"},
+  {run = "orient", prim = "/World/Rhino", ball = "/World/Ball", smoothing = 2.0},
+  {run = "contact", ground = "/World/Ground", ball = "/World/Ball"},
+]
 """
 
 

@@ -205,6 +205,17 @@ def test_a_plan_naming_a_missing_shot_or_broken_toml_is_a_one_line_error(tmp_pat
         batch.load_plan(plan, COMMANDS)
 
 
+def test_steps_written_as_inline_tables_are_the_same_steps(tmp_path):
+    write_shots(tmp_path, n=1, frames=(20, 20))
+    tables = batch.load_plan(write_plan(tmp_path), COMMANDS).steps
+    inline = batch.load_plan(write_plan(tmp_path, """step = [
+        {run = "roll", ball = "/World/Ball"},
+        {run = "orient", prim = "/World/Rhino", ball = "/World/Ball", smoothing = 1.5},
+        {run = "contact", ground = "/World/Ground", ball = "/World/Ball"}]
+        """), COMMANDS).steps
+    assert [(s.name, s.options) for s in inline] == [(s.name, s.options) for s in tables]
+
+
 def test_outputs_beside_the_shots_are_not_taken_for_shots_on_the_next_run(tmp_path):
     shots = write_shots(tmp_path, n=2, frames=(20, 20))
     (tmp_path / "shots" / "s0.roll.usda").write_bytes(shots[0].read_bytes())

@@ -14,7 +14,7 @@ import os
 import re
 from pathlib import Path
 
-from pxr import Sdf
+from pxr import Sdf, Tf
 
 KEY = "palooza"
 
@@ -47,8 +47,12 @@ def _asset_paths(path):
     data = path.read_bytes()
     if data.startswith(b"#usda"):
         return [(a or b).decode("utf-8", "replace") for a, b in _ASSET.findall(data)]
-    # A fresh read: the layer registry may hold an older copy of an edited file.
-    layer = Sdf.Layer.OpenAsAnonymous(str(path))
+    # A fresh read: the layer registry may hold an older copy of an edited file. A file
+    # USD cannot read names no assets; the job that opens it says what is wrong.
+    try:
+        layer = Sdf.Layer.OpenAsAnonymous(str(path))
+    except Tf.ErrorException:
+        return []
     if layer is None:
         return []
     return list(layer.GetCompositionAssetDependencies()) + \

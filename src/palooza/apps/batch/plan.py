@@ -186,7 +186,12 @@ def load_plan(path, commands):
     tables = data.get("step", [])
     if not isinstance(tables, list) or not tables:
         raise PaloozaError(f"{path}: the plan has no [[step]] tables")
-    for i, (table, keys) in enumerate(zip(tables, step_lines, strict=False)):
+    if len(step_lines) != len(tables):  # steps as inline tables: step = [{run = ...}]
+        step_lines = [{"[[step]]": top.get("step")} for _ in tables]
+    for i, (table, keys) in enumerate(zip(tables, step_lines, strict=True)):
+        if not isinstance(table, dict):
+            raise PaloozaError(f"{_where(path, keys['[[step]]'])}: a step must be a table "
+                               f"(run = ... and its options)")
         where = _where(path, keys["[[step]]"])
         run = table.get("run")
         if run not in usable:
