@@ -48,7 +48,7 @@ def _asset_paths(path):
     if data.startswith(b"#usda"):
         return [(a or b).decode("utf-8", "replace") for a, b in _ASSET.findall(data)]
     # A fresh read: the layer registry may hold an older copy of an edited file. A file
-    # USD cannot read names nothing: the job that opens it reports it as bad input.
+    # USD cannot read names no assets; the job that opens it says what is wrong.
     try:
         layer = Sdf.Layer.OpenAsAnonymous(str(path))
     except Tf.ErrorException:
