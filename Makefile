@@ -63,7 +63,7 @@ EXT_ZIP := dist/palooza-0.1.0-linux_x64.zip
 $(BSTAMP):
 	$(PYTHON311) -m venv $(BVENV)
 	$(BVENV)/bin/python -m pip install --quiet --upgrade pip
-	$(BVENV)/bin/python -m pip install --quiet 'bpy==5.0.1' 'numpy>=1.26,<2' pytest setuptools wheel
+	$(BVENV)/bin/python -m pip install --quiet --upgrade 'bpy==5.0.1' 'numpy>=1.26,<2' pytest 'setuptools>=77' wheel
 	touch $(BSTAMP)
 
 $(EXT_CACHE)/.fetched: $(BSTAMP)

@@ -4,6 +4,7 @@ for the limit surface."""
 
 import bpy
 import numpy as np
+import pytest
 from mathutils import Vector
 from mathutils.bvhtree import BVHTree
 
@@ -126,3 +127,34 @@ def test_dent_pulled_on_every_frame_of_an_animated_dent(scene):
         # the region is filled from its surroundings, which do not move: on every frame
         # the result is round to a quarter of the full dent's depth
         assert radial_error(shown, region) < 0.25 * radial_error(dented, region)
+
+
+# Delta Mush, a smoothing baseline, removes most of the dent; the default all but all.
+@pytest.mark.parametrize("method, left", [("deltamush", 0.5), ("fair", 0.25)])
+def test_dent_from_a_shape_key_is_pulled_toward_the_basis_rest_pose(scene, method, left):
+    obj, region = dented_sphere()
+    dented = np.array([v.co for v in obj.data.vertices])
+    rest = dented / np.linalg.norm(dented, axis=1)[:, None]
+    for v, p in zip(obj.data.vertices, rest, strict=True):
+        v.co = p  # the Basis key is the round rest pose; a shape key presses the dent in
+    obj.shape_key_add(name="Basis", from_mix=False)
+    dent = obj.shape_key_add(name="dent", from_mix=False)
+    for v, p in zip(dent.data, dented, strict=True):
+        v.co = p
+    dent.value = 1.0
+    activate(obj)
+    bpy.ops.palooza.dent_pull(vertex_group="dent", method=method, use_rest=True)
+    key = obj.data.shape_keys.key_blocks["palooza_dent"]
+    # the key holds Basis + (pulled - shown): what it adds to the dented mix
+    pulled = dented + np.array([p.co for p in key.data]) - rest
+    np.testing.assert_allclose(pulled, pull(dented, faces(obj), region, method=method,
+                                            rest=rest), atol=1e-5)
+    assert radial_error(pulled, region) < left * radial_error(dented, region)
+
+
+def test_a_rest_pose_method_on_a_mesh_without_shape_keys_is_refused(scene):
+    obj, _ = dented_sphere()
+    activate(obj)
+    with pytest.raises(RuntimeError, match="no shape keys"):
+        bpy.ops.palooza.dent_pull(vertex_group="dent", method="deltamush")
+    assert obj.data.shape_keys is None

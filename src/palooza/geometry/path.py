@@ -5,7 +5,6 @@ samples at frames 0..N-1.
 """
 
 import numpy as np
-from scipy.interpolate import PchipInterpolator
 
 from palooza import limits
 from palooza.errors import PaloozaError
@@ -79,6 +78,8 @@ def keyed_curve(positions):
     n = len(positions)
     if n == 1:
         return lambda t: np.broadcast_to(positions[0], np.shape(t) + (3,))
+    from scipy.interpolate import PchipInterpolator  # only here: the checks above load fast
+
     return PchipInterpolator(np.arange(n, dtype=float), positions, axis=0)
 
 

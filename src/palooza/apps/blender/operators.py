@@ -355,6 +355,9 @@ class PALOOZA_OT_dent_pull(PaloozaOperator):
     method: EnumProperty(name="Method", items=properties.DENT_METHODS, default="fair")
     frame_start: IntProperty(name="Start", default=0, description="0: the current frame only")
     frame_end: IntProperty(name="End", default=0)
+    use_rest: BoolProperty(name="Rest pose", default=False,
+                           description="Pull toward the Basis shape key's detail (the rest "
+                                       "pose the shape keys deform); deltamush always does")
 
     def act(self, context):
         obj = _active(context, "mesh")
@@ -372,7 +375,8 @@ class PALOOZA_OT_dent_pull(PaloozaOperator):
             if puller is None:
                 from palooza.dent import Puller  # scipy loads on first use, not at start
 
-                puller = Puller(V, faces, weights, method=self.method)
+                rest = _rest(obj) if self.use_rest or self.method == "deltamush" else None
+                puller = Puller(V, faces, weights, method=self.method, rest=rest)
             shapes.append((frame, V, puller(V)))
         if obj.data.shape_keys is None:
             obj.shape_key_add(name="Basis", from_mix=False)
@@ -395,6 +399,13 @@ def _coordinates(points):
     out = np.empty(len(points) * 3)
     points.foreach_get("co", out)
     return out.reshape(-1, 3)
+
+
+def _rest(obj):
+    """The rest pose of a mesh whose dents come from its shape keys: the Basis key."""
+    if obj.data.shape_keys is None:
+        raise PaloozaError(f"'{obj.name}' has no shape keys: a rest pose is its Basis key")
+    return _coordinates(obj.data.shape_keys.reference_key.data)
 
 
 def _shape(obj):

@@ -17,7 +17,7 @@ from . import live
 # palooza.dent.METHODS, listed here so that Blender's start does not import scipy (the
 # tests check that the two agree).
 DENT_METHODS = [(m, m, "") for m in ("fair", "geodesic", "biharmonic", "laplacian", "taubin",
-                                       "flow")]
+                                       "flow", "deltamush")]
 _AXES = {"X": (1, 0, 0), "-X": (-1, 0, 0), "Y": (0, 1, 0), "-Y": (0, -1, 0)}
 
 
