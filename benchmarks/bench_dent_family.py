@@ -185,13 +185,14 @@ def write_csv(rows, path, append=False):
 def read_csv(paths):
     """Rows as :func:`evaluate` returns them, from ``--csv`` files (no cases, names only)."""
     rows = {}
-    for path in paths:
+    for index, path in enumerate(paths):
         with open(path, newline="") as f:
             records = list(csv.DictReader(f))
         for r in records:
             case = argparse.Namespace(name=r["case"], surface=r["surface"], dent=r["dent"],
                                       tessellation=r["tessellation"])
-            row = rows.setdefault(r["case"], dict(
+            # Case names repeat across seeds, so files are told apart.
+            row = rows.setdefault((index, r["case"]), dict(
                 case=case, rms0=float(r["dent_rms"]), ref_rms=float(r["reference_rms"]),
                 ref_width=float(r.get("reference_width", "nan")), results={}))
             row["results"][r["method"]] = dict(
