@@ -73,6 +73,25 @@ def test_obj_output_is_the_input_with_only_positions_changed(tmp_path, case):
     assert keep(out) == keep(src)
 
 
+@pytest.mark.parametrize("method", ["deltamush", "fair"])
+def test_a_rest_pose_file_reaches_the_rest_methods(tmp_path, case, method):
+    src, rest, out = tmp_path / "body.obj", tmp_path / "rest.obj", tmp_path / "out.obj"
+    write_obj(src, case.dented, case.F)
+    write_obj(rest, case.truth, case.F)
+    assert run(["dent", str(src), "-o", str(out), "--method", method, "--rest", str(rest),
+                "--region", str(region_file(tmp_path / "r.txt", case))]) == 0
+    np.testing.assert_allclose(read_mesh(out).V, pull(case.dented, case.F, case.region,
+                                                      method=method, rest=case.truth), atol=1e-12)
+
+
+def test_deltamush_without_a_rest_pose_is_a_one_line_error(tmp_path, case, capsys):
+    src = tmp_path / "body.obj"
+    write_obj(src, case.dented, case.F)
+    assert run(["dent", str(src), "-o", str(tmp_path / "out.obj"), "--method", "deltamush",
+                "--region", str(region_file(tmp_path / "r.txt", case))]) == 2
+    assert "rest" in capsys.readouterr().err and not (tmp_path / "out.obj").exists()
+
+
 def test_soft_weights_from_an_index_weight_file(tmp_path, case):
     src, out = tmp_path / "body.obj", tmp_path / "out.obj"
     write_obj(src, case.dented, case.F)

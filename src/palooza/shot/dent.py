@@ -20,18 +20,20 @@ USD_SUFFIXES = (".usd", ".usda", ".usdc")
 
 
 def dent_file(input_path, output_path, region, prim_path=None, method=DEFAULT, iterations=None,
-              **options):
+              rest=None, **options):
     """Pull the dents of a mesh file; returns (vertex count, region size, frame count).
 
     region: a path to a vertex-index file (see :func:`palooza.io.meshio.read_region`),
     or for USD the name of a per-vertex primvar of weights such as
     ``primvars:palooza:dentMask``. prim_path: the UsdGeom.Mesh to pull (USD only;
-    default: the only mesh, or the only one carrying the primvar). options: USD only,
-    ``frames`` (see :func:`dent_stage`) and :func:`palooza.usd.layer.write_over`'s.
+    default: the only mesh, or the only one carrying the primvar). rest: a mesh file
+    (OBJ/PLY) with the same vertices in the rest (bind) pose, for the rest-pose mode
+    and ``deltamush`` (see :func:`palooza.dent.pull`). options: USD only, ``frames``
+    (see :func:`dent_stage`) and :func:`palooza.usd.layer.write_over`'s.
     """
     if Path(input_path).suffix.lower() in USD_SUFFIXES:
         return dent_shot(input_path, output_path, region, prim_path, method, iterations,
-                         **options)
+                         rest=rest, **options)
     if options.get("frames") is not None:
         raise PaloozaError(f"{input_path}: a frame range needs an animated USD mesh")
     if not Path(region).is_file():
@@ -39,13 +41,24 @@ def dent_file(input_path, output_path, region, prim_path=None, method=DEFAULT, i
     polygons = meshio.read_mesh(input_path)
     n = len(polygons.V)
     weights = region_weights(meshio.read_region(region, n), n)
-    V = pull(polygons.V, polygons.faces, weights, method=method, iterations=iterations)
-    meshio.write_mesh(polygons, V, output_path, inputs=[region])
+    V = pull(polygons.V, polygons.faces, weights, method=method, iterations=iterations,
+             rest=rest_points(rest, n))
+    meshio.write_mesh(polygons, V, output_path, inputs=[region, *([rest] if rest else [])])
     return len(V), int(np.count_nonzero(weights)), 1
 
 
+def rest_points(rest, n):
+    """(n, 3) rest-pose positions from the mesh file ``rest`` (None: no rest pose)."""
+    if rest is None:
+        return None
+    V = meshio.read_mesh(rest).V
+    if len(V) != n:
+        raise PaloozaError(f"{rest}: the rest pose has {len(V)} vertices, the mesh {n}")
+    return V
+
+
 def dent_stage(shot_stage, region, prim_path=None, method=DEFAULT, iterations=None,
-               frames=None):
+               frames=None, rest=None):
     """Pull every time sample of a USD mesh's points; author them into the edit target.
 
     region: a vertex-index file or a per-vertex primvar name (see :func:`dent_file`).
@@ -54,8 +67,8 @@ def dent_stage(shot_stage, region, prim_path=None, method=DEFAULT, iterations=No
     (linear in the points, over bases refitted smoothly per frame, so the result changes
     only as much as the surroundings do); other methods run frame by frame.
     frames: a :class:`~palooza.usd.frames.FrameRange` naming the points samples to pull
-    and write (the Puller is still set up on the first sample).
-    Returns (vertex count, region size, frame count).
+    and write (the Puller is still set up on the first sample). rest: a mesh file of the
+    rest pose (see :func:`dent_file`). Returns (vertex count, region size, frame count).
     """
     region_file = Path(region).is_file()
     prim = mesh.find_mesh(shot_stage, prim_path, None if region_file else region)
@@ -71,7 +84,8 @@ def dent_stage(shot_stage, region, prim_path=None, method=DEFAULT, iterations=No
     n = len(samples[0])
     weights = (meshio.read_region(region, n) if region_file
                else mesh.vertex_weights(prim, region, n, times[0]))
-    puller = Puller(samples[0], faces, weights, method=method, iterations=iterations)
+    puller = Puller(samples[0], faces, weights, method=method, iterations=iterations,
+                    rest=rest_points(rest, n))
     times = [t for t, keep in zip(times, picked, strict=True) if keep]
     results = [puller(P) for P in progress.bar(
         [P for P, keep in zip(samples, picked, strict=True) if keep], "pulling dents")]
@@ -80,8 +94,8 @@ def dent_stage(shot_stage, region, prim_path=None, method=DEFAULT, iterations=No
 
 
 def dent_shot(input_path, output_path, region, prim_path=None, method=DEFAULT, iterations=None,
-              **options):
+              rest=None, **options):
     """:func:`dent_stage` on the shot at ``input_path``, written as a layer over it."""
+    inputs = [f for f in (region, rest) if f is not None and Path(f).is_file()]
     return layer.write_over(input_path, output_path, dent_stage, region, prim_path, method,
-                            iterations, inputs=[region] if Path(region).is_file() else [],
-                            **options)
+                            iterations, inputs=inputs, rest=rest, **options)

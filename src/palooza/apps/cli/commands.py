@@ -267,7 +267,7 @@ def float_report_command(run, shot, ground, frame, frames, density, png):
 
 
 @click.command("dent")
-@reported(inputs=("mesh", "region"))
+@reported(inputs=("mesh", "region", "rest"))
 @click.argument("mesh", type=click.Path(dir_okay=False))
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
               help="Output: a new .obj/.ply, or for USD a layer (.usda/.usdc) over MESH.")
@@ -276,14 +276,17 @@ def float_report_command(run, shot, ground, frame, frames, density, png):
                    "a per-vertex primvar of weights, e.g. primvars:palooza:dentMask.")
 @click.option("--prim", default=None, help="USD: prim path of the mesh (default: the only one).")
 @click.option("--method", type=click.Choice(list(METHODS)), default=DEFAULT, show_default=True,
-              help="Pulling method; the default measures best on benchmarks/bench_dent.py.")
+              help="Pulling method (see the README's dent methods; deltamush needs --rest).")
 @click.option("--iterations", type=COUNT, default=None,
               help="The method's iteration count (default: its own).")
+@click.option("--rest", default=None, type=click.Path(dir_okay=False),
+              help="The rest (bind) pose: an OBJ/PLY with MESH's vertices; its detail is kept.")
 @FRAMES
-def dent_command(run, mesh, output, region, prim, method, iterations, frames):
+def dent_command(run, mesh, output, region, prim, method, iterations, rest, frames):
     """Pull the dents out of REGION of MESH and write OUTPUT; MESH is never modified."""
     n, k, frames = dent_file(mesh, output, region, prim_path=prim, method=method,
-                             iterations=iterations, frames=frames, layer_data=run.layer_data)
+                             iterations=iterations, rest=rest, frames=frames,
+                             layer_data=run.layer_data)
     run.wrote(output)
     run.figure("vertices", n)
     run.figure("region", k)
