@@ -167,17 +167,6 @@ class _PooledServer(HTTPServer):
         self._pool.shutdown(wait=False, cancel_futures=True)
 
 
-def _content_type(path):
-    if path == "/":
-        return "text/html; charset=utf-8"
-    kind = mimetypes.guess_type(path)[0] or "application/octet-stream"
-    return (
-        f"{kind}; charset=utf-8"
-        if kind.startswith("text/") or kind.endswith(("javascript", "json"))
-        else kind
-    )
-
-
 class ViewerServer:
     """Serve ``bundle`` ({path: bytes}) and ``scene`` files under ``/scene/`` on a free port.
 
