@@ -1,6 +1,7 @@
 """Shared fixtures: real USD shots written to temporary folders, the real CLI, and a
 squeezed limb for the dent tools."""
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -8,7 +9,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 from dent_cases import grid_faces
+from hypothesis import settings
 from pxr import Gf, Usd, UsdGeom
+
+# In CI the property tests draw the same examples every run, so a run's verdict is the
+# code's, not the draw's; elsewhere each run explores new ones (and prints a failure's
+# reproduction blob).
+settings.register_profile("ci", derandomize=True, print_blob=True)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 
 def write_ball_shot(path, up_axis="Y", frames=range(1, 25), radius=0.5, parent_xform=True,

@@ -2,6 +2,7 @@
 every crash the fuzzers found are replayed through them, and each target gets a short
 coverage-guided atheris run (the long run is in docs/reliability.md)."""
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -41,7 +42,9 @@ def test_a_short_coverage_guided_run_of_every_reader_finds_no_crash(tmp_path):
                 targets.tagged(target, path.read_bytes()))
     result = subprocess.run(
         [sys.executable, str(FUZZ / "run.py"), "every", f"-max_total_time={SECONDS}",
-         "-rss_limit_mb=3072", "-timeout=20", f"-artifact_prefix={tmp_path}/", str(corpus)],
+         "-rss_limit_mb=3072", "-timeout=20", f"-artifact_prefix={tmp_path}/",
+         # in CI the same mutations every run (a fixed seed), as for the property tests
+         *(["-seed=1"] if os.environ.get("CI") else []), str(corpus)],
         capture_output=True, text=True, timeout=120,
         env={"PYTHONPATH": str(FUZZ.parent / "src"), "PATH": "/usr/bin:/bin"})
     found = [p.name for p in tmp_path.glob("crash-*")] + [p.name for p in

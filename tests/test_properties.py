@@ -135,6 +135,22 @@ def test_dent_pulling_moves_the_region_only(dents, region):
     assert np.array_equal(out[~region], V[~region])
 
 
+def test_a_hole_leaving_nothing_fixed_to_validate_from_falls_back_to_the_safe_fill():
+    """Found by the property above: on a small open grid with all but a corner painted,
+    the validation's left-out holes reach every vertex, and their fills were singular
+    (SuperLU's RuntimeError); now such a hole scores nothing and the biharmonic fill
+    is used."""
+    V = GRID_V.copy()
+    V[:, 2] = -0.0390625
+    for i, z in {0: 0.0, 1: 0.0, 6: 0.09375, 9: 0.0, 15: 0.0, 17: 0.01953125, 18: 0.0, 19: 0.0,
+                 25: 0.0, 27: 0.0, 29: 2.22044605e-16, 30: 0.09765625, 32: 0.0, 43: 0.125,
+                 46: 0.0, 48: 0.0, 49: 0.125, 54: 0.100576053, 55: 0.0, 61: 0.0}.items():
+        V[i, 2] = z
+    region = np.arange(len(V)) > 0
+    out = pull(V, GRID_F, region)
+    np.testing.assert_array_equal(out, pull(V, GRID_F, region, method="biharmonic"))
+
+
 SURFACE = Mesh(GRID_V + np.c_[np.zeros((len(GRID_V), 2)),
                               0.1 * np.sin(6 * GRID_V[:, 0]) * np.cos(5 * GRID_V[:, 1])],
                np.full(len(GRID_F), 4), GRID_F.ravel())

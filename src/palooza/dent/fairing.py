@@ -80,6 +80,8 @@ def validated_fill(V, F, free, bands=(2, 3, 4), margin=MARGIN):
     ratios = {}
     for band in bands:
         scores = validation_scores(V, F, free, band, operators)
+        if (None, 2) not in scores:
+            continue  # this hole leaves nothing to fill it from: no candidate scores
         for candidate, score in scores.items():
             ratios.setdefault(candidate, []).append(score / scores[None, 2])
     # Below the margin at every hole size where it was scored, and scored at every size
@@ -98,7 +100,8 @@ def validation_scores(V, F, free, band=3, operators=None):
     ``applies`` to both the region and the region with its rings: the cubic where the
     rings of both its fits are a height field over the fit's frame (not on a band
     around a limb, nor across most of a tube's girth), the loft where both are bands.
-    A candidate whose fill is not finite is left out. Scores are floored at 1e-12 of
+    A candidate whose fill is not finite is left out, and nothing is scored where the
+    hole leaves too little fixed to fill it. Scores are floored at 1e-12 of
     the rings' size, so candidates that all restore the rings exactly (a plane) tie and
     the first (the safe one) is kept.
     """
@@ -117,7 +120,10 @@ def validation_scores(V, F, free, band=3, operators=None):
         if name not in offsets:
             continue
         if k not in fills:
-            fills[k] = PolyharmonicFill(V, F, test, k, operators)
+            try:
+                fills[k] = PolyharmonicFill(V, F, test, k, operators)
+            except PaloozaError:  # too little is fixed around this hole
+                return {}
         offset = offsets[name]
         X = (V - offset) + fills[k](offset) if name else fills[k](V)
         error = np.sqrt(np.mean(np.sum((X - V)[ring] ** 2, axis=1)))

@@ -5,6 +5,7 @@ import scipy.sparse as sp
 from scipy.sparse.linalg import splu
 
 from palooza.dent.operators import cotangent_laplacian, mass_matrix
+from palooza.errors import PaloozaError
 
 
 def fill_operators(V, F):
@@ -21,8 +22,9 @@ class PolyharmonicFill:
     already) and the boolean mask ``free``; calling it with new positions (an animated
     frame of the same mesh) solves only a back-substitution. The result is linear in
     the positions, so it moves exactly as smoothly as the surroundings do from frame to
-    frame. (L M^-1)^(k-1) L is symmetric and definite on the free vertices, so it is
-    factored with a symmetric ordering and diagonal pivots.
+    frame. (L M^-1)^(k-1) L is symmetric and definite on the free vertices where every
+    part of them reaches fixed ones, so it is factored with a symmetric ordering and
+    diagonal pivots; where it is singular the fill is undetermined, a PaloozaError.
     """
 
     def __init__(self, V, F, free, order, operators=None):
@@ -33,8 +35,12 @@ class PolyharmonicFill:
         rows = Q.tocsr()[free]
         self.free, self.fixed = free, ~free
         self.coupling = rows[:, self.fixed]
-        self.lu = splu(rows[:, free].tocsc(), permc_spec="MMD_AT_PLUS_A",
-                       diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+        try:
+            self.lu = splu(rows[:, free].tocsc(), permc_spec="MMD_AT_PLUS_A",
+                           diag_pivot_thresh=0.0, options={"SymmetricMode": True})
+        except RuntimeError:  # SuperLU: "Factor is exactly singular"
+            raise PaloozaError("the region leaves too little fixed around it to pull "
+                               "from: the fill is undetermined") from None
 
     def __call__(self, V):
         """(n, 3) positions with the free vertices filled from the others in ``V``."""
