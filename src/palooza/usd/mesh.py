@@ -114,12 +114,6 @@ def is_deforming(prim):
         mesh.GetPointsAttr(), mesh.GetFaceVertexCountsAttr(), mesh.GetFaceVertexIndicesAttr()))
 
 
-def point_times(prim):
-    """The time codes of the mesh's points samples; ``[None]`` (the default time) when the
-    points are not animated."""
-    return mesh_schema(prim).GetPointsAttr().GetTimeSamples() or [None]
-
-
 @usd_reader
 def point_samples(prim):
     """``(times, points)``: the time codes of the mesh's points samples (``[None]``, the
