@@ -54,8 +54,10 @@ def test_span_derivatives_up_to_second_order_match_finite_differences(basis):
 def test_power_basis_rows_are_the_monomials_and_their_derivatives():
     rows = power_basis(T, 2)
     np.testing.assert_allclose(rows[:, 0], T[:, None] ** np.arange(4), atol=1e-15)
-    np.testing.assert_array_equal(rows[:, 1], np.arange(4) * T[:, None] ** [0, 0, 1, 2])
-    np.testing.assert_array_equal(rows[:, 2], [0, 0, 2, 0] + np.outer(T, [0, 0, 0, 6]))
+    # Equal up to rounding: numpy's integer powers may round differently from the basis's
+    # products in the last bit (numpy 2.4.6: 1.9200000000000004 against 1.92).
+    np.testing.assert_allclose(rows[:, 1], np.arange(4) * T[:, None] ** [0, 0, 1, 2], atol=1e-14)
+    np.testing.assert_allclose(rows[:, 2], [0, 0, 2, 0] + np.outer(T, [0, 0, 0, 6]), atol=1e-14)
 
 
 def test_conversion_matrices_describe_the_same_span_in_each_basis():
