@@ -21,6 +21,7 @@ from pathlib import Path
 from palooza.apps import batch
 from palooza.apps.cli import main
 from palooza.apps.cli.commands import COMMANDS
+from palooza.apps.cli.report import up_to_date
 from palooza.apps.demo.scene import Variation, build
 
 # The steps as inline tables, the plan format's compact form.
@@ -55,7 +56,7 @@ def shell_loop(plan, shots):
 
 
 def timed_run(plan, client):
-    results, seconds = batch.run_plan(plan, main, client=client)
+    results, seconds, _ = batch.run_plan(plan, main, up_to_date, client=client)
     bad = [r for r in results if r.status not in ("ok", "up-to-date")]
     if bad:
         raise SystemExit(f"{len(bad)} steps failed, e.g. {bad[0].shot}: {bad[0].error}")

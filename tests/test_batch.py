@@ -5,6 +5,7 @@ import json
 import os
 import shutil
 import signal
+import subprocess
 import sys
 import textwrap
 import threading
@@ -13,12 +14,13 @@ from pathlib import Path
 
 import pytest
 from conftest import run_cli
-from pxr import Sdf
+from pxr import Gf, Sdf
 
 import palooza
 from palooza.apps import batch
 from palooza.apps.cli import main
 from palooza.apps.cli.commands import COMMANDS
+from palooza.apps.cli.report import up_to_date
 from palooza.apps.demo.scene import Variation, ball_keys, build
 from palooza.errors import PaloozaError
 
@@ -65,7 +67,7 @@ def write_shots(folder, n=3, frames=(20, 30)):
 def run(plan_path, client, force=False):
     """Run the plan; returns {(shot stem, step): StepResult}."""
     plan = batch.load_plan(plan_path, COMMANDS)
-    results, _ = batch.run_plan(plan, main, client=client, force=force)
+    results, _, _ = batch.run_plan(plan, main, up_to_date, client=client, force=force)
     return {(Path(r.shot).stem, r.step): r for r in results}
 
 
@@ -125,6 +127,49 @@ def test_a_changed_step_option_reruns_that_step_and_the_steps_after_it(tmp_path,
                 client)
     assert [again["s0", s].status for s in ("roll", "orient", "contact")] == \
         ["up-to-date", "ok", "ok"]
+    # The leading up-to-date step is found before submitting; the others ran in workers.
+    assert again["s0", "roll"].worker is None
+    assert again["s0", "orient"].worker and again["s0", "contact"].worker
+
+
+def test_an_unchanged_plan_is_found_up_to_date_without_starting_or_reaching_a_cluster(
+        tmp_path, client):
+    write_shots(tmp_path, n=2)
+    plan = write_plan(tmp_path)
+    run(plan, client)
+    # Nothing listens on port 9: a batch that tried to reach the scheduler would fail.
+    env = {**os.environ, "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "2s"}
+    proc = subprocess.run([sys.executable, "-m", "palooza", "batch", str(plan),
+                           "--scheduler", "tcp://127.0.0.1:9"],
+                          capture_output=True, text=True, timeout=300, env=env)
+    assert proc.returncode == 0, proc.stderr
+    assert "6 up-to-date in" in proc.stdout and "with no cluster started" in proc.stdout
+    doc = json.loads((tmp_path / "batch-report.json").read_text())
+    assert doc["workers"] == 0 and doc["steps"] == {"up-to-date": 6}
+    contact = doc["shots"][0]["steps"][2]
+    assert contact["status"] == "up-to-date" and contact["worker"] is None
+    assert contact["figures"]["/World/Ball"]["frames"] > 0  # the figures of the run that made it
+
+
+def test_a_changed_intermediate_layer_reruns_only_the_steps_that_read_it(tmp_path, client):
+    write_shots(tmp_path, n=2)
+    plan = write_plan(tmp_path)
+    run(plan, client)
+    oriented = tmp_path / "out" / "s0.orient.usda"
+    layer = Sdf.Layer.FindOrOpen(str(oriented))
+    spec = layer.GetAttributeAtPath("/World/Rhino.xformOp:orient:palooza")
+    frame = layer.ListTimeSamplesForPath(spec.path)[3]
+    layer.SetTimeSample(spec.path, frame, Gf.Quatf(1, 0, 0, 0))
+    layer.Save()
+    again = run(plan, client)
+    assert {k: r.status for k, r in again.items() if r.status != "up-to-date"} == \
+        {("s0", "contact"): "ok"}
+    assert again["s0", "orient"].worker is None and again["s0", "contact"].worker
+    # What the batch wrote is what the command writes from the edited layer.
+    made = (tmp_path / "out" / "s0.contact.usda").read_bytes()
+    argv = [a for a in again["s0", "contact"].argv if a != "--skip-unchanged"]
+    assert run_cli(*argv).returncode == 0
+    assert (tmp_path / "out" / "s0.contact.usda").read_bytes() == made
 
 
 def float_report_plan(folder, option):
@@ -136,7 +181,7 @@ def float_report_plan(folder, option):
 
 def test_float_report_pictures_are_in_the_html_report(tmp_path, client):
     plan = float_report_plan(tmp_path, "density = 1")
-    results, seconds = batch.run_plan(plan, main, client=client)
+    results, seconds, _ = batch.run_plan(plan, main, up_to_date, client=client)
     _, page = batch.write_report(plan, results, seconds, 2)
     assert (tmp_path / "out" / "s0.float-report.png").is_file()
     assert 'src="out/s0.float-report.png"' in page.read_text()
@@ -159,7 +204,7 @@ def test_a_worker_killed_mid_task_is_retried_and_leaves_no_partial_file(tmp_path
 
     killer = threading.Thread(target=kill_the_first_busy_worker)
     killer.start()
-    results, _ = batch.run_plan(plan, main, client=client)
+    results, _, _ = batch.run_plan(plan, main, up_to_date, client=client)
     killer.join()
     assert killed, "no worker was busy"
     assert [r.status for r in results] == ["ok"]

@@ -10,6 +10,7 @@ from test_dent_cli import animated_shot, plane_trough
 
 from palooza.apps.cli import main
 from palooza.apps.demo.scene import Variation, build
+from palooza.usd import provenance
 
 FRAMES = "10-20"
 
@@ -177,3 +178,22 @@ def test_skip_unchanged_leaves_an_up_to_date_output_and_reruns_a_changed_one(tmp
     build(src, Variation.random(4, (30, 30)))
     assert run_command("roll", src, out, "--skip-unchanged", "--frames", "5-9") == 0
     assert "up to date" not in capsys.readouterr().out
+
+
+def test_the_recorded_hash_reads_the_same_from_a_layer_header_as_through_sdf(tmp_path, shot):
+    out = tmp_path / "out.usda"
+    assert run_command("roll", shot, out, "--report", tmp_path / "r.json") == 0
+    made = json.loads((tmp_path / "r.json").read_text())["hash"]
+    assert provenance.recorded_hash(out) == made
+    # Layers that do not start with palooza's record are read by Sdf: another key first,
+    # a binary layer; and an edited record is what the header says.
+    layer = Sdf.Layer.OpenAsAnonymous(str(out))
+    layer.customLayerData = {**layer.customLayerData, "aardvark": "first"}
+    layer.Export(str(tmp_path / "other.usda"))
+    layer.Export(str(tmp_path / "binary.usdc"))
+    for other in ("other.usda", "binary.usdc"):
+        assert provenance.recorded_hash(tmp_path / other) == made, other
+    forged = "0" * 64
+    out.write_text(out.read_text().replace(made, forged))
+    assert provenance.recorded_hash(out) == forged
+    assert provenance.recorded_hash(tmp_path / "missing.usda") is None

@@ -35,13 +35,15 @@ _KEY = re.compile(r'^\s*["\']?([A-Za-z0-9_-]+)["\']?\s*=')
 @dataclass
 class Step:
     """One link of the chain: a command, its name in output paths, its long options
-    (argv form, without the shot and outputs) and where it was declared."""
+    (argv form, without the shot and outputs), where it was declared and the click
+    command that parses them."""
 
     name: str
     command: str
     options: list[str]
     line: int
     writes_layer: bool
+    cli: click.Command | None = field(default=None, repr=False, compare=False)
 
 
 @dataclass
@@ -51,20 +53,32 @@ class Plan:
     output: str
     report: Path
     steps: list[Step] = field(default_factory=list)
+    _outputs: dict = field(default_factory=dict, repr=False, compare=False)
 
     def output_of(self, shot, step):
         """The layer (or, for steps that write no layer, the base name) of ``step`` on
         ``shot``: the output template filled in, relative to the plan's folder."""
-        text = self.output.format(stem=shot.stem, step=step.name, name=shot.name,
-                                  dir=shot.parent.as_posix())
-        path = Path(text)
-        return (path if path.is_absolute() else self.path.parent / path).resolve()
+        key = shot, step.name
+        if key not in self._outputs:  # resolving costs system calls; a batch asks often
+            text = self.output.format(stem=shot.stem, step=step.name, name=shot.name,
+                                      dir=shot.parent.as_posix())
+            path = Path(text)
+            self._outputs[key] = (path if path.is_absolute()
+                                  else self.path.parent / path).resolve()
+        return self._outputs[key]
+
+    def outputs_of(self, shot, step):
+        """The files ``step`` writes on ``shot``: its layer (or picture), then its report."""
+        out = self.output_of(shot, step)
+        return [out if step.writes_layer else out.with_suffix(".png"), out.with_suffix(".json")]
 
     def argv(self, shot, step, source, force=False):
         """The command line of ``step`` on ``shot`` reading ``source``: what a shell
-        loop of single commands would run."""
+        loop of single commands would run. (``--output``, not ``-o``: click looks a
+        short option up as a long one first, and its miss costs a millisecond a parse.)"""
         out = self.output_of(shot, step)
-        outputs = ["-o", str(out)] if step.writes_layer else ["--png", str(out.with_suffix(".png"))]
+        outputs = ["--output", str(out)] if step.writes_layer else \
+            ["--png", str(out.with_suffix(".png"))]
         return [step.command, str(source), *step.options, *outputs,
                 "--report", str(out.with_suffix(".json")),
                 *([] if force else ["--skip-unchanged"])]
@@ -213,7 +227,7 @@ def load_plan(path, commands):
         command = usable[run]
         _check_options(command, options, path, keys)
         writes = any(p.name == "output" for p in command.params)
-        plan.steps.append(Step(name, run, options, keys["[[step]]"], writes))
+        plan.steps.append(Step(name, run, options, keys["[[step]]"], writes, command))
     # Outputs beside the shots match the shots' glob on a second run: not shots.
     produced = {plan.output_of(shot, step) for shot in shots for step in plan.steps}
     plan.shots = shots = [shot for shot in shots if shot not in produced]

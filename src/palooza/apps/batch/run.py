@@ -4,10 +4,12 @@ chained by their dependencies, independent shots in parallel.
 A task runs the step's palooza command line in the worker's process, exactly as a shell
 loop would (the command-line entry point is handed in by the ``batch`` command, so the
 bytes written are the command's own), with ``--skip-unchanged`` so a step whose output
-already records the same input hash is not run again. Failures stay in their shot: a
-failed step is a record with its one-line error, its dependants are not run, the
-other shots go on. A worker that dies mid-task leaves no partial file (outputs are
-written to a temporary file and renamed) and Dask runs the task again elsewhere.
+already records the same input hash is not run again. The leading up-to-date steps of
+each shot are found before anything is submitted, by the commands' own check (also
+handed in), so a re-run of an unchanged plan starts no cluster at all. Failures stay in
+their shot: a failed step is a record with its one-line error, its dependants are not
+run, the other shots go on. A worker that dies mid-task leaves no partial file (outputs
+are written to a temporary file and renamed) and Dask runs the task again elsewhere.
 """
 
 import contextlib
@@ -22,6 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from palooza.io import progress
+from palooza.usd import provenance
 
 # How a step ended: ran and wrote, found up to date, failed its --fail-above check,
 # failed, or was not run because an earlier step of its shot did not succeed.
@@ -65,14 +68,24 @@ def _stamp(path):
     return st.st_mtime_ns, st.st_size
 
 
-def _sweep_temporaries(target):
-    """Remove what a killed writer left of ``target``: the temporary files beside it
+def _sweep_temporaries(targets):
+    """Remove what a killed writer left of ``targets``: the temporary files beside them
     that :func:`palooza.io.atomic.atomic_path` names ``.<stem>.*<suffix>``. Only this
-    task writes ``target``, so none of them is being written now."""
-    target = Path(target)
-    for stale in target.parent.glob(f".{target.stem}.*{target.suffix}"):
-        with contextlib.suppress(OSError):
-            stale.unlink()
+    batch writes the targets, and not now, so none of them is being written. Each folder
+    is listed once."""
+    folders = {}
+    for target in map(Path, targets):
+        folders.setdefault(target.parent, []).append(target)
+    for folder, group in folders.items():
+        try:
+            hidden = [entry.name for entry in os.scandir(folder) if entry.name[0] == "."]
+        except OSError:
+            continue
+        for name in hidden:
+            if any(name.startswith(f".{t.stem}.") and name.endswith(t.suffix)
+                   and len(name) > len(t.stem) + len(t.suffix) + 2 for t in group):
+                with contextlib.suppress(OSError):
+                    (folder / name).unlink()
 
 
 def run_step(entry, shot, step, argv, outputs, upstream=None):
@@ -85,8 +98,7 @@ def run_step(entry, shot, step, argv, outputs, upstream=None):
     if upstream is not None and upstream.status not in GOOD:
         return StepResult(shot, step, BLOCKED, f"not run: {upstream.step} {upstream.status}",
                           argv=argv)
-    for target in outputs:
-        _sweep_temporaries(target)
+    _sweep_temporaries(outputs)
     out, err = io.StringIO(), io.StringIO()
     before = _stamp(outputs[-1])
     start = time.perf_counter()
@@ -147,39 +159,71 @@ def ship_package(client):
         client.upload_file(archive)
 
 
-def submit(client, plan, entry, force=False):
-    """Submit every (shot, step) of ``plan``; returns ``[(shot, step, future)]`` in plan
-    order. A step depends on its shot's previous step."""
+def settle(plan, up_to_date):
+    """The leading steps of each shot that are up to date, found here before anything
+    is submitted: ``{(shot, step name): StepResult}``. ``up_to_date(command, argv,
+    files)`` is the commands' own check (:func:`palooza.apps.cli.report.up_to_date`) on
+    the step's exact command line; one :class:`~palooza.usd.provenance.Files` serves the
+    whole plan, so a shot's files are read once. A shot's first step that is not up to
+    date and every step after it are left to tasks: once it runs, the later steps read
+    a new layer."""
+    files, settled, written = provenance.Files(), {}, []
+    for shot in plan.shots:
+        source = shot
+        for step in plan.steps:
+            start = time.perf_counter()
+            argv = plan.argv(shot, step, source)
+            if not up_to_date(step.cli, argv[1:], files):
+                break
+            outputs = plan.outputs_of(shot, step)
+            written += outputs
+            settled[shot, step.name] = StepResult(
+                str(shot), step.name, UP_TO_DATE, seconds=time.perf_counter() - start,
+                output=str(outputs[0]), report=_read_report(outputs[-1]), argv=argv)
+            if step.writes_layer:
+                source = plan.output_of(shot, step)
+    _sweep_temporaries(written)
+    return settled
+
+
+def submit(client, plan, entry, force=False, settled=None):
+    """Submit every (shot, step) of ``plan`` but those ``settled`` (results found before,
+    see :func:`settle`); returns ``[(shot, step, future or StepResult)]`` in plan order.
+    A step depends on its shot's previous submitted step."""
+    settled = settled or {}
     tasks = []
     run_id = uuid.uuid4().hex[:8]  # keys of an earlier run may still name its results
     for shot in plan.shots:
         source, previous = shot, None
         for step in plan.steps:
-            argv = plan.argv(shot, step, source, force)
-            out = plan.output_of(shot, step)
-            outputs = [out if step.writes_layer else out.with_suffix(".png"),
-                       out.with_suffix(".json")]
-            future = client.submit(run_step, entry, str(shot), step.name, argv, outputs,
-                                   previous, key=f"{step.name}-{shot.stem}-{len(tasks)}-{run_id}",
-                                   pure=False)
-            tasks.append((shot, step, future))
-            previous = future
+            if (shot, step.name) in settled:
+                tasks.append((shot, step, settled[shot, step.name]))
+            else:
+                argv = plan.argv(shot, step, source, force)
+                previous = client.submit(
+                    run_step, entry, str(shot), step.name, argv, plan.outputs_of(shot, step),
+                    previous, key=f"{step.name}-{shot.stem}-{len(tasks)}-{run_id}", pure=False)
+                tasks.append((shot, step, previous))
             if step.writes_layer:
-                source = out
+                source = plan.output_of(shot, step)
     return tasks
 
 
 def collect(tasks):
     """Wait for every task, with a progress bar on a terminal; returns the
-    :class:`StepResult` of each, in plan order. A task Dask gave up on (its worker died
-    too often) is an error, and the steps after it are blocked."""
+    :class:`StepResult` of each, in plan order (a result already known is kept). A task
+    Dask gave up on (its worker died too often) is an error, and the steps after it are
+    blocked."""
     from distributed import as_completed
 
-    futures = [f for _, _, f in tasks]
+    futures = [f for _, _, f in tasks if not isinstance(f, StepResult)]
     for _ in progress.bar(as_completed(futures), "batch", min_items=2, total=len(futures)):
         pass
     results, failed = [], {}
     for shot, step, future in tasks:
+        if isinstance(future, StepResult):
+            results.append(future)
+            continue
         try:
             result = future.result()
         except Exception as exc:
@@ -194,13 +238,25 @@ def collect(tasks):
     return results
 
 
-def run_plan(plan, entry, client=None, scheduler=None, workers=None, force=False):
-    """Run ``plan`` and return ``(results, seconds)``. client: an existing Dask client;
-    else one from :func:`connect` (``scheduler``, ``workers``)."""
+def run_plan(plan, entry, up_to_date=None, client=None, scheduler=None, workers=None,
+             force=False):
+    """Run ``plan``; returns ``(results, seconds, workers)``, workers being how many the
+    cluster had, 0 when no step needed one.
+
+    entry: the ``palooza`` entry point the tasks call. up_to_date: the commands' check
+    (see :func:`settle`); with it (and without ``force``) the leading up-to-date steps
+    of each shot are decided here, and a plan that is up to date everywhere starts or
+    contacts no cluster. client: an existing Dask client; else one from :func:`connect`
+    (``scheduler``, ``workers``) if any step is to run.
+    """
     start = time.perf_counter()
-    if client is None:
-        with connect(scheduler, workers) as own:
-            results = collect(submit(own, plan, entry, force))
-    else:
-        results = collect(submit(client, plan, entry, force))
-    return results, time.perf_counter() - start
+    settled = settle(plan, up_to_date) if up_to_date and not force else {}
+    if len(settled) == len(plan.shots) * len(plan.steps):
+        results = [settled[shot, step.name] for shot in plan.shots for step in plan.steps]
+        return results, time.perf_counter() - start, 0
+    with contextlib.ExitStack() as stack:
+        if client is None:
+            client = stack.enter_context(connect(scheduler, workers))
+        count = len(client.scheduler_info(n_workers=-1)["workers"])
+        results = collect(submit(client, plan, entry, force, settled))
+    return results, time.perf_counter() - start, count

@@ -31,7 +31,7 @@ from palooza.apps.cli.options import (
     parse_vector,
 )
 from palooza.apps.cli.output import say, warning
-from palooza.apps.cli.report import FRAMES, reported
+from palooza.apps.cli.report import FRAMES, reported, up_to_date
 from palooza.apps.demo import scene as demo
 from palooza.apps.demo.run import run as run_demo
 from palooza.apps.render import render_sheet
@@ -429,9 +429,8 @@ def batch_command(plan, scheduler, workers, force, report):
 
     loaded = batch.load_plan(plan, COMMANDS)
     say(f"{len(loaded.shots)} shots x {len(loaded.steps)} steps")
-    with batch.connect(scheduler, workers) as client:
-        n = len(client.scheduler_info(n_workers=-1)["workers"])
-        results, seconds = batch.run_plan(loaded, main, client=client, force=force)
+    results, seconds, n = batch.run_plan(loaded, main, up_to_date, scheduler=scheduler,
+                                         workers=workers, force=force)
     for r in results:
         if r.status not in ("ok", "up-to-date", "blocked"):
             say(f"{Path(r.shot).name} {r.step}: {r.status}: {r.error}")
@@ -439,8 +438,9 @@ def batch_command(plan, scheduler, workers, force, report):
     for r in results:
         counts[r.status] = counts.get(r.status, 0) + 1
     json_path, page = batch.write_report(loaded, results, seconds, n, report)
+    where = f"on {n} workers" if n else "with no cluster started"
     say(f"{', '.join(f'{v} {k}' for k, v in sorted(counts.items()))} in "
-        f"{seconds:.1f} s on {n} workers -> {json_path}, {page}")
+        f"{seconds:.1f} s {where} -> {json_path}, {page}")
     failed = sorted({Path(r.shot).name for r in results if r.status not in ("ok", "up-to-date")})
     if failed:
         raise BatchFailed(f"{len(failed)} of {len(loaded.shots)} shots failed: "

@@ -26,7 +26,6 @@ from palooza.usd import provenance
 from palooza.usd.frames import FrameRange
 
 SCHEMA = "palooza.report/1"
-USD_SUFFIXES = (".usd", ".usda", ".usdc")
 # Options that say where results go or how to judge them; they do not change a result.
 NOT_RESULT = ("report", "skip_unchanged", "fail_above")
 
@@ -74,7 +73,7 @@ class Run:
     output layer records its provenance.
     """
 
-    def __init__(self, command, params, inputs, outputs):
+    def __init__(self, command, params, inputs, outputs, files=None):
         self.command = command
         # An input that names no file (dent's --region as a primvar) is an option.
         self.inputs = {k: params[k] for k in inputs if params.get(k)
@@ -82,9 +81,11 @@ class Run:
         self.outputs = {k: params[k] for k in outputs if params.get(k)}
         self.options = _jsonable({k: v for k, v in params.items()
                                   if k not in (*NOT_RESULT, *self.inputs, *outputs)})
+        files = files or provenance.Files()
         self.read = [p for value in self.inputs.values()
-                     for p in provenance.layer_files(value)]
-        self.hash = provenance.digest(command, self.options, self.read, palooza.__version__)
+                     for p in provenance.layer_files(value, files)]
+        self.hash = provenance.digest(command, self.options, self.read, palooza.__version__,
+                                      files)
         self.written, self.per_frame, self.figures, self.warnings = [], [], {}, []
         self.fail_above = self.worst = None
         self.status, self.error = "ok", None
@@ -166,7 +167,7 @@ class Run:
         files = [Path(p) for p in self.outputs.values()]
         if not files or not all(p.is_file() for p in files):
             return False
-        layers = [p for p in files if p.suffix.lower() in USD_SUFFIXES]
+        layers = [p for p in files if p.suffix.lower() in provenance.USD_SUFFIXES]
         if any(provenance.recorded_hash(p) != self.hash for p in layers):
             return False
         if layers:
@@ -203,6 +204,38 @@ def write_report(path, document):
                              + "\n")
 
 
+def _begin(command, params, inputs, outputs, files=None):
+    """The :class:`Run` of ``command`` called with click's ``params``, its report path
+    and whether to skip it if up to date; takes the options that are not the run's out
+    of ``params``."""
+    report_path = params.pop("report")
+    skip = params.pop("skip_unchanged")
+    fail_above = params.pop("fail_above", None)
+    run = Run(command, params, inputs, outputs, files)
+    run.fail_above = fail_above
+    return run, report_path, skip
+
+
+def up_to_date(command, argv, files=None):
+    """Whether the click ``command`` (made with :func:`reported`) would find its outputs
+    up to date and do nothing when called with ``argv`` (the words after its name): the
+    command's own parsing and hash, without running it, so a batch can decide before it
+    submits anything. files: a :class:`palooza.usd.provenance.Files` shared by many
+    checks over the same inputs.
+
+    False unless ``argv`` asks for ``--skip-unchanged``, and when the check cannot be
+    made (a missing input, an option the command refuses): running the command then
+    reports what is wrong.
+    """
+    inputs, outputs = command.callback.reported_files
+    try:
+        params = dict(command.make_context(command.name, list(argv)).params)
+        run, report_path, skip = _begin(command.name, params, inputs, outputs, files)
+        return skip and run.up_to_date(report_path)
+    except Exception:  # the command, run, says what is wrong
+        return False
+
+
 def reported(inputs=("shot", "asset"), outputs=("output",), check=None):
     """Decorator for a command: adds ``--report`` and ``--skip-unchanged`` (and, with
     ``check``, a help text, ``--fail-above``) and calls the command with a :class:`Run`
@@ -216,12 +249,9 @@ def reported(inputs=("shot", "asset"), outputs=("output",), check=None):
     def decorate(command):
         @functools.wraps(command)
         def wrapper(**params):
-            report_path = params.pop("report")
-            skip = params.pop("skip_unchanged")
-            fail_above = params.pop("fail_above", None)
             start = time.perf_counter()
-            run = Run(click.get_current_context().info_name, params, inputs, outputs)
-            run.fail_above = fail_above
+            run, report_path, skip = _begin(click.get_current_context().info_name, params,
+                                            inputs, outputs)
             if skip and run.up_to_date(report_path):
                 # The report stays that of the run that made the outputs.
                 Console(highlight=False, soft_wrap=True).print(
@@ -241,6 +271,7 @@ def reported(inputs=("shot", "asset"), outputs=("output",), check=None):
             if run.status == "failed-check":
                 raise CheckFailed(run.error)
 
+        wrapper.reported_files = (inputs, outputs)  # read by up_to_date
         wrapper = click.option(
             "--report", type=click.Path(dir_okay=False), default=None,
             help="Write a JSON report here: inputs, outputs, per-frame figures, timings "
