@@ -227,6 +227,8 @@ BAD_PLANS = {
                         "end before start"),
     "option set by the batch": ('[[step]]\nrun = "roll"\nreport = "x.json"\n', 6,
                                 "set by the batch"),
+    "the viewer, which serves until stopped": ('[[step]]\nrun = "view"\n', 5,
+                                               "unknown command 'view'"),
 }
 
 

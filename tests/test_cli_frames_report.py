@@ -2,6 +2,10 @@
 run through the real command line on real USD shots."""
 
 import json
+import signal
+import subprocess
+import sys
+import urllib.request
 
 import numpy as np
 import pytest
@@ -197,3 +201,45 @@ def test_the_recorded_hash_reads_the_same_from_a_layer_header_as_through_sdf(tmp
     out.write_text(out.read_text().replace(made, forged))
     assert provenance.recorded_hash(out) == forged
     assert provenance.recorded_hash(tmp_path / "missing.usda") is None
+
+
+def test_view_reports_the_scene_and_address_once_serving_and_again_when_stopped(tmp_path,
+                                                                               shot):
+    from viewer_support import BUNDLE
+
+    if not BUNDLE.exists():
+        pytest.skip("the viewer bundle is not built: run `make viewer`")
+    report = tmp_path / "view.json"
+    proc = subprocess.Popen([sys.executable, "-m", "palooza", "view", str(shot),
+                             "--no-browser", "--report", str(report)],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        line = proc.stdout.readline()
+        serving = json.loads(report.read_text())  # written before the address is printed
+        served = serving["figures"]["served"]
+        assert served["serving"] is True and served["url"] in line
+        with urllib.request.urlopen(served["url"] + "scene/scene.json", timeout=30) as r:
+            assert json.loads(r.read())["ground"]["path"] == "/World/Ground"
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, out
+    doc = json.loads(report.read_text())
+    assert doc["schema"] == "palooza.report/1" and doc["command"] == "view"
+    assert doc["status"] == "ok" and doc["read"] == [str(shot)] and doc["written"] == []
+    assert doc["figures"]["served"] == {**served, "serving": False}
+    scene = doc["figures"]["scene"]
+    assert scene["shot"] == str(shot) and scene["frames"] == 30
+    assert scene["bytes"]["scene.bin"] > 0
+    assert 0 < doc["timings"]["export_s"] < doc["timings"]["total_s"]
+    assert doc["warnings"] == []
+
+
+def test_view_of_a_missing_shot_reports_the_error(tmp_path):
+    report = tmp_path / "view.json"
+    assert palooza("view", tmp_path / "no.usda", "--no-browser", "--report", report) == 2
+    doc = json.loads(report.read_text())
+    assert doc["status"] == "error" and "no such file" in doc["error"]
+    assert "served" not in doc["figures"]

@@ -119,11 +119,12 @@ def _argv_options(name, value, where):
 
 
 def _step_commands(commands):
-    """The commands a plan may run: those that read a shot and write a report."""
+    """The commands a plan may run: those that read a shot, write a report and can
+    tell that they are up to date (not the viewer, which serves until stopped)."""
     usable = {}
     for command in commands:
         names = {p.name for p in command.params}
-        if "report" in names and ({"shot", "mesh"} & names):
+        if {"report", "skip_unchanged"} <= names and ({"shot", "mesh"} & names):
             usable[command.name] = command
     return usable
 

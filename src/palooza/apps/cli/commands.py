@@ -4,8 +4,10 @@ No solver logic lives here: each command turns its options into the arguments of
 in :mod:`palooza.shot` (or a front-end: the demo, the viewer) and prints what it did.
 """
 
+import json
 import math
 import tempfile
+import time
 import webbrowser
 from pathlib import Path
 
@@ -326,6 +328,7 @@ def _prim_option(name, default, what):
 
 
 @click.command("view")
+@reported(inputs=("shot",), outputs=(), skip=False)
 @click.argument("shot", required=False, type=click.Path(dir_okay=False))
 @_prim_option("ground", demo.GROUND, "the ground UsdGeom.Mesh, drawn as its limit surface")
 @_prim_option("ball", demo.BALL, "the ball (skipped if the stage has none)")
@@ -345,24 +348,42 @@ def _prim_option(name, default, what):
 @click.option("--watch", is_flag=True,
               help="Reload the page by itself when the shot changes on disk (else its reload "
                    "button says so).")
-def view_command(shot, ground, ball, character, contacts, port, host, no_browser, watch):
-    """Show SHOT's ground as its Catmull-Clark limit surface (default: the demo scene)."""
+def view_command(run, shot, ground, ball, character, contacts, port, host, no_browser, watch):
+    """Show SHOT's ground as its Catmull-Clark limit surface (default: the demo scene).
+
+    With --report, the report is written once the scene is served (its address among
+    the figures) and again when the server stops.
+    """
     bundle = bundle_files()
 
     def export(path):
         return export_scene(path, ground=ground, ball=ball, character=character,
                             contacts=list(contacts)).files()
 
+    start = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="palooza-view-") as tmp:
         path = shot if shot else _demo_shot(tmp)
         scene = export(path)
+    run.timing("export_s", time.perf_counter() - start)
+    run.figure("scene", _scene_figures(shot, scene))
     scene["version.json"] = version_file(0, watch)
     if not is_loopback(host):
-        warning(f"listening on {host}: anyone who can reach this machine can see the shot "
-                "(over SSH, tunnel to 127.0.0.1 instead)")
+        message = (f"listening on {host}: anyone who can reach this machine can see the "
+                   "shot (over SSH, tunnel to 127.0.0.1 instead)")
+        warning(message)
+        run.warn(message)
     server = ViewerServer(bundle, scene, port=port, host=host)
+
+    def tell(message):
+        say(f"palooza view: {message}")
+        if message.startswith("not reloaded"):
+            run.warn(message)
+
     watcher = ShotWatcher(shot, lambda: export(shot), server, auto=watch,
-                          report=lambda m: say(f"palooza view: {m}")).start() if shot else None
+                          report=tell).start() if shot else None
+    run.figure("served", {"url": server.url, "host": host, "port": server.port,
+                          "serving": True, "reloads": 0})
+    run.save()
     try:
         deliver_held()  # the demo shot written above held signals back
         where = path if shot else "the demo scene"
@@ -376,6 +397,19 @@ def view_command(shot, ground, ball, character, contacts, port, host, no_browser
         if watcher is not None:
             watcher.stop()
         server.close()
+        run.figure("served", {**run.figures["served"], "serving": False,
+                              "reloads": watcher.version if watcher else 0})
+
+
+def _scene_figures(shot, scene):
+    """What ``palooza view`` exported: the shot (None: the demo scene), its frames, the
+    shapes, contacts and cameras drawn, and the bytes of each scene file."""
+    meta = json.loads(scene["scene.json"])
+    frames = meta["frames"]
+    return {"shot": shot, "frames": len(frames), "frame_range": [frames[0], frames[-1]],
+            "shapes": len(meta["shapes"]), "contacts": [c["name"] for c in meta["contacts"]],
+            "cameras": len(meta["cameras"]),
+            "bytes": {name: len(data) for name, data in sorted(scene.items())}}
 
 
 @click.command("render")

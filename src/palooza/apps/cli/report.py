@@ -70,10 +70,12 @@ class Run:
 
     Commands call :meth:`wrote`, :meth:`series`, :meth:`figure`, :meth:`warn` and, for
     QC gates, :meth:`check`; they pass :attr:`layer_data` to the job's path form so the
-    output layer records its provenance.
+    output layer records its provenance. A command that runs on (a server) may
+    :meth:`save` its report before it ends; it is saved again when the command ends.
     """
 
     def __init__(self, command, params, inputs, outputs, files=None):
+        self.started = time.perf_counter()  # total_s includes the hashing below
         self.command = command
         # An input that names no file (dent's --region as a primvar) is an option.
         self.inputs = {k: params[k] for k in inputs if params.get(k)
@@ -89,6 +91,7 @@ class Run:
         self.written, self.per_frame, self.figures, self.warnings = [], [], {}, []
         self.fail_above = self.worst = None
         self.status, self.error = "ok", None
+        self.report_path, self.timings = None, {}
 
     @property
     def layer_data(self):
@@ -151,6 +154,15 @@ class Run:
     def warn(self, message):
         self.warnings.append(message)
 
+    def timing(self, name, seconds):
+        """A timing besides ``total_s``: ``name`` (ending in ``_s``) took ``seconds``."""
+        self.timings[name] = round(seconds, 6)
+
+    def save(self):
+        """Write the report as it stands (if one was asked for)."""
+        if self.report_path:
+            write_report(self.report_path, self.document(time.perf_counter() - self.started))
+
     def check(self, worst, what):
         """Record the checked figure ``worst`` (a distance), described by ``what``;
         with --fail-above, a value above the threshold fails the run."""
@@ -185,7 +197,7 @@ class Run:
             "read": [str(p) for p in self.read], "written": self.written,
             "figures": self.figures, "per_frame": self.per_frame,
             "fail_above": self.fail_above, "warnings": self.warnings,
-            "timings": {"total_s": round(seconds, 6)},
+            "timings": {"total_s": round(seconds, 6), **self.timings},
         }
 
 
@@ -209,10 +221,10 @@ def _begin(command, params, inputs, outputs, files=None):
     and whether to skip it if up to date; takes the options that are not the run's out
     of ``params``."""
     report_path = params.pop("report")
-    skip = params.pop("skip_unchanged")
+    skip = params.pop("skip_unchanged", False)
     fail_above = params.pop("fail_above", None)
     run = Run(command, params, inputs, outputs, files)
-    run.fail_above = fail_above
+    run.fail_above, run.report_path = fail_above, report_path
     return run, report_path, skip
 
 
@@ -236,23 +248,24 @@ def up_to_date(command, argv, files=None):
         return False
 
 
-def reported(inputs=("shot", "asset"), outputs=("output",), check=None):
+def reported(inputs=("shot", "asset"), outputs=("output",), check=None, skip=True):
     """Decorator for a command: adds ``--report`` and ``--skip-unchanged`` (and, with
     ``check``, a help text, ``--fail-above``) and calls the command with a :class:`Run`
     as its first argument. A run skipped as up to date prints ``up to date: ...`` and
     writes nothing, its report included.
 
     inputs, outputs: names of the command's parameters that are files it reads (USD
-    ones with every layer they compose) and writes.
+    ones with every layer they compose) and writes. skip: False for a command that
+    makes nothing to be up to date (the viewer): no ``--skip-unchanged``, and a batch
+    cannot run it as a step.
     """
 
     def decorate(command):
         @functools.wraps(command)
         def wrapper(**params):
-            start = time.perf_counter()
-            run, report_path, skip = _begin(click.get_current_context().info_name, params,
-                                            inputs, outputs)
-            if skip and run.up_to_date(report_path):
+            run, report_path, skipping = _begin(click.get_current_context().info_name,
+                                                params, inputs, outputs)
+            if skipping and run.up_to_date(report_path):
                 # The report stays that of the run that made the outputs.
                 Console(highlight=False, soft_wrap=True).print(
                     f"up to date: {', '.join(map(str, run.outputs.values()))}")
@@ -266,8 +279,7 @@ def reported(inputs=("shot", "asset"), outputs=("output",), check=None):
                     else f"{type(exc).__name__}: {exc}"
                 raise
             finally:
-                if report_path:
-                    write_report(report_path, run.document(time.perf_counter() - start))
+                run.save()
             if run.status == "failed-check":
                 raise CheckFailed(run.error)
 
@@ -276,10 +288,11 @@ def reported(inputs=("shot", "asset"), outputs=("output",), check=None):
             "--report", type=click.Path(dir_okay=False), default=None,
             help="Write a JSON report here: inputs, outputs, per-frame figures, timings "
                  f"(schema {SCHEMA}).")(wrapper)
-        wrapper = click.option(
-            "--skip-unchanged", is_flag=True,
-            help="Do nothing if the outputs exist and were made from the same inputs, "
-                 "options and palooza version.")(wrapper)
+        if skip:
+            wrapper = click.option(
+                "--skip-unchanged", is_flag=True,
+                help="Do nothing if the outputs exist and were made from the same inputs, "
+                     "options and palooza version.")(wrapper)
         if check:
             wrapper = click.option("--fail-above", type=NON_NEGATIVE, default=None,
                                    help=f"Exit with status 3 when {check} exceeds this "
