@@ -9,8 +9,8 @@ import urllib.request
 
 import numpy as np
 import pytest
-from pxr import Sdf
-from test_dent_cli import animated_shot, plane_trough
+from pxr import Sdf, Usd, UsdGeom
+from test_dent_cli import animated_shot, plane_trough, shot_result
 
 from palooza.apps.cli import main
 from palooza.apps.demo.scene import Variation, build
@@ -243,3 +243,35 @@ def test_view_of_a_missing_shot_reports_the_error(tmp_path):
     doc = json.loads(report.read_text())
     assert doc["status"] == "error" and "no such file" in doc["error"]
     assert "served" not in doc["figures"]
+
+
+def test_dent_reports_how_far_the_region_moved_on_each_frame(tmp_path, dent_shot):
+    out, report = tmp_path / "out.usda", tmp_path / "dent.json"
+    assert palooza("dent", dent_shot, "-o", out, "--region", "primvars:palooza:dentMask",
+                   "--report", report) == 0
+    doc = json.loads(report.read_text())
+    series = {s["name"]: s for s in doc["per_frame"]}
+    largest, rms = series["region largest motion"], series["region RMS motion"]
+    assert largest["frames"] == rms["frames"] == [1.0, 2.0, 3.0, 4.0]
+    assert largest["unit"] == "stage units"
+    # Measured here from the files: only the region moves, so the largest distance over
+    # every vertex is the region's; its RMS lies between that over the whole mask (which
+    # counts the fixed border vertices) and the largest.
+    before, after = shot_result(dent_shot, 4), shot_result(out, 4)
+    stage = Usd.Stage.Open(str(dent_shot))
+    mask = np.asarray(UsdGeom.PrimvarsAPI(stage.GetPrimAtPath("/World/body"))
+                      .GetPrimvar("palooza:dentMask").Get()) > 0
+    for i, (b, a) in enumerate(zip(before, after, strict=True)):
+        moved = np.linalg.norm(a - b, axis=1)
+        assert largest["values"][i] == pytest.approx(moved.max(), rel=1e-4, abs=1e-6)
+        assert np.sqrt(np.mean(moved[mask] ** 2)) * (1 - 1e-4) <= rms["values"][i] \
+            <= largest["values"][i]
+    # The fixture's dent deepens frame by frame, and so does the pull.
+    assert np.all(np.diff(largest["values"]) > 0)
+    motion = doc["figures"]["motion"]
+    assert motion["largest"] == max(largest["values"]) and motion["largest_frame"] == 4.0
+    assert palooza("dent", dent_shot, "-o", out, "--region", "primvars:palooza:dentMask",
+                   "--frames", "2-3", "--report", report) == 0
+    part = {s["name"]: s for s in json.loads(report.read_text())["per_frame"]}
+    assert part["region largest motion"]["frames"] == [2.0, 3.0]
+    assert part["region largest motion"]["values"] == pytest.approx(largest["values"][1:3])

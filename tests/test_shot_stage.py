@@ -117,8 +117,9 @@ def test_dent_stage_authors_pulled_points_into_the_edit_target_only(tmp_path):
     before = path.read_bytes()
     live = Usd.Stage.Open(str(path))
     live.SetEditTarget(Usd.EditTarget(live.GetSessionLayer()))
-    n, moved, frames = shot.dent_stage(live, "primvars:palooza:dentMask")
-    assert (n, frames) == (len(dented), 1) and moved == int(region.sum())
+    done = shot.dent_stage(live, "primvars:palooza:dentMask")
+    assert (done.vertices, done.frames) == (len(dented), 1)
+    assert done.region == int(region.sum())
     pulled = np.asarray(UsdGeom.Mesh(live.GetPrimAtPath("/Limb")).GetPointsAttr().Get())
     assert np.abs(pulled - dented.astype(np.float32)).max() > 1e-3
     assert not live.GetRootLayer().dirty and path.read_bytes() == before

@@ -2,14 +2,16 @@
 
 OBJ/PLY in, a new file out; USD in, the mesh's points authored on every frame into the
 stage's edit target (an override layer over the shot for the path form). Frames are
-pulled with operators factored once, so results do not pop.
+pulled with operators factored once, so results do not pop. Each job also says how far
+the pull moved the region on each frame (:class:`Dented`), for reports.
 """
 
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
-from palooza.dent import DEFAULT, Puller, pull
+from palooza.dent import DEFAULT, Puller
 from palooza.dent.pull import region_weights
 from palooza.errors import PaloozaError
 from palooza.io import meshio, progress
@@ -19,9 +21,36 @@ from palooza.usd.frames import FrameRange
 USD_SUFFIXES = (".usd", ".usda", ".usdc")
 
 
+class Dented(NamedTuple):
+    """What a dent job did: the mesh's vertex count, the region's size (vertices with a
+    weight), the frames pulled, and per pulled frame at ``times`` (``[None]``: a mesh
+    without animation) the ``largest`` and the root-mean-square distance the region's
+    movable vertices were moved (``rms``), in the mesh's units."""
+
+    vertices: int
+    region: int
+    frames: int
+    times: list
+    largest: np.ndarray
+    rms: np.ndarray
+
+
+def region_motion(puller, before, after):
+    """The (largest, root-mean-square) distance the vertices ``puller`` may move (its
+    patch's vertices of non-zero weight) went from ``before`` to ``after`` ((n, 3) each)."""
+    moving = puller.patch.vertices[puller.patch.weights > 0.0]
+    distance = np.linalg.norm(after[moving] - before[moving], axis=1)
+    return float(distance.max()), float(np.sqrt(np.mean(distance ** 2)))
+
+
+def _dented(n, region, times, puller, before, after):
+    motion = np.array([region_motion(puller, b, a) for b, a in zip(before, after, strict=True)])
+    return Dented(n, region, len(times), list(times), motion[:, 0], motion[:, 1])
+
+
 def dent_file(input_path, output_path, region, prim_path=None, method=DEFAULT, iterations=None,
               rest=None, **options):
-    """Pull the dents of a mesh file; returns (vertex count, region size, frame count).
+    """Pull the dents of a mesh file; returns what it did, a :class:`Dented`.
 
     region: a path to a vertex-index file (see :func:`palooza.io.meshio.read_region`),
     or for USD the name of a per-vertex primvar of weights such as
@@ -41,10 +70,11 @@ def dent_file(input_path, output_path, region, prim_path=None, method=DEFAULT, i
     polygons = meshio.read_mesh(input_path)
     n = len(polygons.V)
     weights = region_weights(meshio.read_region(region, n), n)
-    V = pull(polygons.V, polygons.faces, weights, method=method, iterations=iterations,
-             rest=rest_points(rest, n))
+    puller = Puller(polygons.V, polygons.faces, weights, method=method, iterations=iterations,
+                    rest=rest_points(rest, n))
+    V = puller(polygons.V)  # what pull() does, keeping the puller to measure the motion
     meshio.write_mesh(polygons, V, output_path, inputs=[region, *([rest] if rest else [])])
-    return len(V), int(np.count_nonzero(weights)), 1
+    return _dented(n, int(np.count_nonzero(weights)), [None], puller, [polygons.V], [V])
 
 
 def rest_points(rest, n):
@@ -68,7 +98,7 @@ def dent_stage(shot_stage, region, prim_path=None, method=DEFAULT, iterations=No
     only as much as the surroundings do); other methods run frame by frame.
     frames: a :class:`~palooza.usd.frames.FrameRange` naming the points samples to pull
     and write (the Puller is still set up on the first sample). rest: a mesh file of the
-    rest pose (see :func:`dent_file`). Returns (vertex count, region size, frame count).
+    rest pose (see :func:`dent_file`). Returns what it did, a :class:`Dented`.
     """
     region_file = Path(region).is_file()
     prim = mesh.find_mesh(shot_stage, prim_path, None if region_file else region)
@@ -87,10 +117,11 @@ def dent_stage(shot_stage, region, prim_path=None, method=DEFAULT, iterations=No
     puller = Puller(samples[0], faces, weights, method=method, iterations=iterations,
                     rest=rest_points(rest, n))
     times = [t for t, keep in zip(times, picked, strict=True) if keep]
-    results = [puller(P) for P in progress.bar(
-        [P for P, keep in zip(samples, picked, strict=True) if keep], "pulling dents")]
+    before = [P for P, keep in zip(samples, picked, strict=True) if keep]
+    results = [puller(P) for P in progress.bar(before, "pulling dents")]
     mesh.author_points(shot_stage, prim.GetPath(), times, results)
-    return n, int(np.count_nonzero(puller.patch.weights)), len(times)
+    return _dented(n, int(np.count_nonzero(puller.patch.weights)), times, puller, before,
+                   results)
 
 
 def dent_shot(input_path, output_path, region, prim_path=None, method=DEFAULT, iterations=None,

@@ -286,15 +286,15 @@ def float_report_command(run, shot, ground, frame, frames, density, png):
 @FRAMES
 def dent_command(run, mesh, output, region, prim, method, iterations, rest, frames):
     """Pull the dents out of REGION of MESH and write OUTPUT; MESH is never modified."""
-    n, k, frames = dent_file(mesh, output, region, prim_path=prim, method=method,
-                             iterations=iterations, rest=rest, frames=frames,
-                             layer_data=run.layer_data)
+    dented = dent_file(mesh, output, region, prim_path=prim, method=method,
+                       iterations=iterations, rest=rest, frames=frames,
+                       layer_data=run.layer_data)
     run.wrote(output)
-    run.figure("vertices", n)
-    run.figure("region", k)
-    run.figure("frames", frames)
-    say(f"pulled {k} of {n} vertices with {method} over {frames} "
-        f"frame{'s' if frames != 1 else ''} -> {output}")
+    run.dent(dented)
+    n, k, count = dented.vertices, dented.region, dented.frames
+    say(f"pulled {k} of {n} vertices with {method} over {count} "
+        f"frame{'s' if count != 1 else ''} -> {output}; the region moved at most "
+        f"{dented.largest.max():.6g}")
 
 
 @click.command("demo")

@@ -151,6 +151,21 @@ class Run:
                    f"{worst.ground} stand-in height at frame {worst.frame:g}")
         return worst
 
+    def dent(self, dented):
+        """Figures of a :class:`palooza.shot.dent.Dented`: counts, the largest and RMS
+        motion of the region over every frame, and per frame when the mesh is animated."""
+        d = dented
+        self.figure("vertices", d.vertices)
+        self.figure("region", d.region)
+        self.figure("frames", d.frames)
+        worst = int(np.argmax(d.largest))
+        # Every frame moves the same vertices, so the RMS over all is that of the frames'.
+        self.figure("motion", {"largest": d.largest[worst], "largest_frame": d.times[worst],
+                               "rms": float(np.sqrt(np.mean(d.rms ** 2)))})
+        if d.times[0] is not None:
+            self.series("region largest motion", d.times, d.largest, "stage units")
+            self.series("region RMS motion", d.times, d.rms, "stage units")
+
     def warn(self, message):
         self.warnings.append(message)
 
