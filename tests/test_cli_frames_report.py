@@ -2,14 +2,19 @@
 run through the real command line on real USD shots."""
 
 import json
+import signal
+import subprocess
+import sys
+import urllib.request
 
 import numpy as np
 import pytest
-from pxr import Sdf
-from test_dent_cli import animated_shot, plane_trough
+from pxr import Sdf, Usd, UsdGeom
+from test_dent_cli import animated_shot, plane_trough, shot_result
 
 from palooza.apps.cli import main
 from palooza.apps.demo.scene import Variation, build
+from palooza.usd import provenance
 
 FRAMES = "10-20"
 
@@ -177,3 +182,96 @@ def test_skip_unchanged_leaves_an_up_to_date_output_and_reruns_a_changed_one(tmp
     build(src, Variation.random(4, (30, 30)))
     assert run_command("roll", src, out, "--skip-unchanged", "--frames", "5-9") == 0
     assert "up to date" not in capsys.readouterr().out
+
+
+def test_the_recorded_hash_reads_the_same_from_a_layer_header_as_through_sdf(tmp_path, shot):
+    out = tmp_path / "out.usda"
+    assert run_command("roll", shot, out, "--report", tmp_path / "r.json") == 0
+    made = json.loads((tmp_path / "r.json").read_text())["hash"]
+    assert provenance.recorded_hash(out) == made
+    # Layers that do not start with palooza's record are read by Sdf: another key first,
+    # a binary layer; and an edited record is what the header says.
+    layer = Sdf.Layer.OpenAsAnonymous(str(out))
+    layer.customLayerData = {**layer.customLayerData, "aardvark": "first"}
+    layer.Export(str(tmp_path / "other.usda"))
+    layer.Export(str(tmp_path / "binary.usdc"))
+    for other in ("other.usda", "binary.usdc"):
+        assert provenance.recorded_hash(tmp_path / other) == made, other
+    forged = "0" * 64
+    out.write_text(out.read_text().replace(made, forged))
+    assert provenance.recorded_hash(out) == forged
+    assert provenance.recorded_hash(tmp_path / "missing.usda") is None
+
+
+def test_view_reports_the_scene_and_address_once_serving_and_again_when_stopped(tmp_path,
+                                                                               shot):
+    from viewer_support import BUNDLE
+
+    if not BUNDLE.exists():
+        pytest.skip("the viewer bundle is not built: run `make viewer`")
+    report = tmp_path / "view.json"
+    proc = subprocess.Popen([sys.executable, "-m", "palooza", "view", str(shot),
+                             "--no-browser", "--report", str(report)],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        line = proc.stdout.readline()
+        serving = json.loads(report.read_text())  # written before the address is printed
+        served = serving["figures"]["served"]
+        assert served["serving"] is True and served["url"] in line
+        with urllib.request.urlopen(served["url"] + "scene/scene.json", timeout=30) as r:
+            assert json.loads(r.read())["ground"]["path"] == "/World/Ground"
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, out
+    doc = json.loads(report.read_text())
+    assert doc["schema"] == "palooza.report/1" and doc["command"] == "view"
+    assert doc["status"] == "ok" and doc["read"] == [str(shot)] and doc["written"] == []
+    assert doc["figures"]["served"] == {**served, "serving": False}
+    scene = doc["figures"]["scene"]
+    assert scene["shot"] == str(shot) and scene["frames"] == 30
+    assert scene["bytes"]["scene.bin"] > 0
+    assert 0 < doc["timings"]["export_s"] < doc["timings"]["total_s"]
+    assert doc["warnings"] == []
+
+
+def test_view_of_a_missing_shot_reports_the_error(tmp_path):
+    report = tmp_path / "view.json"
+    assert palooza("view", tmp_path / "no.usda", "--no-browser", "--report", report) == 2
+    doc = json.loads(report.read_text())
+    assert doc["status"] == "error" and "no such file" in doc["error"]
+    assert "served" not in doc["figures"]
+
+
+def test_dent_reports_how_far_the_region_moved_on_each_frame(tmp_path, dent_shot):
+    out, report = tmp_path / "out.usda", tmp_path / "dent.json"
+    assert palooza("dent", dent_shot, "-o", out, "--region", "primvars:palooza:dentMask",
+                   "--report", report) == 0
+    doc = json.loads(report.read_text())
+    series = {s["name"]: s for s in doc["per_frame"]}
+    largest, rms = series["region largest motion"], series["region RMS motion"]
+    assert largest["frames"] == rms["frames"] == [1.0, 2.0, 3.0, 4.0]
+    assert largest["unit"] == "stage units"
+    # Measured here from the files: only the region moves, so the largest distance over
+    # every vertex is the region's; its RMS lies between that over the whole mask (which
+    # counts the fixed border vertices) and the largest.
+    before, after = shot_result(dent_shot, 4), shot_result(out, 4)
+    stage = Usd.Stage.Open(str(dent_shot))
+    mask = np.asarray(UsdGeom.PrimvarsAPI(stage.GetPrimAtPath("/World/body"))
+                      .GetPrimvar("palooza:dentMask").Get()) > 0
+    for i, (b, a) in enumerate(zip(before, after, strict=True)):
+        moved = np.linalg.norm(a - b, axis=1)
+        assert largest["values"][i] == pytest.approx(moved.max(), rel=1e-4, abs=1e-6)
+        assert np.sqrt(np.mean(moved[mask] ** 2)) * (1 - 1e-4) <= rms["values"][i] \
+            <= largest["values"][i]
+    # The fixture's dent deepens frame by frame, and so does the pull.
+    assert np.all(np.diff(largest["values"]) > 0)
+    motion = doc["figures"]["motion"]
+    assert motion["largest"] == max(largest["values"]) and motion["largest_frame"] == 4.0
+    assert palooza("dent", dent_shot, "-o", out, "--region", "primvars:palooza:dentMask",
+                   "--frames", "2-3", "--report", report) == 0
+    part = {s["name"]: s for s in json.loads(report.read_text())["per_frame"]}
+    assert part["region largest motion"]["frames"] == [2.0, 3.0]
+    assert part["region largest motion"]["values"] == pytest.approx(largest["values"][1:3])

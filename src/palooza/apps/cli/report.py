@@ -26,7 +26,6 @@ from palooza.usd import provenance
 from palooza.usd.frames import FrameRange
 
 SCHEMA = "palooza.report/1"
-USD_SUFFIXES = (".usd", ".usda", ".usdc")
 # Options that say where results go or how to judge them; they do not change a result.
 NOT_RESULT = ("report", "skip_unchanged", "fail_above")
 
@@ -71,10 +70,12 @@ class Run:
 
     Commands call :meth:`wrote`, :meth:`series`, :meth:`figure`, :meth:`warn` and, for
     QC gates, :meth:`check`; they pass :attr:`layer_data` to the job's path form so the
-    output layer records its provenance.
+    output layer records its provenance. A command that runs on (a server) may
+    :meth:`save` its report before it ends; it is saved again when the command ends.
     """
 
-    def __init__(self, command, params, inputs, outputs):
+    def __init__(self, command, params, inputs, outputs, files=None):
+        self.started = time.perf_counter()  # total_s includes the hashing below
         self.command = command
         # An input that names no file (dent's --region as a primvar) is an option.
         self.inputs = {k: params[k] for k in inputs if params.get(k)
@@ -82,12 +83,15 @@ class Run:
         self.outputs = {k: params[k] for k in outputs if params.get(k)}
         self.options = _jsonable({k: v for k, v in params.items()
                                   if k not in (*NOT_RESULT, *self.inputs, *outputs)})
+        files = files or provenance.Files()
         self.read = [p for value in self.inputs.values()
-                     for p in provenance.layer_files(value)]
-        self.hash = provenance.digest(command, self.options, self.read, palooza.__version__)
+                     for p in provenance.layer_files(value, files)]
+        self.hash = provenance.digest(command, self.options, self.read, palooza.__version__,
+                                      files)
         self.written, self.per_frame, self.figures, self.warnings = [], [], {}, []
         self.fail_above = self.worst = None
         self.status, self.error = "ok", None
+        self.report_path, self.timings = None, {}
 
     @property
     def layer_data(self):
@@ -147,8 +151,32 @@ class Run:
                    f"{worst.ground} stand-in height at frame {worst.frame:g}")
         return worst
 
+    def dent(self, dented):
+        """Figures of a :class:`palooza.shot.dent.Dented`: counts, the largest and RMS
+        motion of the region over every frame, and per frame when the mesh is animated."""
+        d = dented
+        self.figure("vertices", d.vertices)
+        self.figure("region", d.region)
+        self.figure("frames", d.frames)
+        worst = int(np.argmax(d.largest))
+        # Every frame moves the same vertices, so the RMS over all is that of the frames'.
+        self.figure("motion", {"largest": d.largest[worst], "largest_frame": d.times[worst],
+                               "rms": float(np.sqrt(np.mean(d.rms ** 2)))})
+        if d.times[0] is not None:
+            self.series("region largest motion", d.times, d.largest, "stage units")
+            self.series("region RMS motion", d.times, d.rms, "stage units")
+
     def warn(self, message):
         self.warnings.append(message)
+
+    def timing(self, name, seconds):
+        """A timing besides ``total_s``: ``name`` (ending in ``_s``) took ``seconds``."""
+        self.timings[name] = round(seconds, 6)
+
+    def save(self):
+        """Write the report as it stands (if one was asked for)."""
+        if self.report_path:
+            write_report(self.report_path, self.document(time.perf_counter() - self.started))
 
     def check(self, worst, what):
         """Record the checked figure ``worst`` (a distance), described by ``what``;
@@ -166,7 +194,7 @@ class Run:
         files = [Path(p) for p in self.outputs.values()]
         if not files or not all(p.is_file() for p in files):
             return False
-        layers = [p for p in files if p.suffix.lower() in USD_SUFFIXES]
+        layers = [p for p in files if p.suffix.lower() in provenance.USD_SUFFIXES]
         if any(provenance.recorded_hash(p) != self.hash for p in layers):
             return False
         if layers:
@@ -184,7 +212,7 @@ class Run:
             "read": [str(p) for p in self.read], "written": self.written,
             "figures": self.figures, "per_frame": self.per_frame,
             "fail_above": self.fail_above, "warnings": self.warnings,
-            "timings": {"total_s": round(seconds, 6)},
+            "timings": {"total_s": round(seconds, 6), **self.timings},
         }
 
 
@@ -203,26 +231,56 @@ def write_report(path, document):
                              + "\n")
 
 
-def reported(inputs=("shot", "asset"), outputs=("output",), check=None):
+def _begin(command, params, inputs, outputs, files=None):
+    """The :class:`Run` of ``command`` called with click's ``params``, its report path
+    and whether to skip it if up to date; takes the options that are not the run's out
+    of ``params``."""
+    report_path = params.pop("report")
+    skip = params.pop("skip_unchanged", False)
+    fail_above = params.pop("fail_above", None)
+    run = Run(command, params, inputs, outputs, files)
+    run.fail_above, run.report_path = fail_above, report_path
+    return run, report_path, skip
+
+
+def up_to_date(command, argv, files=None):
+    """Whether the click ``command`` (made with :func:`reported`) would find its outputs
+    up to date and do nothing when called with ``argv`` (the words after its name): the
+    command's own parsing and hash, without running it, so a batch can decide before it
+    submits anything. files: a :class:`palooza.usd.provenance.Files` shared by many
+    checks over the same inputs.
+
+    False unless ``argv`` asks for ``--skip-unchanged``, and when the check cannot be
+    made (a missing input, an option the command refuses): running the command then
+    reports what is wrong.
+    """
+    inputs, outputs = command.callback.reported_files
+    try:
+        params = dict(command.make_context(command.name, list(argv)).params)
+        run, report_path, skip = _begin(command.name, params, inputs, outputs, files)
+        return skip and run.up_to_date(report_path)
+    except Exception:  # the command, run, says what is wrong
+        return False
+
+
+def reported(inputs=("shot", "asset"), outputs=("output",), check=None, skip=True):
     """Decorator for a command: adds ``--report`` and ``--skip-unchanged`` (and, with
     ``check``, a help text, ``--fail-above``) and calls the command with a :class:`Run`
     as its first argument. A run skipped as up to date prints ``up to date: ...`` and
     writes nothing, its report included.
 
     inputs, outputs: names of the command's parameters that are files it reads (USD
-    ones with every layer they compose) and writes.
+    ones with every layer they compose) and writes. skip: False for a command that
+    makes nothing to be up to date (the viewer): no ``--skip-unchanged``, and a batch
+    cannot run it as a step.
     """
 
     def decorate(command):
         @functools.wraps(command)
         def wrapper(**params):
-            report_path = params.pop("report")
-            skip = params.pop("skip_unchanged")
-            fail_above = params.pop("fail_above", None)
-            start = time.perf_counter()
-            run = Run(click.get_current_context().info_name, params, inputs, outputs)
-            run.fail_above = fail_above
-            if skip and run.up_to_date(report_path):
+            run, report_path, skipping = _begin(click.get_current_context().info_name,
+                                                params, inputs, outputs)
+            if skipping and run.up_to_date(report_path):
                 # The report stays that of the run that made the outputs.
                 Console(highlight=False, soft_wrap=True).print(
                     f"up to date: {', '.join(map(str, run.outputs.values()))}")
@@ -236,19 +294,20 @@ def reported(inputs=("shot", "asset"), outputs=("output",), check=None):
                     else f"{type(exc).__name__}: {exc}"
                 raise
             finally:
-                if report_path:
-                    write_report(report_path, run.document(time.perf_counter() - start))
+                run.save()
             if run.status == "failed-check":
                 raise CheckFailed(run.error)
 
+        wrapper.reported_files = (inputs, outputs)  # read by up_to_date
         wrapper = click.option(
             "--report", type=click.Path(dir_okay=False), default=None,
             help="Write a JSON report here: inputs, outputs, per-frame figures, timings "
                  f"(schema {SCHEMA}).")(wrapper)
-        wrapper = click.option(
-            "--skip-unchanged", is_flag=True,
-            help="Do nothing if the outputs exist and were made from the same inputs, "
-                 "options and palooza version.")(wrapper)
+        if skip:
+            wrapper = click.option(
+                "--skip-unchanged", is_flag=True,
+                help="Do nothing if the outputs exist and were made from the same inputs, "
+                     "options and palooza version.")(wrapper)
         if check:
             wrapper = click.option("--fail-above", type=NON_NEGATIVE, default=None,
                                    help=f"Exit with status 3 when {check} exceeds this "
