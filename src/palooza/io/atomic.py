@@ -17,7 +17,9 @@ import signal
 import stat
 import tempfile
 import threading
+from collections.abc import Iterable, Iterator
 from pathlib import Path
+from types import FrameType
 
 from palooza.errors import PaloozaError
 
@@ -28,7 +30,7 @@ SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP"
 class Interrupted(BaseException):  # noqa: N818  (like KeyboardInterrupt, not an error)
     """A terminating signal arrived; ``exit_status`` is 128 + its number."""
 
-    def __init__(self, signum):
+    def __init__(self, signum: int) -> None:
         super().__init__(signal.Signals(signum).name)
         self.signum = signum
         self.exit_status = 128 + signum
@@ -39,10 +41,10 @@ class _Signals:
 
     active = False
     holding = False
-    pending = None
+    pending: int | None = None
 
 
-def _on_signal(signum, frame):
+def _on_signal(signum: int, frame: FrameType | None) -> None:
     if _Signals.holding:
         _Signals.pending = signum
         return
@@ -50,7 +52,7 @@ def _on_signal(signum, frame):
 
 
 @contextlib.contextmanager
-def handle_signals():
+def handle_signals() -> Iterator[None]:
     """Turn SIGINT, SIGTERM and SIGHUP into :class:`Interrupted` for the body (main
     thread only; in another thread, a Dask worker running ``palooza batch`` steps,
     it handles nothing: Python delivers signals to the main thread only, and only it may
@@ -69,7 +71,7 @@ def handle_signals():
         _Signals.active = _Signals.holding = False
 
 
-def deliver_held():
+def deliver_held() -> None:
     """Stop holding signals back; raise the one that arrived meanwhile. A command that
     goes on after its writes (the viewer's server) calls it before it waits, so that a
     signal ends it again."""
@@ -79,7 +81,7 @@ def deliver_held():
         raise Interrupted(pending)
 
 
-def same_file(a, b):
+def same_file(a: str | os.PathLike[str], b: str | os.PathLike[str]) -> bool:
     """Whether paths ``a`` and ``b`` name one file: equal once symlinks are resolved,
     or hard links to one inode."""
     a, b = Path(a), Path(b)
@@ -90,7 +92,8 @@ def same_file(a, b):
     return False
 
 
-def refuse_inputs(target, inputs):
+def refuse_inputs(target: str | os.PathLike[str],
+                  inputs: Iterable[str | os.PathLike[str] | None]) -> None:
     """Bad input if ``target`` is one of ``inputs`` (files read by the job)."""
     for source in inputs:
         if source is not None and same_file(target, source):
@@ -98,7 +101,7 @@ def refuse_inputs(target, inputs):
                                f"({os.path.realpath(source)})")
 
 
-def _new_file_mode(target):
+def _new_file_mode(target: Path) -> int:
     """The mode ``open(target, "w")`` would leave: the existing file's, else 0666 & ~umask."""
     with contextlib.suppress(FileNotFoundError):
         return stat.S_IMODE(os.stat(target).st_mode)
@@ -108,7 +111,8 @@ def _new_file_mode(target):
 
 
 @contextlib.contextmanager
-def atomic_path(target, inputs=()):
+def atomic_path(target: str | os.PathLike[str],
+                inputs: Iterable[str | os.PathLike[str] | None] = ()) -> Iterator[Path]:
     """Yield a temporary path to write; on success it is renamed onto ``target``.
 
     inputs: the files the job reads; ``target`` may not be any of them (through

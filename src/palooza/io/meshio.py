@@ -4,11 +4,17 @@ Writing copies the input file and replaces only the vertex positions, so everyth
 (UVs, normals, groups, materials, extra PLY properties) comes through untouched.
 """
 
+from __future__ import annotations
+
+import os
 import re
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from palooza import limits
 from palooza.errors import PaloozaError
@@ -24,13 +30,13 @@ _PLY_TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short":
 class Mesh:
     """A polygon mesh read from a file: positions, faces (lists of indices) and the source."""
 
-    V: np.ndarray
-    faces: list
+    V: NDArray[np.float64]
+    faces: list[list[int]]
     path: Path
-    _layout: dict = field(default_factory=dict, repr=False)
+    _layout: dict[str, Any] = field(default_factory=dict, repr=False)
 
 
-def read_mesh(path):
+def read_mesh(path: str | os.PathLike[str]) -> Mesh:
     """Read an .obj or .ply file (PLY: ascii or binary little endian)."""
     path = Path(path)
     if not path.is_file():
@@ -43,7 +49,8 @@ def read_mesh(path):
     raise PaloozaError(f"{path}: unsupported mesh format (use .obj, .ply or a USD file)")
 
 
-def write_mesh(mesh, V, path, inputs=()):
+def write_mesh(mesh: Mesh, V: ArrayLike, path: str | os.PathLike[str],
+               inputs: Iterable[str | os.PathLike[str] | None] = ()) -> None:
     """Write ``mesh`` with new positions ``V`` to ``path`` (same format), atomically;
     ``path`` may be neither the mesh's own file nor one of ``inputs``."""
     path = Path(path)
@@ -189,7 +196,8 @@ def _write_ply(mesh, V, tmp):
     Path(tmp).write_bytes(lay["header"] + table.tobytes() + lay["rest"])
 
 
-def read_region(path, n):
+def read_region(path: str | os.PathLike[str],
+                n: int) -> NDArray[np.int64] | NDArray[np.float64]:
     """Region weights from a text file: one vertex index per entry, optionally ``index weight``.
 
     Entries are separated by newlines (or commas/whitespace for plain index lists); ``#``

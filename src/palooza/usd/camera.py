@@ -26,6 +26,7 @@ def camera_views(stage: Usd.Stage, path: str, frames: ArrayLike
     height. Orthographic cameras are refused."""
     prim = require_prim(stage, path, "Camera", "a UsdGeom.Camera")
     camera = UsdGeom.Camera(prim)
+    frames = np.asarray(frames, dtype=float)
     tan_half = np.empty(len(frames))
     aspect = np.empty(len(frames))
     for i, t in enumerate(frames):

@@ -2,23 +2,30 @@
 world bounds, and the prims under a character whose names match a pattern.
 """
 
+from __future__ import annotations
+
+import re
+from collections.abc import Collection, Iterable, Iterator, Sequence
+from typing import Any
+
 import numpy as np
+from numpy.typing import NDArray
 from pxr import Usd, UsdGeom
 
 
-def is_a(prim, schema):
+def is_a(prim: Usd.Prim, schema: str) -> bool:
     """Whether ``prim`` is valid and of the UsdGeom schema named ``schema`` ("Sphere", ...)."""
     return bool(prim) and prim.IsValid() and prim.IsA(getattr(UsdGeom, schema))
 
 
-def visible_gprims(prim, type_names):
+def visible_gprims(prim: Usd.Prim, type_names: Collection[str]) -> list[Usd.Prim]:
     """The prims at and below ``prim`` whose type is in ``type_names`` and that are not
     invisible (visibility computed through their ancestors)."""
     return [p for p in Usd.PrimRange(prim) if p.GetTypeName() in type_names
             and UsdGeom.Imageable(p).ComputeVisibility() != UsdGeom.Tokens.invisible]
 
 
-def display(prim, default):
+def display(prim: Usd.Prim, default: Iterable[float]) -> tuple[list[float], float]:
     """The gprim's first displayColor (else ``default``) and displayOpacity (else 1)."""
     gprim = UsdGeom.Gprim(prim)
     color, opacity = gprim.GetDisplayColorAttr(), gprim.GetDisplayOpacityAttr()
@@ -30,16 +37,16 @@ def display(prim, default):
     )
 
 
-def attributes(prim, names, time):
+def attributes(prim: Usd.Prim, names: Iterable[str], time: float) -> dict[str, Any]:
     """``{name: value}`` of the prim's attributes ``names`` at ``time`` (None where unset)."""
     code = Usd.TimeCode(float(time))
     return {name: prim.GetAttribute(name).Get(code) for name in names}
 
 
-def named_descendants(prim, pattern):
+def named_descendants(prim: Usd.Prim, pattern: re.Pattern[str]) -> list[Usd.Prim]:
     """Imageable descendants of ``prim`` whose name matches the regular expression
     ``pattern``, outermost only (a match inside a match is left out)."""
-    def ancestors(p):
+    def ancestors(p: Usd.Prim) -> Iterator[Usd.Prim]:
         p = p.GetParent()
         while p and p != prim:
             yield p
@@ -50,7 +57,8 @@ def named_descendants(prim, pattern):
             and not any(pattern.search(a.GetName()) for a in ancestors(p))]
 
 
-def lowest_points(prim, frames, axis):
+def lowest_points(prim: Usd.Prim, frames: Sequence[float] | NDArray[np.float64],
+                  axis: int) -> NDArray[np.float64]:
     """(F, 3) centre of the bottom of the prim's world bounding box (default and render
     purposes) at each frame; ``axis`` is the up axis's index."""
     out = np.empty((len(frames), 3))

@@ -4,10 +4,12 @@ Shared by the contact, float-report and rolling jobs and by the viewer's export.
 The stand-in polygons are what the animator sees; the limit surface is what renders.
 """
 
+from __future__ import annotations
+
 from collections.abc import Iterator
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 from pxr import Usd
 
 from palooza import limits
@@ -23,6 +25,7 @@ _REST_ITERATIONS = 16
 # A generous bound on a closest-point query's working memory per point (the point, its
 # candidate patches, Newton iterates and the hit), for the float report's estimate.
 BYTES_PER_SAMPLE = 4096
+Floats = NDArray[np.float64]
 
 
 class Ground:
@@ -42,9 +45,12 @@ class Ground:
         self.prim = stage.require_prim(shot_stage, path, "Mesh", "a UsdGeom.Mesh")
         self.deforming = is_deforming(self.prim)
         self.moving = len(stage.transform_times(self.prim)) > 1
-        self._mesh = self._surface = self._key = self._local = None
+        self._mesh: Mesh | None = None
+        self._surface: tuple[LimitSurface | PlacedSurface, Mesh, Floats] | None = None
+        self._key: float | None = None
+        self._local: LimitSurface | None = None
 
-    def _key_of(self, frame):
+    def _key_of(self, frame: float) -> float | None:
         return float(frame) if (self.deforming or self.moving) else None
 
     def mesh(self, frame: float) -> Mesh:
@@ -53,7 +59,7 @@ class Ground:
             self._mesh = subdiv_mesh(self.prim, float(frame))
         return self._mesh
 
-    def surface(self, frame: float) -> tuple["LimitSurface | PlacedSurface", Mesh, np.ndarray]:
+    def surface(self, frame: float) -> tuple[LimitSurface | PlacedSurface, Mesh, Floats]:
         """(surface, mesh, world points) at ``frame``; cached while valid. The surface
         is a world-space :class:`LimitSurface` or, for a rigid ground moved by a
         similarity, a :class:`PlacedSurface`; both answer ``closest_point``."""
@@ -67,7 +73,7 @@ class Ground:
                 if self._local is None:
                     self._local = LimitSurface(table, table.control_vertices(mesh.points),
                                                flip=mesh.left_handed)
-                surface = PlacedSurface(self._local, m)
+                surface: LimitSurface | PlacedSurface = PlacedSurface(self._local, m)
             else:
                 flip = mesh.left_handed != bool(np.linalg.det(m[:3, :3]) < 0.0)
                 surface = LimitSurface(table, table.control_vertices(world), flip=flip)
@@ -76,7 +82,7 @@ class Ground:
         return self._surface
 
     def groups(self, frames: ArrayLike
-               ) -> Iterator[tuple[np.ndarray, "LimitSurface | PlacedSurface"]]:
+               ) -> Iterator[tuple[NDArray[np.intp], LimitSurface | PlacedSurface]]:
         """(rows, surface) for each distinct surface over ``frames`` (one if static)."""
         frames = np.asarray(frames, dtype=float)
         keys = frames if (self.deforming or self.moving) else np.zeros(len(frames))
@@ -91,6 +97,7 @@ class Ground:
 
         One batched query per distinct surface (a single one for a static ground).
         """
+        points = np.asarray(points, dtype=float)
         frames = np.broadcast_to(np.asarray(frames, dtype=float), (len(points),))
         n = len(points)
         out = Hit(np.empty((n, 3)), np.empty(n, dtype=np.int64), np.empty(n), np.empty(n),
@@ -100,7 +107,7 @@ class Ground:
                 field[rows] = value
         return out
 
-    def _closest(self, surface, points):
+    def _closest(self, surface: LimitSurface | PlacedSurface, points: ArrayLike) -> Hit:
         hit = surface.closest_point(points)
         if np.any(hit.face < 0):
             raise PaloozaError(f"{self.prim.GetPath()} has no limit surface (every face is "
@@ -146,7 +153,7 @@ class Ground:
         return 1.5 * self.stand_in_float(frame) + 1e-9
 
 
-def is_similarity(linear, tol=1e-9):
+def is_similarity(linear: Floats, tol: float = 1e-9) -> bool:
     """Whether a (3, 3) linear map is a rotation or mirror times a uniform scale:
     ``A A^T = s^2 I`` to ``tol`` relative to ``s^2``."""
     gram = linear @ linear.T
@@ -166,13 +173,13 @@ class PlacedSurface:
     the mirror has to reverse ``dP/du x dP/dv``).
     """
 
-    def __init__(self, surface, matrix):
+    def __init__(self, surface: LimitSurface, matrix: Floats) -> None:
         self.surface = surface
         self.linear, self.offset = matrix[:3, :3], matrix[3, :3]
         self.scale = float(np.sqrt(np.trace(self.linear @ self.linear.T) / 3.0))
         self.inverse = np.linalg.inv(self.linear)
 
-    def closest_point(self, points):
+    def closest_point(self, points: ArrayLike) -> Hit:
         """:meth:`LimitSurface.closest_point` for world-space ``points`` (n, 3)."""
         points = np.asarray(points, dtype=float)
         hit = self.surface.closest_point((points - self.offset) @ self.inverse)
@@ -180,20 +187,22 @@ class PlacedSurface:
                    hit.distance * self.scale, hit.normal @ self.linear / self.scale)
 
 
-def signed_distance(hit, points):
+def signed_distance(hit: Hit, points: ArrayLike) -> Floats:
     """Distance from ``points`` to their hits, negative behind the surface's front."""
+    points = np.asarray(points, dtype=float)
     side = np.einsum("ij,ij->i", points - hit.point, hit.normal)
     return np.where(side < 0.0, -hit.distance, hit.distance)
 
 
-def check_tolerance(tolerance):
+def check_tolerance(tolerance: float | None) -> float | None:
     """``tolerance`` as a float; bad input unless finite and non-negative (None stays)."""
     if tolerance is not None and not (np.isfinite(tolerance) and tolerance >= 0):
         raise PaloozaError(f"tolerance must be finite and non-negative (got {tolerance})")
     return tolerance
 
 
-def rest_ball(ground, frames, centres, radii, tolerance=None):
+def rest_ball(ground: Ground, frames: ArrayLike, centres: ArrayLike, radii: ArrayLike,
+              tolerance: float | None = None) -> tuple[Floats, Floats, NDArray[np.bool_]]:
     """Ball centres moved along the limit normal until each touches the ground.
 
     The centre goes to ``p + r n`` (p the closest limit point, n its normal), repeated
@@ -214,7 +223,8 @@ def rest_ball(ground, frames, centres, radii, tolerance=None):
     return placed, gap, contact
 
 
-def _rest(ground, surface, centres, radii, tolerance):
+def _rest(ground: Ground, surface: LimitSurface | PlacedSurface, centres: Floats, radii: Floats,
+          tolerance: float | None) -> tuple[Floats, Floats]:
     hit = ground._closest(surface, centres)
     gap = signed_distance(hit, centres) - radii
     on = np.ones(len(gap), dtype=bool) if tolerance is None else gap <= tolerance
@@ -230,7 +240,8 @@ def _rest(ground, surface, centres, radii, tolerance):
     return placed, gap
 
 
-def ball_contact(ground, frames, centres, radii, tolerance=None):
+def ball_contact(ground: Ground, frames: ArrayLike, centres: ArrayLike, radii: ArrayLike,
+                 tolerance: float | None = None) -> tuple[Floats, NDArray[np.bool_], Floats]:
     """Limit normals under a ball and whether it touches: inputs of the rolling solver.
 
     The normal is the limit normal at the closest point to each centre; the ball is on
@@ -238,8 +249,10 @@ def ball_contact(ground, frames, centres, radii, tolerance=None):
     default :meth:`Ground.air_tolerance` (a ball resting on the polygons is that close).
     Returns ``(normals (N, 3), contact (N,), gap (N,))``.
     """
-    if check_tolerance(tolerance) is None:
+    frames = np.asarray(frames, dtype=float)
+    tolerance = check_tolerance(tolerance)
+    if tolerance is None:
         tolerance = ground.air_tolerance(frames[0])
     hit = ground.closest_point(frames, centres)
-    gap = signed_distance(hit, centres) - radii
+    gap = signed_distance(hit, centres) - np.asarray(radii, dtype=float)
     return hit.normal, gap <= tolerance, gap

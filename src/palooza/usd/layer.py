@@ -7,11 +7,16 @@ may overwrite a file the input depends on (its layer stack, references, payloads
 clips and asset paths), and no non-finite value is ever authored.
 """
 
+from __future__ import annotations
+
 import contextlib
 import os
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
+from typing import Any, TypeVar
 
 import numpy as np
+from numpy.typing import ArrayLike
 from pxr import Gf, Sdf, Tf, Usd, UsdGeom, UsdUtils
 
 from palooza.errors import PaloozaError
@@ -20,8 +25,11 @@ from palooza.io import progress
 from palooza.io.atomic import atomic_path
 from palooza.usd.stage import first_line, open_stage
 
+R = TypeVar("R")
+FilePath = str | os.PathLike[str]
 
-def input_files(input_path):
+
+def input_files(input_path: FilePath) -> list[Path]:
     """Every file the USD file at ``input_path`` depends on, itself first: its layer
     stack, references, payloads, value clips and asset-valued attributes, resolved."""
     try:
@@ -34,7 +42,9 @@ def input_files(input_path):
 
 
 @contextlib.contextmanager
-def override_stage(input_path, output_path, inputs=(), layer_data=None):
+def override_stage(input_path: FilePath, output_path: FilePath,
+                   inputs: Iterable[FilePath | None] = (),
+                   layer_data: dict[str, Any] | None = None) -> Iterator[Usd.Stage]:
     """Yield a stage whose root layer sublayers ``input_path``; save it to ``output_path``.
 
     The stage's edit target is that new root layer, so a stage-form job run on it
@@ -68,7 +78,9 @@ def override_stage(input_path, output_path, inputs=(), layer_data=None):
             raise PaloozaError(f"{output_path}: could not write the layer")
 
 
-def write_over(input_path, output_path, job, *args, inputs=(), layer_data=None, **options):
+def write_over(input_path: FilePath, output_path: FilePath, job: Callable[..., R], *args: Any,
+               inputs: Iterable[FilePath | None] = (), layer_data: dict[str, Any] | None = None,
+               **options: Any) -> R:
     """Run the stage-form ``job(stage, *args, **options)`` on a new layer over
     ``input_path`` and save it atomically to ``output_path``; returns the job's result.
 
@@ -80,7 +92,7 @@ def write_over(input_path, output_path, job, *args, inputs=(), layer_data=None, 
         return job(out, *args, **options)
 
 
-def asset_path(shot_stage, path):
+def asset_path(shot_stage: Usd.Stage, path: FilePath) -> str:
     """How a layer authored through the stage's edit target should name the file
     ``path``: relative to that layer's folder, or absolute for an anonymous layer."""
     target = shot_stage.GetEditTarget().GetLayer()
@@ -90,7 +102,7 @@ def asset_path(shot_stage, path):
     return Path(os.path.relpath(path, Path(target.realPath).resolve().parent)).as_posix()
 
 
-def extend_end_time(shot_stage, end):
+def extend_end_time(shot_stage: Usd.Stage, end: float) -> None:
     """Make the stage's endTimeCode reach ``end`` where the shot authors a time range.
 
     Stage metadata lives on the root or session layer; it is authored only when the
@@ -103,7 +115,7 @@ def extend_end_time(shot_stage, end):
         target.endTimeCode = float(end)
 
 
-def _copy_stage_metadata(source, layer):
+def _copy_stage_metadata(source: Sdf.Layer, layer: Sdf.Layer) -> None:
     """Root-layer metadata is not inherited from sublayers: carry the shot's over."""
     for key in ("upAxis", "metersPerUnit", "timeCodesPerSecond", "framesPerSecond",
                 "startTimeCode", "endTimeCode", "defaultPrim"):
@@ -111,9 +123,10 @@ def _copy_stage_metadata(source, layer):
             layer.pseudoRoot.SetInfo(key, source.pseudoRoot.GetInfo(key))
 
 
-def require_finite(values, prim, what, times):
+def require_finite(values: ArrayLike, prim: Usd.Prim, what: str, times: ArrayLike) -> None:
     """Bad input, before anything is authored, if ``values`` (one row per time) holds a
     NaN or infinity: palooza never writes a non-finite value."""
+    times = np.asarray(times, dtype=float)
     rows = np.asarray(values, dtype=float).reshape(len(times), -1)
     bad = ~np.isfinite(rows).all(axis=1)
     if bad.any():
@@ -122,15 +135,18 @@ def require_finite(values, prim, what, times):
                            f"finite (is the input out of range?); nothing was written")
 
 
-def set_samples(attr, times, values):
+def set_samples(attr: Usd.Attribute, times: ArrayLike, values: ArrayLike) -> None:
     """Author ``values[i]`` on ``attr`` at ``times[i]``, all finite or none at all."""
+    times = np.asarray(times, dtype=float)
     require_finite(values, attr.GetPrim(), attr.GetName(), times)
     for t, v in zip(times, np.asarray(values).tolist(), strict=True):
         attr.Set(v, Usd.TimeCode(float(t)))
 
 
-def author_world_pose(prim, times, positions, orientations=None, parents=None, scale=None,
-                      keep=(), write=None):
+def author_world_pose(prim: Usd.Prim, times: ArrayLike, positions: ArrayLike,
+                      orientations: ArrayLike | None = None, parents: ArrayLike | None = None,
+                      scale: ArrayLike | None = None, keep: Iterable[str] = (),
+                      write: ArrayLike | None = None) -> None:
     """Override ``prim``'s transform so its world pose follows the given samples.
 
     positions: (N, 3) world origin per time; orientations: (N, 4) world (w, x, y, z)
@@ -142,10 +158,11 @@ def author_world_pose(prim, times, positions, orientations=None, parents=None, s
     indices or a mask of the samples to author (None: all); the orientations' hemisphere
     is still chosen along every sample, so a partial write equals a full one there.
     """
+    times = np.asarray(times, dtype=float)
+    mask = None
     if write is not None:
         mask = np.zeros(len(times), dtype=bool)
-        mask[write] = True
-        write = mask
+        mask[np.asarray(write)] = True
     require_finite(positions, prim, "position", times)
     if orientations is not None:
         require_finite(orientations, prim, "orientation", times)
@@ -155,12 +172,12 @@ def author_world_pose(prim, times, positions, orientations=None, parents=None, s
     if orientations is not None:
         world[:, :3, :3] = np.swapaxes(to_matrix(orientations), 1, 2)
     world[:, 3, :3] = positions
-    local = world if parents is None else world @ np.linalg.inv(parents)
+    local = world if parents is None else world @ np.linalg.inv(np.asarray(parents, dtype=float))
     xf.ClearXformOpOrder()
     t_op = xf.AddTranslateOp(opSuffix="palooza")
     r_op = xf.AddOrientOp(opSuffix="palooza") if orientations is not None else None
     if scale is not None:
-        xf.AddScaleOp(opSuffix="palooza").Set(Gf.Vec3f(*map(float, scale)))
+        xf.AddScaleOp(opSuffix="palooza").Set(Gf.Vec3f(*np.asarray(scale, dtype=float).tolist()))
     if keep:
         kept = [UsdGeom.XformOp(prim.GetAttribute(name)) for name in keep]
         xf.SetXformOpOrder(xf.GetOrderedXformOps() + kept)
@@ -168,7 +185,7 @@ def author_world_pose(prim, times, positions, orientations=None, parents=None, s
     for i, t in enumerate(progress.bar(times, f"writing {prim.GetPath()}")):
         code = Usd.TimeCode(float(t))
         m = Gf.Matrix4d(local[i].tolist())
-        authored = write is None or write[i]
+        authored = mask is None or mask[i]
         if authored:
             t_op.Set(Gf.Vec3d(*m.ExtractTranslation()), code)
         if r_op is not None:
@@ -182,5 +199,5 @@ def author_world_pose(prim, times, positions, orientations=None, parents=None, s
                 r_op.Set(Gf.Quatf(q), code)
 
 
-def _quat_dot(a, b):
+def _quat_dot(a: Gf.Quatd, b: Gf.Quatd) -> float:
     return a.GetReal() * b.GetReal() + Gf.Dot(a.GetImaginary(), b.GetImaginary())

@@ -5,15 +5,20 @@ Points are read at a time code; topology and tags use their authored (or fallbac
 values, as UsdImaging hands them to OpenSubdiv.
 """
 
+from __future__ import annotations
+
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, DTypeLike, NDArray
 from pxr import Sdf, Usd, UsdGeom, Vt
 
 from palooza import limits, polymesh
 from palooza.errors import PaloozaError
 from palooza.subdiv.mesh import Mesh
-from palooza.usd.stage import require_prim, transform_times, usd_reader, world_matrices
+from palooza.usd.stage import Times, require_prim, transform_times, usd_reader, world_matrices
 
 
 @dataclass(frozen=True)
@@ -28,19 +33,19 @@ class Polygons:
     left_handed: bool
 
 
-def mesh_schema(prim):
+def mesh_schema(prim: Usd.Prim) -> UsdGeom.Mesh:
     """The ``UsdGeom.Mesh`` of ``prim``; bad input if it is not one."""
     if not prim or not prim.IsA(UsdGeom.Mesh):
         raise PaloozaError(f"{prim.GetPath() if prim else prim}: not a UsdGeomMesh")
     return UsdGeom.Mesh(prim)
 
 
-def _code(time):
+def _code(time: float | Usd.TimeCode | None) -> Usd.TimeCode:
     return time if isinstance(time, Usd.TimeCode) else (
         Usd.TimeCode.Default() if time is None else Usd.TimeCode(float(time)))
 
 
-def _read(attr, code, dtype):
+def _read(attr: Usd.Attribute, code: Usd.TimeCode, dtype: DTypeLike) -> NDArray[Any]:
     """``attr``'s value at ``code`` as an array (empty if it has none); bad input when
     the file gave it a type that is not numbers."""
     value = attr.Get(code)
@@ -53,7 +58,7 @@ def _read(attr, code, dtype):
                            f", not numbers") from None
 
 
-def _points(mesh, code):
+def _points(mesh: UsdGeom.Mesh, code: Usd.TimeCode) -> NDArray[np.float64]:
     """(n, 3) float64 points of ``mesh`` at ``code``; bad input when there are none or
     a coordinate is not finite or out of range."""
     points = _read(mesh.GetPointsAttr(), code, np.float64)
@@ -80,7 +85,7 @@ def polygons(prim: Usd.Prim, time: float | Usd.TimeCode | None = None) -> Polygo
 
 
 @usd_reader
-def mesh_arguments(prim, time=None):
+def mesh_arguments(prim: Usd.Prim, time: float | Usd.TimeCode | None = None) -> dict[str, Any]:
     """Keyword arguments of :class:`palooza.subdiv.Mesh` for a UsdGeomMesh ``prim`` at
     ``time``: its points, topology, creases, corners, holes and subdivision tags."""
     mesh, code = mesh_schema(prim), _code(time)
@@ -107,7 +112,7 @@ def subdiv_mesh(prim: Usd.Prim, time: float | Usd.TimeCode | None = None) -> Mes
 
 
 @usd_reader
-def is_deforming(prim):
+def is_deforming(prim: Usd.Prim) -> bool:
     """Whether the mesh's points or topology may change over time."""
     mesh = mesh_schema(prim)
     return any(attr.ValueMightBeTimeVarying() for attr in (
@@ -115,7 +120,7 @@ def is_deforming(prim):
 
 
 @usd_reader
-def point_samples(prim):
+def point_samples(prim: Usd.Prim) -> tuple[list[float | None], list[NDArray[np.float64]]]:
     """``(times, points)``: the time codes of the mesh's points samples (``[None]``, the
     default time, when they are not animated) and the (n, 3) float64 points at each.
     Bad input when a sample is missing or the point count changes over time."""
@@ -139,11 +144,12 @@ _NUMBER_TYPES = {getattr(Sdf.ValueTypeNames, name).scalarType for name in (
     "Int2", "Int3", "Int4")}
 
 
-def _primvar_name(name):
+def _primvar_name(name: str) -> str:
     return name[len("primvars:"):] if name.startswith("primvars:") else name
 
 
-def find_mesh(shot_stage, prim_path=None, primvar=None):
+def find_mesh(shot_stage: Usd.Stage, prim_path: str | Sdf.Path | None = None,
+              primvar: str | None = None) -> Usd.Prim:
     """The UsdGeom.Mesh prim at ``prim_path``, else the stage's only mesh (carrying
     ``primvar`` when one is named)."""
     if prim_path is not None:
@@ -159,7 +165,8 @@ def find_mesh(shot_stage, prim_path=None, primvar=None):
 
 
 @usd_reader
-def vertex_weights(prim, primvar, n, time=None):
+def vertex_weights(prim: Usd.Prim, primvar: str, n: int,
+                   time: float | Usd.TimeCode | None = None) -> NDArray[np.float64]:
     """(n,) float64 per-vertex weights from the primvar ``primvar`` (``primvars:`` prefix
     optional) at ``time``; its first component where it has several."""
     found = UsdGeom.PrimvarsAPI(prim).GetPrimvar(_primvar_name(primvar))
@@ -179,7 +186,8 @@ def vertex_weights(prim, primvar, n, time=None):
     return weights
 
 
-def author_points(shot_stage, prim_path, times, points):
+def author_points(shot_stage: Usd.Stage, prim_path: str | Sdf.Path,
+                  times: Sequence[float | None], points: Sequence[ArrayLike]) -> None:
     """Author the mesh's points, one (n, 3) array per time code (None: the default
     time), into the stage's edit target, as float32 like UsdGeom's points; all finite
     or nothing at all."""
@@ -192,7 +200,7 @@ def author_points(shot_stage, prim_path, times, points):
         attr.Set(value) if t is None else attr.Set(value, Usd.TimeCode(t))
 
 
-def world_points(prim, frames):
+def world_points(prim: Usd.Prim, frames: Times) -> tuple[NDArray[np.float64], bool]:
     """``(points, animated)``: (F, n, 3) world-space points of the mesh at ``frames``, where
     F is 1 unless its points or its transform are animated."""
     attr = mesh_schema(prim).GetPointsAttr()

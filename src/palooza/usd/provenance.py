@@ -8,18 +8,22 @@ Running the same command on unchanged inputs gives the same hash, so a batch (or
 shell loop with ``--skip-unchanged``) can tell that an output is up to date.
 """
 
+from __future__ import annotations
+
 import hashlib
 import json
 import os
 import re
+from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
 from pxr import Sdf, Tf
 
 KEY = "palooza"
 
 
-def layer_files(path):
+def layer_files(path: str | os.PathLike[str]) -> list[Path]:
     """The file ``path`` and every file it names as an asset, recursively (absolute
     paths, in the order found): sublayers, references, payloads, value-clip assets.
     Assets that do not exist as files are left out.
@@ -27,7 +31,8 @@ def layer_files(path):
     A text layer (``.usda``) is scanned for its ``@asset@`` paths, which finds all of
     them (clips too) without parsing the layer; a binary one is opened with Sdf.
     """
-    found, todo = [], [Path(path).resolve()]
+    found: list[Path] = []
+    todo = [Path(path).resolve()]
     while todo:
         current = todo.pop(0)
         if current in found or not current.is_file():
@@ -41,7 +46,7 @@ def layer_files(path):
 _ASSET = re.compile(rb"@@@(.*?)@@@|@([^@\n]+)@")
 
 
-def _asset_paths(path):
+def _asset_paths(path: Path) -> list[str]:
     if path.suffix.lower() not in (".usd", ".usda", ".usdc"):
         return []
     data = path.read_bytes()
@@ -59,7 +64,7 @@ def _asset_paths(path):
         list(layer.GetExternalAssetDependencies())
 
 
-def file_digest(path):
+def file_digest(path: str | os.PathLike[str]) -> str:
     """SHA-256 of a file's bytes."""
     h = hashlib.sha256()
     with open(path, "rb") as f:
@@ -68,7 +73,8 @@ def file_digest(path):
     return h.hexdigest()
 
 
-def digest(command, options, inputs, version):
+def digest(command: str, options: dict[str, Any], inputs: Iterable[str | os.PathLike[str]],
+           version: str) -> str:
     """The hash of a run: ``command`` name, ``options`` (a JSON-able dict), the bytes of
     the ``inputs`` files (in order) and the palooza ``version``."""
     record = {"command": command, "options": options, "version": version,
@@ -76,13 +82,14 @@ def digest(command, options, inputs, version):
     return hashlib.sha256(json.dumps(record, sort_keys=True).encode()).hexdigest()
 
 
-def stamp(command, options, run_hash, version):
+def stamp(command: str, options: dict[str, Any], run_hash: str,
+          version: str) -> dict[str, dict[str, str]]:
     """The ``customLayerData`` that records a run in its output layer."""
     return {KEY: {"version": version, "command": command, "hash": run_hash,
                   "options": json.dumps(options, sort_keys=True)}}
 
 
-def recorded_hash(path):
+def recorded_hash(path: str | os.PathLike[str]) -> str | None:
     """The run hash recorded in the layer at ``path`` (None if none or unreadable)."""
     if not os.path.isfile(path):
         return None

@@ -4,19 +4,30 @@ Time is measured in the stage's time codes; up axis and units come from the stag
 own metadata (``upAxis``, ``timeCodesPerSecond``, ``metersPerUnit``).
 """
 
+from __future__ import annotations
+
 import functools
 import math
 import os
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Concatenate, ParamSpec, TypeVar
 
 import numpy as np
+from numpy.typing import NDArray
 from pxr import Sdf, Tf, Usd, UsdGeom
 
 from palooza import limits
 from palooza.errors import PaloozaError
 from palooza.geometry import quaternion
 from palooza.io import progress
+
+P = ParamSpec("P")
+R = TypeVar("R")
+# Time codes, in order: a list of floats or a float array.
+Times = Sequence[float] | NDArray[np.float64]
+Matrices = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
@@ -53,7 +64,7 @@ def open_stage(path: str | os.PathLike) -> Usd.Stage:
     return stage
 
 
-def first_line(exc):
+def first_line(exc: BaseException) -> str:
     """The message inside a Tf error: the quoted part after the C++ location."""
     try:
         text = " ".join(str(exc).split())
@@ -63,19 +74,20 @@ def first_line(exc):
     return (message if sep else text).strip(" '") or type(exc).__name__
 
 
-def usd_reader(read):
+def usd_reader(
+        read: Callable[Concatenate[Usd.Prim, P], R]) -> Callable[Concatenate[Usd.Prim, P], R]:
     """Decorate a reader of a prim (its first argument): an error USD raises while
     reading it (an unknown xformOp type, say) is bad input naming the prim."""
 
     @functools.wraps(read)
-    def reading(prim, *args, **kwargs):
+    def reading(prim: Usd.Prim, *args: P.args, **kwargs: P.kwargs) -> R:
         try:
             return read(prim, *args, **kwargs)
         except Tf.ErrorException as exc:
             raise PaloozaError(f"{prim.GetPath()}: {first_line(exc)}") from None
 
     return reading
-def layer_files(stage):
+def layer_files(stage: Usd.Stage) -> list[str]:
     """Paths of the files of the layers the stage is composed of (what to watch for
     changes); anonymous layers have none."""
     return sorted({layer.realPath for layer in stage.GetUsedLayers() if layer.realPath})
@@ -93,7 +105,8 @@ def stage_info(stage: Usd.Stage) -> StageInfo:
     )
 
 
-def require_prim(stage, path, schema="Xformable", what=None):
+def require_prim(stage: Usd.Stage, path: str | Sdf.Path, schema: str | None = "Xformable",
+                 what: str | None = None) -> Usd.Prim:
     """The prim at ``path``, which must exist and be of the UsdGeom schema named
     ``schema`` (None: any); ``what`` names it in the error (default "an Xformable")."""
     # Checked first: Sdf.Path() of an ill-formed string prints a warning of its own.
@@ -111,12 +124,12 @@ def require_prim(stage, path, schema="Xformable", what=None):
 
 
 @usd_reader
-def transform_times(prim):
+def transform_times(prim: Usd.Prim) -> list[float]:
     """Sorted time codes at which the prim's world transform is authored.
 
     The union of the time samples of every xform op on the prim and its ancestors.
     """
-    times = set()
+    times: set[float] = set()
     p = prim
     while p and not p.IsPseudoRoot():
         xf = UsdGeom.Xformable(p)
@@ -127,7 +140,7 @@ def transform_times(prim):
     return sorted(times)
 
 
-def frame_range(prim):
+def frame_range(prim: Usd.Prim) -> NDArray[np.float64]:
     """Every whole frame from the first to the last authored transform sample."""
     times = transform_times(prim)
     if not times:
@@ -140,7 +153,7 @@ def frame_range(prim):
 
 
 @usd_reader
-def world_matrices(prim, times):
+def world_matrices(prim: Usd.Prim, times: Times) -> Matrices:
     """(N, 4, 4) local-to-world matrices, USD row-vector convention (``p @ M``).
 
     Bad input where one is not finite or is degenerate (a zero scale flattens the prim,
@@ -166,7 +179,7 @@ CUSTOM_SUFFIX = "custom"
 
 
 @usd_reader
-def custom_ops(prim):
+def custom_ops(prim: Usd.Prim) -> list[str]:
     """Names of the prim's downstream animator ops: ``xformOp:<type>:custom``.
 
     They compose on top of (inside) palooza's procedural transform and are kept when
@@ -177,7 +190,7 @@ def custom_ops(prim):
 
 
 @usd_reader
-def procedural_matrices(prim, times):
+def procedural_matrices(prim: Usd.Prim, times: Times) -> Matrices:
     """(N, 4, 4) local-to-world matrices of ``prim`` without its custom ops."""
     ops = [op for op in UsdGeom.Xformable(prim).GetOrderedXformOps()
            if op.GetOpName().rsplit(":", 1)[-1] != CUSTOM_SUFFIX]
@@ -193,7 +206,7 @@ def procedural_matrices(prim, times):
     return out
 
 
-def parent_matrices(prim, times):
+def parent_matrices(prim: Usd.Prim, times: Times) -> Matrices:
     """(N, 4, 4) parent-to-world matrices of ``prim`` (identity for root prims)."""
     parent = prim.GetParent()
     if not parent or parent.IsPseudoRoot() or not parent.IsA(UsdGeom.Xformable):
@@ -201,13 +214,14 @@ def parent_matrices(prim, times):
     return world_matrices(parent, times)
 
 
-def world_rotations(matrices):
+def world_rotations(matrices: Matrices) -> NDArray[np.float64]:
     """(N, 4) world orientations (w, x, y, z) of (N, 4, 4) USD matrices, scale removed."""
     rot = matrices[:, :3, :3] / np.linalg.norm(matrices[:, :3, :3], axis=2, keepdims=True)
     return np.array([quaternion.from_matrix(m.T) for m in rot])
 
 
-def world_positions(prim, times, matrices=None):
+def world_positions(prim: Usd.Prim, times: Times,
+                    matrices: Matrices | None = None) -> NDArray[np.float64]:
     """(N, 3) world-space origin of ``prim`` at each time (or of the given world
     ``matrices``); NaN is reported as bad input."""
     pos = (world_matrices(prim, times) if matrices is None else matrices)[:, 3, :3]
@@ -219,7 +233,7 @@ def world_positions(prim, times, matrices=None):
 
 
 @usd_reader
-def sphere_radii(prim, times):
+def sphere_radii(prim: Usd.Prim, times: Times) -> NDArray[np.float64]:
     """(N,) world-space radius of a ``UsdGeom.Sphere``: its radius times its world scale."""
     sphere = UsdGeom.Sphere(prim)
     if not sphere:

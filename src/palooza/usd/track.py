@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
-from pxr import Usd, UsdGeom
+from pxr import Sdf, Usd, UsdGeom
 
 from palooza.errors import PaloozaError
 from palooza.usd import layer, stage
@@ -32,7 +32,7 @@ class Track:
     written: np.ndarray | None = None
 
     @property
-    def written_frames(self):
+    def written_frames(self) -> np.ndarray:
         """The frames :func:`author_track` writes."""
         return self.frames if self.written is None else self.frames[self.written]
 
@@ -46,11 +46,12 @@ def read_track(shot_stage: Usd.Stage, prim_path: str, frames: ArrayLike | None =
     """
     prim = stage.require_prim(shot_stage, prim_path)
     written = None
-    span = FrameRange.of(span)
+    frame_span = FrameRange.of(span)
     if frames is None:
         frames = stage.frame_range(prim)
-        if span is not None:
-            frames, written = span.solve(frames, prim_path, history)
+        if frame_span is not None:
+            frames, written = frame_span.solve(frames, prim_path, history)
+    frames = np.asarray(frames, dtype=float)
     matrices = stage.procedural_matrices(prim, frames)
     parents = stage.parent_matrices(prim, frames)
     scale = np.linalg.norm((matrices[0] @ np.linalg.inv(parents[0]))[:3, :3], axis=1)
@@ -78,7 +79,8 @@ def read_ball(shot_stage: Usd.Stage, ball_path: str, radius: float | None = None
     return track, radii
 
 
-def author_track(shot_stage, prim_path, track, positions, orientations):
+def author_track(shot_stage: Usd.Stage, prim_path: str | Sdf.Path, track: Track,
+                 positions: ArrayLike, orientations: ArrayLike | None) -> None:
     """Author ``prim_path``'s new world pose on the track's frames into the stage's edit
     target, keeping its parents, local scale and custom ops from ``track``;
     orientations (N, 4), or None to author translation only. Only the track's

@@ -5,6 +5,11 @@ sampled on cycle frames 0..cycle_length; reference it on a character and ``paloo
 cycle`` plays it with value clips.
 """
 
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+
 import numpy as np
 from pxr import Gf, Usd, UsdGeom
 
@@ -15,8 +20,9 @@ from palooza.io.atomic import atomic_path
 FEET = ("LeftFoot", "RightFoot")
 
 
-def write_walk_cycle(path, stride, cycle_length, up_axis="Y", forward=(0, 0, 1), ground=0.0,
-                     **shape):
+def write_walk_cycle(path: str | os.PathLike[str], stride: float, cycle_length: int,
+                     up_axis: str = "Y", forward: Sequence[float] = (0, 0, 1),
+                     ground: float = 0.0, **shape: float) -> str | os.PathLike[str]:
     """Write the cycle to ``path`` (.usda/.usdc) with one sample per cycle frame; returns it.
 
     up_axis: "Y" or "Z", the asset's upAxis and the feet's up; forward: the character's

@@ -3,9 +3,14 @@ float32/int32 arrays, each named in the JSON with its offset and shape; every ke
 array is one that :mod:`palooza.apps.viewer.schema` declares.
 """
 
+from __future__ import annotations
+
 import json
+from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from palooza.apps.viewer.schema import check_array, check_scene
 
@@ -13,12 +18,12 @@ from palooza.apps.viewer.schema import check_array, check_scene
 class ScenePackage:
     """Arrays and metadata being gathered for the browser (``scene.json`` + ``scene.bin``)."""
 
-    def __init__(self, meta):
-        self.meta = dict(meta, arrays={})
-        self._chunks = []
+    def __init__(self, meta: Mapping[str, Any]) -> None:
+        self.meta: dict[str, Any] = dict(meta, arrays={})
+        self._chunks: list[bytes] = []
         self._size = 0
 
-    def add(self, name, array):
+    def add(self, name: str, array: ArrayLike) -> str:
         """Store ``array`` under ``name`` with the dtype the schema declares for it (floats
         as float32, integers as int32); returns name. Raises SchemaError for an undeclared
         name or an array of the wrong kind, rank or fixed size."""
@@ -30,7 +35,7 @@ class ScenePackage:
         self._size += len(data)
         return name
 
-    def files(self):
+    def files(self) -> dict[str, bytes]:
         """``{"scene.json": bytes, "scene.bin": bytes}``, once the whole scene is checked
         against the schema."""
         check_scene(self.meta, self._size)

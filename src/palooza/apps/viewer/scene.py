@@ -190,7 +190,7 @@ def export_scene(shot: str | os.PathLike, ground: str, ball: str | None = None,
         }
     )
     box = _export_ground(pkg, ground_prim, frames)
-    shapes = []
+    shapes: list[dict[str, object]] = []
     for actor, color in actors:
         for prim in gprims.visible_gprims(actor, GPRIMS):
             shapes.append(_export_shape(pkg, prim, frames, f"shape.{len(shapes)}", color))

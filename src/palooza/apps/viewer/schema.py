@@ -4,12 +4,16 @@ what it writes against it, and the viewer's TypeScript types are generated from 
 ``python -m palooza.apps.viewer.schema > viewer/src/sceneSchema.ts`` (a test keeps them in step).
 """
 
+from __future__ import annotations
+
 import re
 import sys
 import textwrap
 from dataclasses import dataclass
+from typing import Any, Protocol
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 
 class SchemaError(ValueError):
@@ -19,7 +23,19 @@ class SchemaError(ValueError):
 # --- the value types of scene.json: each checks a value and names its TypeScript type ---
 
 
-def _expect(ok, value, where, what):
+Scene = dict[str, Any]
+
+
+class ValueType(Protocol):
+    """What each value type below is: its TypeScript type and a check of a value."""
+
+    @property
+    def ts(self) -> str: ...
+
+    def check(self, value: Any, where: str, scene: Scene) -> None: ...
+
+
+def _expect(ok: bool, value: Any, where: str, what: str) -> None:
     if not ok:
         raise SchemaError(f"{where} is {value!r}, not {what}")
 
@@ -28,13 +44,13 @@ def _expect(ok, value, where, what):
 class Text:
     """A string; ``values``: the only ones allowed, if any."""
 
-    values: tuple = ()
+    values: tuple[str, ...] = ()
 
     @property
-    def ts(self):
+    def ts(self) -> str:
         return " | ".join(f'"{v}"' for v in self.values) or "string"
 
-    def check(self, value, where, scene):
+    def check(self, value: Any, where: str, scene: Scene) -> None:
         ok = isinstance(value, str) and (not self.values or value in self.values)
         _expect(ok, value, where, self.ts)
 
@@ -43,7 +59,7 @@ class Text:
 class Number:
     ts = "number"
 
-    def check(self, value, where, scene):
+    def check(self, value: Any, where: str, scene: Scene) -> None:
         ok = isinstance(value, int | float) and not isinstance(value, bool)
         _expect(ok, value, where, "a number")
 
@@ -52,7 +68,7 @@ class Number:
 class Flag:
     ts = "boolean"
 
-    def check(self, value, where, scene):
+    def check(self, value: Any, where: str, scene: Scene) -> None:
         _expect(isinstance(value, bool), value, where, "a boolean")
 
 
@@ -63,10 +79,10 @@ class Numbers:
     length: int | None = None
 
     @property
-    def ts(self):
+    def ts(self) -> str:
         return "number[]" if self.length is None else f"[{', '.join(['number'] * self.length)}]"
 
-    def check(self, value, where, scene):
+    def check(self, value: Any, where: str, scene: Scene) -> None:
         ok = isinstance(value, list) and self.length in (None, len(value))
         _expect(ok, value, where, self.ts)
         for k, x in enumerate(value):
@@ -80,10 +96,10 @@ class ArrayRef:
     pattern: str
 
     @property
-    def ts(self):
+    def ts(self) -> str:
         return _ts_name(self.pattern)
 
-    def check(self, value, where, scene):
+    def check(self, value: Any, where: str, scene: Scene) -> None:
         ok = isinstance(value, str) and _matches(self.pattern, value)
         _expect(ok, value, where, f"the name of an array {self.pattern}")
         if value not in scene["arrays"]:
@@ -95,7 +111,7 @@ class Key:
     """One key of a JSON object."""
 
     name: str
-    type: object
+    type: ValueType
     meaning: str
     units: str = ""
     optional: bool = False
@@ -107,13 +123,13 @@ class Struct:
 
     name: str
     meaning: str
-    keys: tuple
+    keys: tuple[Key, ...]
 
     @property
-    def ts(self):
+    def ts(self) -> str:
         return self.name
 
-    def check(self, value, where, scene):
+    def check(self, value: Any, where: str, scene: Scene) -> None:
         _expect(isinstance(value, dict), value, where, "an object")
         for name in value.keys() - {k.name for k in self.keys}:
             raise SchemaError(f"{where}.{name} is not a key of {self.name}")
@@ -128,14 +144,14 @@ class Struct:
 class Many:
     """A list of ``item``, or with ``keys`` (the TypeScript type of its keys) an object of them."""
 
-    item: object
+    item: ValueType
     keys: str = ""
 
     @property
-    def ts(self):
+    def ts(self) -> str:
         return f"Record<{self.keys}, {self.item.ts}>" if self.keys else f"{self.item.ts}[]"
 
-    def check(self, value, where, scene):
+    def check(self, value: Any, where: str, scene: Scene) -> None:
         container = dict if self.keys else list
         _expect(isinstance(value, container), value, where, f"a {container.__name__}")
         for k, x in value.items() if self.keys else enumerate(value):
@@ -155,7 +171,7 @@ class Array:
 
     name: str
     dtype: str
-    shape: tuple
+    shape: tuple[int | str, ...]
     meaning: str
     units: str = ""
     optional: bool = False
@@ -300,20 +316,20 @@ SCENE = Struct("SceneJson", "scene.json: everything but the arrays' data.", (
 STRUCTS = (ARRAY_SPEC, BOUNDS, GROUND, SHAPE, CONTACT, CAMERA, SCENE)
 
 
-def _pattern(name):
+def _pattern(name: str) -> re.Pattern[str]:
     return re.compile(re.escape(name).replace(re.escape("{i}"), "(0|[1-9][0-9]*)") + "$")
 
 
-def _matches(pattern, name):
+def _matches(pattern: str, name: str) -> bool:
     return _pattern(pattern).match(name) is not None
 
 
-def _ts_name(pattern):
+def _ts_name(pattern: str) -> str:
     literal = pattern.replace("{i}", "${number}")
     return f"`{literal}`" if literal != pattern else f'"{pattern}"'
 
 
-def declaration(name):
+def declaration(name: str) -> Array:
     """The :class:`Array` that declares the array called ``name``."""
     for array in ARRAYS:
         if _matches(array.name, name):
@@ -321,7 +337,7 @@ def declaration(name):
     raise SchemaError(f"{name!r} is not an array that palooza.apps.viewer.schema declares")
 
 
-def check_array(name, array):
+def check_array(name: str, array: ArrayLike) -> Array:
     """Raise :class:`SchemaError` unless ``array`` may be written as ``name``: a declared
     name, a value of its dtype's kind (floats as f4, integers as i4) and of its rank and
     fixed sizes. Returns the declaration."""
@@ -337,7 +353,7 @@ def check_array(name, array):
     return spec
 
 
-def check_scene(scene, blob_size):
+def check_scene(scene: Scene, blob_size: int) -> None:
     """Raise :class:`SchemaError` unless ``scene`` (the dict of scene.json) and a blob of
     ``blob_size`` bytes are what this module declares: every key and value, each array's
     dtype, shape and extent, every array required present and every one referenced."""
@@ -395,7 +411,7 @@ def _union(name, meaning, arrays):
     return f"{_doc(meaning)}export type {name} =\n{members.rstrip()};\n"
 
 
-def typescript():
+def typescript() -> str:
     """``viewer/src/sceneSchema.ts``: the scene's TypeScript types, from this module."""
     sizes = "; ".join(f"{n}, {what}" for n, (what, _) in SIZES.items())
     whole = " | ".join(

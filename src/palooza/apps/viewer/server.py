@@ -6,15 +6,20 @@ slow or abandoned clients cannot pile up; a connection that fails costs one line
 stderr.
 """
 
+from __future__ import annotations
+
 import ipaddress
 import mimetypes
 import socket
 import sys
 import threading
+from collections.abc import Callable, Mapping
 from concurrent.futures import ThreadPoolExecutor
 from http import HTTPStatus
 from http.server import BaseHTTPRequestHandler, HTTPServer
 from pathlib import Path
+from types import TracebackType
+from typing import Any, Self
 from urllib.parse import urlsplit
 
 from palooza.errors import PaloozaError
@@ -27,7 +32,7 @@ BACKLOG = 64  # accepted connections waiting for a worker; more are closed at on
 LOOPBACK_NAMES = frozenset({"localhost", "127.0.0.1", "::1"})
 
 
-def bundle_files(static=STATIC):
+def bundle_files(static: Path = STATIC) -> dict[str, bytes]:
     """``{url path: bytes}`` of the built bundle; the page is also served at ``/``."""
     index = static / "index.html"
     if not index.is_file():
@@ -43,7 +48,7 @@ def bundle_files(static=STATIC):
     return files
 
 
-def is_loopback(host):
+def is_loopback(host: str) -> bool:
     """Whether ``host`` (a name or an address) is this machine only."""
     if host in LOOPBACK_NAMES:
         return True
@@ -53,7 +58,7 @@ def is_loopback(host):
         return False
 
 
-def host_allowed(header, bound):
+def host_allowed(header: str | None, bound: str) -> bool:
     """Whether a request's ``Host`` header names this server, on any port.
 
     ``localhost``, ``127.0.0.1`` and ``[::1]`` are always accepted (an SSH tunnel from
@@ -77,7 +82,8 @@ def host_allowed(header, bound):
     return bound in ("0.0.0.0", "::", "")
 
 
-def _handler(routes, allowed_host, connection_timeout):
+def _handler(routes: Mapping[str, tuple[bytes, str]], allowed_host: Callable[[str | None], bool],
+             connection_timeout: float) -> type[BaseHTTPRequestHandler]:
     class Handler(BaseHTTPRequestHandler):
         server_version = "palooza-view"
         sys_version = ""
@@ -88,7 +94,7 @@ def _handler(routes, allowed_host, connection_timeout):
         # ends the connection (BaseHTTPRequestHandler closes it quietly).
         timeout = connection_timeout
 
-        def _send(self, body):
+        def _send(self, body: bool) -> None:
             path = urlsplit(self.path).path
             if not allowed_host(self.headers.get("Host")):
                 self.send_error(HTTPStatus.FORBIDDEN, "unexpected Host")
@@ -106,19 +112,19 @@ def _handler(routes, allowed_host, connection_timeout):
             if body:
                 self.wfile.write(data)
 
-        def do_GET(self):
+        def do_GET(self) -> None:
             self._send(body=True)
 
-        def do_HEAD(self):
+        def do_HEAD(self) -> None:
             self._send(body=False)
 
-        def log_message(self, format, *args):
+        def log_message(self, format: str, *args: Any) -> None:
             pass
 
     return Handler
 
 
-def _content_type(path):
+def _content_type(path: str) -> str:
     if path == "/":
         return "text/html; charset=utf-8"
     kind = mimetypes.guess_type(path)[0] or "application/octet-stream"
@@ -135,18 +141,19 @@ class _PooledServer(HTTPServer):
 
     request_queue_size = 128  # the kernel's accept queue: accepted, then closed if full
 
-    def __init__(self, address, handler, workers, backlog):
+    def __init__(self, address: tuple[str, int], handler: type[BaseHTTPRequestHandler],
+                 workers: int, backlog: int) -> None:
         self._pool = ThreadPoolExecutor(workers, thread_name_prefix="palooza-view")
         self._slots = threading.BoundedSemaphore(workers + backlog)
         super().__init__(address, handler)  # binds: closes the pool too if that fails
 
-    def process_request(self, request, client_address):
+    def process_request(self, request: Any, client_address: Any) -> None:
         if not self._slots.acquire(blocking=False):
             self.shutdown_request(request)
             return
         self._pool.submit(self._serve, request, client_address)
 
-    def _serve(self, request, client_address):
+    def _serve(self, request: Any, client_address: Any) -> None:
         try:
             self.finish_request(request, client_address)
         except Exception:
@@ -155,14 +162,14 @@ class _PooledServer(HTTPServer):
             self.shutdown_request(request)
             self._slots.release()
 
-    def handle_error(self, request, client_address):
+    def handle_error(self, request: Any, client_address: Any) -> None:
         """One line per failed connection (a client that hung up mid-response, say)."""
         exc = sys.exc_info()[1]
         host, port = client_address[:2]
         sys.stderr.write(f"palooza view: connection from {host}:{port} ended early "
                          f"({type(exc).__name__}: {exc})\n")
 
-    def server_close(self):
+    def server_close(self) -> None:
         super().server_close()
         self._pool.shutdown(wait=False, cancel_futures=True)
 
@@ -178,12 +185,13 @@ class ViewerServer:
     :data:`WORKERS`, :data:`BACKLOG`.
     """
 
-    def __init__(self, bundle, scene, port=0, host=HOST, timeout=TIMEOUT, workers=WORKERS,
-                 backlog=BACKLOG):
+    def __init__(self, bundle: Mapping[str, bytes], scene: Mapping[str, bytes], port: int = 0,
+                 host: str = HOST, timeout: float = TIMEOUT, workers: int = WORKERS,
+                 backlog: int = BACKLOG) -> None:
         files = dict(bundle)
         files.update({f"/scene/{name}": data for name, data in scene.items()})
         routes = {path: (data, _content_type(path)) for path, data in files.items()}
-        server = _PooledServer
+        server: type[_PooledServer] = _PooledServer
         if ":" in host:
             server = type("PooledServer6", (_PooledServer,), {"address_family": socket.AF_INET6})
         self.host = host
@@ -196,33 +204,33 @@ class ViewerServer:
         self.port = self._httpd.server_address[1]
         shown = "127.0.0.1" if host in ("0.0.0.0", "") else "::1" if host == "::" else host
         self.url = f"http://{f'[{shown}]' if ':' in shown else shown}:{self.port}/"
-        self._thread = None
+        self._thread: threading.Thread | None = None
 
-    def _allowed(self, header):
+    def _allowed(self, header: str | None) -> bool:
         return host_allowed(header, self.host)
 
-    def replace_scene(self, scene):
+    def replace_scene(self, scene: Mapping[str, bytes]) -> None:
         """Serve ``scene`` ({name: bytes}) under ``/scene/`` from now on (a reloaded shot)."""
         self._routes.update({f"/scene/{name}": (data, _content_type(f"/scene/{name}"))
                              for name, data in scene.items()})
 
-    def serve_forever(self):
+    def serve_forever(self) -> None:
         self._httpd.serve_forever(poll_interval=0.2)
 
-    def start(self):
+    def start(self) -> Self:
         """Serve from a background thread (tests, scripts)."""
         self._thread = threading.Thread(target=self.serve_forever, daemon=True)
         self._thread.start()
         return self
 
-    def close(self):
+    def close(self) -> None:
         if self._thread is not None:
             self._httpd.shutdown()
             self._thread.join()
         self._httpd.server_close()
 
-    def __enter__(self):
+    def __enter__(self) -> Self:
         return self.start()
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: type[BaseException] | BaseException | TracebackType | None) -> None:
         self.close()

@@ -7,9 +7,15 @@ where patch edges end on both of its sides: one patch edge on one side, one or m
 the other (the isolated patches form dyadic quadtrees), sharing one level lattice.
 """
 
+from __future__ import annotations
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from palooza.subdiv.patches import PatchTable
+
+Ints = NDArray[np.int64]
+Floats = NDArray[np.float64]
 
 # Ptex corners at the two ends of sides v=0, u=1, v=1, u=0 (their parameter runs 0 -> 1).
 _SIDE_ENDS = np.array([[0, 1], [1, 2], [3, 2], [0, 3]])
@@ -17,7 +23,8 @@ _SIDE_ENDS = np.array([[0, 1], [1, 2], [3, 2], [0, 3]])
 _QUAD_SIDE_EDGE = np.array([0, 1, 2, 3])
 
 
-def ptex_sides(face_vertex_counts, face_vertex_indices):
+def ptex_sides(face_vertex_counts: ArrayLike,
+               face_vertex_indices: ArrayLike) -> tuple[Ints, Ints, Floats, Floats]:
     """Where the four sides (v=0, u=1, v=1, u=0) of every ptex face lie.
 
     Ptex faces follow OpenSubdiv's ``Far::PtexIndices``: a quad's (u, v) runs from its
@@ -78,10 +85,13 @@ def ptex_sides(face_vertex_counts, face_vertex_indices):
         ),
     )
     order = np.argsort(np.concatenate([q, c]))
-    return tuple(np.concatenate([x, y])[order] for x, y in zip(quad_rows, ngon_rows, strict=True))
+    carrier, side, offset, scale = (np.concatenate([x, y])[order]
+                                    for x, y in zip(quad_rows, ngon_rows, strict=True))
+    return carrier, side, offset, scale
 
 
-def edge_tables(table: PatchTable, face_vertex_counts, face_vertex_indices):
+def edge_tables(table: PatchTable, face_vertex_counts: ArrayLike, face_vertex_indices: ArrayLike
+                ) -> tuple[NDArray[np.int32], NDArray[np.int32], int]:
     """Stitching tables of a patch table over the mesh's ptex faces.
 
     Returns ``(edge_key, edge_shift, key_count)``: (n_patches, 4) int32 key of the

@@ -5,21 +5,29 @@ The page polls that file: with ``--watch`` (``auto``) it reloads by itself, keep
 camera and frame; otherwise its reload button says the shot changed.
 """
 
-import json
-import threading
-from pathlib import Path
+from __future__ import annotations
 
+import json
+import os
+import threading
+from collections.abc import Callable, Iterable, Mapping
+from pathlib import Path
+from typing import Self
+
+from palooza.apps.viewer.server import ViewerServer
 from palooza.errors import PaloozaError
 from palooza.usd.stage import layer_files, open_stage
 
+Stamps = dict[str, tuple[int, int] | None]
 
-def version_file(version, auto):
+
+def version_file(version: int, auto: bool) -> bytes:
     """The bytes of ``/scene/version.json``."""
     return json.dumps({"version": version, "auto": bool(auto)}).encode()
 
 
-def _stamps(paths):
-    out = {}
+def _stamps(paths: Iterable[str]) -> Stamps:
+    out: Stamps = {}
     for p in paths:
         try:
             s = Path(p).stat()
@@ -35,19 +43,21 @@ class ShotWatcher:
     ``server.replace_scene`` with a new version. An export that fails (a half-saved
     file) keeps the last good scene and is retried at the next change."""
 
-    def __init__(self, shot, export, server, auto=False, interval=1.0, report=None):
+    def __init__(self, shot: str | os.PathLike[str], export: Callable[[], Mapping[str, bytes]],
+                 server: ViewerServer, auto: bool = False, interval: float = 1.0,
+                 report: Callable[[str], object] | None = None) -> None:
         self.shot, self.export, self.server = shot, export, server
         self.auto, self.interval, self.report = auto, interval, report
         self.version = 0
         self._stop = threading.Event()
         self._seen = _stamps(layer_files(open_stage(shot)))
-        self._thread = None
+        self._thread: threading.Thread | None = None
 
-    def scene(self, files):
+    def scene(self, files: Mapping[str, bytes]) -> dict[str, bytes]:
         """``files`` with this watcher's version.json added."""
         return dict(files, **{"version.json": version_file(self.version, self.auto)})
 
-    def check(self):
+    def check(self) -> bool:
         """Re-export if a layer file changed since the last look; returns whether it did."""
         now = _stamps(self._seen)
         if now == self._seen:
@@ -66,16 +76,16 @@ class ShotWatcher:
             self.report(f"reloaded {self.shot} (version {self.version})")
         return True
 
-    def _run(self):
+    def _run(self) -> None:
         while not self._stop.wait(self.interval):
             self.check()
 
-    def start(self):
+    def start(self) -> Self:
         self._thread = threading.Thread(target=self._run, daemon=True)
         self._thread.start()
         return self
 
-    def stop(self):
+    def stop(self) -> None:
         self._stop.set()
         if self._thread is not None:
             self._thread.join()
