@@ -76,10 +76,11 @@ def contact_stage(shot_stage: Usd.Stage, ground_path: str, ball_path: str | None
     tracks = [read_track(shot_stage, path, _frames(shot_stage, path, ball, frames))
               for path in feet]
     first = _natural(shot_stage, ball_path if ball is not None else feet[0])[0]
-    if check_tolerance(tolerance) is None:
+    tolerance = check_tolerance(tolerance)
+    if tolerance is None:
         tolerance = ground.air_tolerance(first)
     corrections, poses = [], []
-    if ball is not None:
+    if ball_path is not None and ball is not None and radii is not None:
         placed, gap, moved = rest_ball(ground, ball.frames, ball.positions, radii, tolerance)
         corrections.append(Correction(ball_path, ball.frames, gap, moved))
         poses.append((ball_path, ball, placed))

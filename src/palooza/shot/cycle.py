@@ -46,19 +46,21 @@ def _animated(layer_handle):
     return bool(found)
 
 
-def cycle_asset(path: str | os.PathLike, prim_path: str | None = None) -> CycleAsset:
+def cycle_asset(path: str | os.PathLike, prim_path: str | Sdf.Path | None = None) -> CycleAsset:
     """The cycle in the USD file at ``path``: its ``prim_path``, else its defaultPrim."""
     if not Path(path).is_file():
         raise PaloozaError(f"{path}: no such cycle asset")
     asset = stage.open_layer(path)
     if not _animated(asset):
         raise PaloozaError(f"{path}: no time samples, so it is not a cycle")
-    if prim_path is None or prim_path.isEmpty:
+    # A text path is taken as Sdf.Path (a str has no isEmpty: it used to raise here).
+    cycle_prim = Sdf.Path() if prim_path is None else Sdf.Path(str(prim_path))
+    if cycle_prim.isEmpty:
         if not asset.defaultPrim:
             raise PaloozaError(f"{path}: no defaultPrim to play as the cycle")
-        prim_path = Sdf.Path.absoluteRootPath.AppendChild(asset.defaultPrim)
+        cycle_prim = Sdf.Path.absoluteRootPath.AppendChild(asset.defaultPrim)
     start = asset.startTimeCode if asset.HasStartTimeCode() else 0.0
-    return CycleAsset(Path(asset.realPath).resolve(), prim_path, float(start))
+    return CycleAsset(Path(asset.realPath).resolve(), cycle_prim, float(start))
 
 
 def referenced_cycle(prim: Usd.Prim) -> tuple[Sdf.Path, CycleAsset] | None:
@@ -87,6 +89,7 @@ def clip_times(frames: ArrayLike, phase: ArrayLike, cycle_length: float,
     multiple of the cycle length between two frames, a jump discontinuity (two pairs at
     the same stage time, USD's notation) wraps the clip at the exact crossing time.
     """
+    frames, phase = np.asarray(frames, dtype=float), np.asarray(phase, dtype=float)
     c = cycle_length
     pairs = [(frames[0], start + np.mod(phase[0], c))]
     for i in range(1, len(frames)):
@@ -146,6 +149,7 @@ def cycle_stage(shot_stage: Usd.Stage, prim_path: str, stride: float, cycle_leng
     times = track.written_frames
     if track.written is not None:
         phase = phase[track.written]
+    found: tuple[Sdf.Path, CycleAsset] | None
     if asset is not None:
         found = (Sdf.Path(prim_path).AppendChild("Cycle"), cycle_asset(asset))
     else:

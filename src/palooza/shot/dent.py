@@ -5,9 +5,15 @@ stage's edit target (an override layer over the shot for the path form). Frames 
 pulled with operators factored once, so results do not pop.
 """
 
+from __future__ import annotations
+
+import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
+from pxr import Usd
 
 from palooza.dent import DEFAULT, Puller, pull
 from palooza.dent.pull import region_weights
@@ -17,10 +23,12 @@ from palooza.usd import layer, mesh
 from palooza.usd.frames import FrameRange
 
 USD_SUFFIXES = (".usd", ".usda", ".usdc")
+FilePath = str | os.PathLike[str]
 
 
-def dent_file(input_path, output_path, region, prim_path=None, method=DEFAULT, iterations=None,
-              rest=None, **options):
+def dent_file(input_path: FilePath, output_path: FilePath, region: FilePath,
+              prim_path: str | None = None, method: str = DEFAULT, iterations: int | None = None,
+              rest: FilePath | None = None, **options: Any) -> tuple[int, int, int]:
     """Pull the dents of a mesh file; returns (vertex count, region size, frame count).
 
     region: a path to a vertex-index file (see :func:`palooza.io.meshio.read_region`),
@@ -47,7 +55,7 @@ def dent_file(input_path, output_path, region, prim_path=None, method=DEFAULT, i
     return len(V), int(np.count_nonzero(weights)), 1
 
 
-def rest_points(rest, n):
+def rest_points(rest: FilePath | None, n: int) -> NDArray[np.float64] | None:
     """(n, 3) rest-pose positions from the mesh file ``rest`` (None: no rest pose)."""
     if rest is None:
         return None
@@ -57,8 +65,10 @@ def rest_points(rest, n):
     return V
 
 
-def dent_stage(shot_stage, region, prim_path=None, method=DEFAULT, iterations=None,
-               frames=None, rest=None):
+def dent_stage(shot_stage: Usd.Stage, region: FilePath, prim_path: str | None = None,
+               method: str = DEFAULT, iterations: int | None = None,
+               frames: FrameRange | str | None = None,
+               rest: FilePath | None = None) -> tuple[int, int, int]:
     """Pull every time sample of a USD mesh's points; author them into the edit target.
 
     region: a vertex-index file or a per-vertex primvar name (see :func:`dent_file`).
@@ -71,19 +81,19 @@ def dent_stage(shot_stage, region, prim_path=None, method=DEFAULT, iterations=No
     rest pose (see :func:`dent_file`). Returns (vertex count, region size, frame count).
     """
     region_file = Path(region).is_file()
-    prim = mesh.find_mesh(shot_stage, prim_path, None if region_file else region)
+    prim = mesh.find_mesh(shot_stage, prim_path, None if region_file else str(region))
     times, samples = mesh.point_samples(prim)
     if frames is not None:
         if times[0] is None:
             raise PaloozaError(f"{prim.GetPath()}: a frame range needs animated points")
-        picked = FrameRange.of(frames).pick(times, str(prim.GetPath()))
+        picked = FrameRange.of(frames).pick(np.asarray(times, dtype=float), str(prim.GetPath()))
     else:
         picked = np.ones(len(times), bool)
     shape = mesh.polygons(prim, times[0])
     faces = np.split(shape.indices, np.cumsum(shape.counts)[:-1])
     n = len(samples[0])
     weights = (meshio.read_region(region, n) if region_file
-               else mesh.vertex_weights(prim, region, n, times[0]))
+               else mesh.vertex_weights(prim, str(region), n, times[0]))
     puller = Puller(samples[0], faces, weights, method=method, iterations=iterations,
                     rest=rest_points(rest, n))
     times = [t for t, keep in zip(times, picked, strict=True) if keep]
@@ -93,8 +103,9 @@ def dent_stage(shot_stage, region, prim_path=None, method=DEFAULT, iterations=No
     return n, int(np.count_nonzero(puller.patch.weights)), len(times)
 
 
-def dent_shot(input_path, output_path, region, prim_path=None, method=DEFAULT, iterations=None,
-              rest=None, **options):
+def dent_shot(input_path: FilePath, output_path: FilePath, region: FilePath,
+              prim_path: str | None = None, method: str = DEFAULT, iterations: int | None = None,
+              rest: FilePath | None = None, **options: Any) -> tuple[int, int, int]:
     """:func:`dent_stage` on the shot at ``input_path``, written as a layer over it."""
     inputs = [f for f in (region, rest) if f is not None and Path(f).is_file()]
     return layer.write_over(input_path, output_path, dent_stage, region, prim_path, method,

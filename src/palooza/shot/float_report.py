@@ -78,16 +78,15 @@ def float_series_stage(shot_stage: Usd.Stage, ground_path: str,
     once; a deforming or moving ground gets its limit surface rebuilt per frame."""
     if int(density) < 1:
         raise PaloozaError(f"density must be at least 1 (got {density})")
-    if isinstance(frames, (str, FrameRange)):
-        frames = FrameRange.of(frames).times()
-    frames = [float(shot_stage.GetStartTimeCode() if f is None else f) for f in frames]
-    bad = [f for f in frames if not np.isfinite(f)]
+    named = FrameRange.of(frames).times() if isinstance(frames, str | FrameRange) else frames
+    times = [float(shot_stage.GetStartTimeCode() if f is None else f) for f in named]
+    bad = [f for f in times if not np.isfinite(f)]
     if bad:
         raise PaloozaError(f"frame must be finite (got {bad[0]})")
     ground = Ground(shot_stage, ground_path)
     info = stage.stage_info(shot_stage)
     reports = []
-    for frame in progress.bar(frames, f"measuring {ground_path}", min_items=10):
+    for frame in progress.bar(times, f"measuring {ground_path}", min_items=10):
         points, heights, face, weight = ground.stand_in_heights(frame, int(density))
         reports.append(FloatReport(ground_path, frame, points, heights, face, weight,
                                    info.up, info.meters_per_unit))

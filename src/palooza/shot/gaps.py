@@ -3,13 +3,20 @@ Catmull-Clark limit surface on every frame (positive: floating above it). The vi
 shows them in its contact panel, ``palooza render`` colours them on the contact sheet.
 """
 
+from __future__ import annotations
+
 import re
+from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from pxr import Usd
 
 from palooza.usd import gprims
-from palooza.usd.stage import require_prim, sphere_radii, world_positions
+from palooza.usd.ground import Ground
+from palooza.usd.stage import Times, require_prim, sphere_radii, world_positions
 
 FOOT_NAME = re.compile(r"foot|feet|toe|paw|hoof|sole", re.IGNORECASE)
 
@@ -21,17 +28,19 @@ class Contact:
     name: str
     centre: np.ndarray
     radius: np.ndarray
-    prim: object = None  # the Usd.Prim it was read from
+    prim: Any = None  # the Usd.Prim it was read from
 
 
-def contact_targets(stage, frames, ball, character, paths, up):
+def contact_targets(stage: Usd.Stage, frames: Times, ball: Usd.Prim | None,
+                    character: Usd.Prim | None, paths: Iterable[str] | None,
+                    up: ArrayLike) -> list[Contact]:
     """The shot's contacts: the ball (a UsdGeom.Sphere) and each foot prim.
 
     paths: explicit prim paths whose lowest point touches the ground; default: the
     character's descendants named like feet (foot, toe, paw, ...).
     """
     out = []
-    if gprims.is_a(ball, "Sphere"):
+    if ball is not None and gprims.is_a(ball, "Sphere"):
         out.append(
             Contact(ball.GetName(), world_positions(ball, frames), sphere_radii(ball, frames),
                     ball)
@@ -51,7 +60,8 @@ def contact_targets(stage, frames, ball, character, paths, up):
     return out
 
 
-def limit_gaps(ground, frames, contact, up):
+def limit_gaps(ground: Ground, frames: ArrayLike, contact: Contact, up: ArrayLike
+               ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Per frame: the contact's point nearest the ground, its closest limit point, the gap.
 
     ground: a :class:`palooza.usd.ground.Ground` (the limit surface in world space,

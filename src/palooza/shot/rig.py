@@ -6,12 +6,12 @@ shell, then authors all of it into the stage's edit target.
 """
 
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 from pxr import Sdf, Usd
 
 from palooza import rig
@@ -32,7 +32,7 @@ class GuideSpec:
 
     prim: str
     angles: tuple[float, float] | None = None
-    rolls: object = field(default=None, repr=False)
+    rolls: Callable[[NDArray[np.float64]], ArrayLike] | None = field(default=None, repr=False)
 
 
 def rig_stage(shot_stage: Usd.Stage, ball_path: str, character_path: str,
@@ -51,10 +51,10 @@ def rig_stage(shot_stage: Usd.Stage, ball_path: str, character_path: str,
     """
     info = stage.stage_info(shot_stage)
     ball, radii = read_ball(shot_stage, ball_path, radius, span=frames)
-    frames = ball.frames
+    times = ball.frames
     ball_prim = shot_stage.GetPrimAtPath(ball_path)
-    orient = stage.world_rotations(stage.world_matrices(ball_prim, frames))
-    char = read_track(shot_stage, character_path, frames)
+    orient = stage.world_rotations(stage.world_matrices(ball_prim, times))
+    char = read_track(shot_stage, character_path, times)
     char.written = ball.written
     if offset is None:
         offset = char.positions[0] - ball.positions[0]
@@ -66,18 +66,18 @@ def rig_stage(shot_stage: Usd.Stage, ball_path: str, character_path: str,
     tracks = {}
     for spec in guides:
         prim = stage.require_prim(shot_stage, spec.prim)
-        rolls = np.zeros(len(frames), bool) if spec.rolls is None else spec.rolls(frames)
+        rolls = np.zeros(len(times), np.bool_) if spec.rolls is None else spec.rolls(times)
         if spec.angles is None:
-            start = stage.world_positions(prim, frames[:1])[0] - ball.positions[0]
+            start = stage.world_positions(prim, times[:1])[0] - ball.positions[0]
         else:
             local = sphere.direction(*spec.angles, up=info.up, forward=forward)
             start = quat.rotate(char_orient[0], local)
         tracks[spec.prim] = rig.guide(start, ball.positions, orient, shell, rolls,
                                       character=char_orient, up=info.up, forward=forward)
     author_track(shot_stage, character_path, char, root, char_orient)
-    rows = np.ones(len(frames), bool) if ball.written is None else ball.written
+    rows = np.ones(len(times), np.bool_) if ball.written is None else ball.written
     for path, track in tracks.items():
-        _author_guide(shot_stage, path, frames, track, rows)
+        _author_guide(shot_stage, path, times, track, rows)
     return tracks
 
 
