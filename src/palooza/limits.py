@@ -8,10 +8,15 @@ they refuse with a one-line error that names the option and the limit. The budge
 variable or the command line's ``palooza --max-memory`` (see docs/reliability.md).
 """
 
+from __future__ import annotations
+
 import os
 import re
+from collections.abc import Sequence
+from typing import Any, TypeVar
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from palooza.errors import PaloozaError
 
@@ -26,10 +31,11 @@ MAX_COORDINATE = 1e9
 BYTES_PER_FRAME = 1024
 
 _UNITS = {"": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
-_override = None
+_override: int | None = None
+Points = TypeVar("Points", bound=ArrayLike)
 
 
-def parse_size(text):
+def parse_size(text: str | float) -> int:
     """Bytes from ``"512M"``, ``"8G"``, ``"1.5T"`` or a plain number of bytes."""
     match = re.fullmatch(r"\s*([0-9]*\.?[0-9]+)\s*([KMGT]?)(i?B)?\s*", str(text), re.I)
     if not match:
@@ -40,7 +46,7 @@ def parse_size(text):
     return int(size)
 
 
-def format_size(nbytes):
+def format_size(nbytes: float) -> str:
     """``nbytes`` in the largest binary unit that keeps it at least 1 (``"59.6 GiB"``)."""
     for unit in ("TiB", "GiB", "MiB", "KiB"):
         scale = _UNITS[unit[0]]
@@ -49,13 +55,13 @@ def format_size(nbytes):
     return f"{int(nbytes)} bytes"
 
 
-def set_budget(nbytes):
+def set_budget(nbytes: float | None) -> None:
     """Use ``nbytes`` as the budget in this process (None: back to the environment's)."""
     global _override
     _override = None if nbytes is None else int(nbytes)
 
 
-def budget():
+def budget() -> int:
     """The memory budget in bytes: :func:`set_budget`'s, else ``PALOOZA_MAX_MEMORY``'s,
     else :data:`DEFAULT_BUDGET`."""
     if _override is not None:
@@ -64,7 +70,7 @@ def budget():
     return DEFAULT_BUDGET if not text else parse_size(text)
 
 
-def require(nbytes, what):
+def require(nbytes: float, what: str) -> None:
     """Refuse work estimated to need ``nbytes`` of memory when that exceeds the budget.
 
     what: the cause in the user's terms, naming the option or input, e.g.
@@ -77,7 +83,8 @@ def require(nbytes, what):
                            f"{ENVIRONMENT})")
 
 
-def check_coordinates(points, what, noun="coordinate", times=None):
+def check_coordinates(points: Points, what: object, noun: str = "coordinate",
+                      times: Sequence[float] | NDArray[Any] | None = None) -> Points:
     """Bad input unless every value of ``points`` is finite and within
     :data:`MAX_COORDINATE`; returns ``points``. The message reads "``what`` has a
     non-finite ``noun``", with the time of the bad row when ``times`` are given."""

@@ -9,13 +9,24 @@ and scipy only): subdiv builds its half-edge tables on it, dent and the viewer t
 with it.
 """
 
+from __future__ import annotations
+
 import itertools
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 import scipy.sparse as sp
 from scipy.sparse.csgraph import connected_components
 
 from palooza.errors import PaloozaError
+
+Ints = NDArray[np.int64]
+Floats = NDArray[np.float64]
+Mask = NDArray[np.bool_]
+# Faces as an (m, k) integer array or a sequence of index sequences (mixed sizes).
+Faces = NDArray[np.integer[Any]] | Sequence[Sequence[int]]
 
 __all__ = [
     "adjacency",
@@ -41,7 +52,7 @@ __all__ = [
 ]
 
 
-def face_arrays(faces):
+def face_arrays(faces: Faces) -> tuple[Ints, Ints]:
     """``(counts, indices)`` int64 arrays of faces given as an (m, k) integer array or a
     sequence of index sequences (mixed sizes allowed).
 
@@ -61,12 +72,12 @@ def face_arrays(faces):
     return counts, indices
 
 
-def face_offsets(counts):
+def face_offsets(counts: ArrayLike) -> Ints:
     """(m + 1,) start of each face in the flat index list, then the list's length."""
     return np.concatenate(([0], np.cumsum(counts)))
 
 
-def corners(counts):
+def corners(counts: Ints) -> tuple[Ints, Ints, Ints]:
     """``(face, next, prev)``, each (H,): the face of every corner of the flat list and
     the corners after and before it in that face (its half-edge runs to ``next``)."""
     offsets = face_offsets(counts)
@@ -76,14 +87,14 @@ def corners(counts):
             offsets[face] + (local - 1) % counts[face])
 
 
-def half_edges(counts, indices):
+def half_edges(counts: Ints, indices: ArrayLike) -> Ints:
     """(H, 2) directed edges of the faces: row ``h`` runs from corner ``h`` to the next
     corner of its face (face f owns rows ``offsets[f]`` to ``offsets[f + 1] - 1``)."""
     indices = np.asarray(indices, dtype=np.int64)
     return np.stack((indices, indices[corners(counts)[1]]), axis=1)
 
 
-def edge_table(half, n):
+def edge_table(half: Ints, n: int) -> tuple[Ints, Ints, Ints]:
     """Undirected edges of the directed edges ``half`` (H, 2) over ``n`` vertices.
 
     Returns ``(edges (E, 2), edge (H,), count (E,))``: the distinct edges as (low, high)
@@ -95,7 +106,7 @@ def edge_table(half, n):
     return np.stack(divmod(keys, n), axis=1), edge.ravel(), count
 
 
-def twins(edge, count):
+def twins(edge: Ints, count: Ints) -> Ints:
     """(H,) the other half-edge of each edge that has exactly two (Vtr's edge-face
     relation), else -1 (a border edge). edge, count: from :func:`edge_table`."""
     order = np.argsort(edge, kind="stable")
@@ -108,7 +119,8 @@ def twins(edge, count):
     return twin
 
 
-def validate(points, counts, indices):
+def validate(points: ArrayLike, counts: ArrayLike, indices: ArrayLike
+             ) -> tuple[Floats, Ints, Ints]:
     """Check a polygon mesh; return it as float64 (n, 3) points, int64 counts and indices.
 
     Raises :class:`PaloozaError`, naming the problem and where, when: points are not an
@@ -143,7 +155,7 @@ def validate(points, counts, indices):
     return points, counts, indices
 
 
-def validate_triangles(points, triangles, tol=1e-12):
+def validate_triangles(points: ArrayLike, triangles: Faces, tol: float = 1e-12) -> None:
     """Check a triangle mesh: :func:`validate`, :func:`check_degenerate` and
     :func:`check_manifold` (orientation free), raising :class:`PaloozaError`."""
     points, counts, indices = validate(points, np.full(len(triangles), 3), triangles)
@@ -151,7 +163,7 @@ def validate_triangles(points, triangles, tol=1e-12):
     check_manifold(counts, indices, len(points))
 
 
-def check_degenerate(points, triangles, tol=1e-12):
+def check_degenerate(points: Floats, triangles: Ints, tol: float = 1e-12) -> None:
     """Raise :class:`PaloozaError` at triangles of zero area: twice the area at most
     ``tol`` times the mean squared length of the triangles' first edges."""
     e1 = points[triangles[:, 1]] - points[triangles[:, 0]]
@@ -162,7 +174,7 @@ def check_degenerate(points, triangles, tol=1e-12):
         raise PaloozaError(f"{len(bad)} degenerate faces (zero area), triangles {_first(bad)}")
 
 
-def check_manifold(counts, indices, n):
+def check_manifold(counts: Ints, indices: Ints, n: int) -> None:
     """Raise :class:`PaloozaError` unless faces (counts, indices) over ``n`` vertices
     are manifold: :func:`check_edges`, then :func:`check_fans`. Orientation may differ
     across an edge (:func:`check_orientation` is the check for meshes that need it)."""
@@ -173,7 +185,7 @@ def check_manifold(counts, indices, n):
     check_fans(indices, nxt, twins(edge, count), n)
 
 
-def check_edges(edges, count):
+def check_edges(edges: Ints, count: Ints) -> None:
     """Raise :class:`PaloozaError` at edges shared by more than two faces, the edge
     condition of a manifold (``edges``, ``count`` from :func:`edge_table`)."""
     over = np.flatnonzero(count > 2)
@@ -183,7 +195,7 @@ def check_edges(edges, count):
                            f"two faces (edges {pairs})")
 
 
-def check_orientation(indices, nxt, face, twin):
+def check_orientation(indices: Ints, nxt: Ints, face: Ints, twin: Ints) -> None:
     """Raise :class:`PaloozaError` where two faces run a shared edge the same way, so
     their orientations disagree: OpenSubdiv (and subdiv) need every edge's two
     half-edges opposite. ``nxt``, ``face`` from :func:`corners`, ``twin`` from
@@ -196,7 +208,7 @@ def check_orientation(indices, nxt, face, twin):
                            "same way")
 
 
-def check_fans(indices, nxt, twin, n):
+def check_fans(indices: Ints, nxt: Ints, twin: Ints, n: int) -> None:
     """Raise :class:`PaloozaError` at vertices whose faces form more than one fan (two
     cones meeting at their tips, a "bowtie"), open or closed: the vertex condition of a
     manifold.
@@ -219,7 +231,7 @@ def check_fans(indices, nxt, twin, n):
                            f"faces (vertices {_first(bad)})")
 
 
-def fan_triangles(counts, indices, start=None):
+def fan_triangles(counts: ArrayLike, indices: ArrayLike, start: ArrayLike | None = None) -> Ints:
     """(t, 3) triangles of polygons (counts, indices), face by face, each fanned from one
     corner: corners ``(s, s+1, s+2), (s, s+2, s+3), ...`` of face f (mod its size), with
     ``s = start[f]`` (default 0). Triangles keep their polygon's winding; faces need 3
@@ -235,13 +247,13 @@ def fan_triangles(counts, indices, start=None):
                     axis=1)
 
 
-def fan_faces(counts):
+def fan_faces(counts: ArrayLike) -> NDArray[np.intp]:
     """(t,) face of each triangle of :func:`fan_triangles`: f repeated counts[f] - 2 times."""
     counts = np.asarray(counts, dtype=np.int64)
     return np.repeat(np.arange(len(counts)), counts - 2)
 
 
-def best_fan_corners(points, counts, indices):
+def best_fan_corners(points: ArrayLike, counts: ArrayLike, indices: ArrayLike) -> Ints:
     """(m,) the corner to fan each polygon from: the one whose fan's smallest triangle is
     largest (a max-min area choice among the polygon's fans), so collinear corners (a
     quad split in two along an edge, a straight middle corner) never make a zero-area
@@ -266,7 +278,7 @@ def best_fan_corners(points, counts, indices):
     return start
 
 
-def _smallest_fan_area(points, faces):
+def _smallest_fan_area(points: Floats, faces: Ints) -> Floats:
     """(m,) twice the area of the smallest triangle of each face (m, k) fanned from corner 0."""
     P = points[faces]
     areas = [np.linalg.norm(np.cross(P[:, i] - P[:, 0], P[:, i + 1] - P[:, 0]), axis=1)
@@ -274,7 +286,7 @@ def _smallest_fan_area(points, faces):
     return np.min(areas, axis=0)
 
 
-def triangulate(faces, points=None):
+def triangulate(faces: Faces, points: ArrayLike | None = None) -> Ints:
     """(t, 3) triangles of faces in any form :func:`face_arrays` takes, fanned from
     corner 0 or, given points, from :func:`best_fan_corners`.
 
@@ -291,7 +303,7 @@ def triangulate(faces, points=None):
     return fan_triangles(counts, indices, start)[order]
 
 
-def adjacency(faces, n):
+def adjacency(faces: Faces, n: int) -> Any:
     """(n, n) symmetric 0/1 CSR matrix of vertex neighbours (joined by a face edge);
     faces in any form :func:`face_arrays` takes."""
     half = half_edges(*face_arrays(faces))
@@ -299,7 +311,7 @@ def adjacency(faces, n):
     return ((a + a.T) > 0).astype(np.float64)
 
 
-def border_vertices(faces, n):
+def border_vertices(faces: Faces, n: int) -> Mask:
     """(n,) mask of the vertices on an open border (on an edge of a single face)."""
     edges, _, count = edge_table(half_edges(*face_arrays(faces)), n)
     mask = np.zeros(n, dtype=bool)
@@ -307,7 +319,7 @@ def border_vertices(faces, n):
     return mask
 
 
-def rings(A, seed, count):
+def rings(A: Any, seed: Mask, count: int) -> list[Mask]:
     """Boolean masks of the ``count`` successive vertex rings around the mask ``seed``.
 
     A: :func:`adjacency`. Ring 1 is every vertex next to ``seed`` and not in it, ring 2
@@ -322,7 +334,7 @@ def rings(A, seed, count):
     return out
 
 
-def _check_face_sizes(counts):
+def _check_face_sizes(counts: Ints) -> None:
     if len(counts) == 0:
         raise PaloozaError("the mesh has no faces")
     few = np.flatnonzero(counts < 3)
@@ -330,5 +342,5 @@ def _check_face_sizes(counts):
         raise PaloozaError(f"face {few[0]} has {counts[few[0]]} corners (at least 3 needed)")
 
 
-def _first(items, k=5):
+def _first(items: NDArray[Any], k: int = 5) -> str:
     return ", ".join(str(int(i)) for i in items[:k]) + (" ..." if len(items) > k else "")

@@ -71,8 +71,8 @@ def step_rotations(positions: ArrayLike, radius: ArrayLike, normals: ArrayLike,
     return out
 
 
-def steps_from(positions: ArrayLike, radius: ArrayLike, normals: ArrayLike, active: ArrayLike,
-               k: int = 0) -> np.ndarray:
+def steps_from(positions: np.ndarray, radius: np.ndarray, normals: np.ndarray,
+               active: np.ndarray, k: int = 0) -> np.ndarray:
     """:func:`step_rotations` of frames k..N-1 (rows of the result), in cache-sized
     chunks; each chunk gives bit-identical rows to a single call over all frames."""
     n = len(positions)
@@ -163,7 +163,7 @@ class Roller:
     def _active(self):
         return self._enabled & self._contact
 
-    def __len__(self):
+    def __len__(self) -> int:
         return len(self._p)
 
     def orientation(self, i: int) -> np.ndarray:
@@ -181,6 +181,7 @@ class Roller:
 
         Validation, updates and re-integration all touch only frames >= k.
         """
+        positions = np.asarray(positions, dtype=float)
         n = len(self._p)
         if not 0 <= k < n:
             raise PaloozaError(f"edit frame {k} is outside 0..{n - 1}")

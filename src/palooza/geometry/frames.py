@@ -3,16 +3,20 @@
 Shared by the path tools (:mod:`palooza.orient`); (w, x, y, z) quaternions, world space.
 """
 
+from __future__ import annotations
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from palooza.geometry import quaternion as quat
 
 
-def _unit(v):
+def _unit(v: NDArray[np.float64]) -> NDArray[np.float64]:
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
-def aim_frames(forward, up, rest_forward, rest_up):
+def aim_frames(forward: ArrayLike, up: NDArray[np.float64], rest_forward: ArrayLike,
+               rest_up: ArrayLike) -> NDArray[np.float64]:
     """Rotations taking a character's rest axes onto world ``forward`` and ``up``.
 
     forward: (N, 3) unit directions the rest forward axis is turned onto exactly.
@@ -31,7 +35,7 @@ def aim_frames(forward, up, rest_forward, rest_up):
     return quat.normalize(quat.multiply(quat.from_axis_angle(forward, twist), swing))
 
 
-def transport(tangents, up):
+def transport(tangents: ArrayLike, up: NDArray[np.float64]) -> NDArray[np.float64]:
     """Parallel transport of ``up`` along a sequence of unit ``tangents`` (N, 3).
 
     Each step turns the previous vector by the shortest rotation from tangent i-1 to

@@ -4,7 +4,12 @@ Shared by :mod:`palooza.orient` and :mod:`palooza.cycle`; positions are (N, 3) w
 samples at frames 0..N-1.
 """
 
+from __future__ import annotations
+
+from typing import Any
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from palooza import limits
 from palooza.errors import PaloozaError
@@ -15,7 +20,10 @@ _GL_X = 0.5 * (_GL_X + 1.0)
 _GL_W = 0.5 * _GL_W
 
 
-def check_positions(positions):
+Floats = NDArray[np.float64]
+
+
+def check_positions(positions: ArrayLike) -> Floats:
     """(N, 3) float array of finite positions within palooza's coordinate range
     (:data:`palooza.limits.MAX_COORDINATE`), N >= 1, or a PaloozaError."""
     p = np.asarray(positions, dtype=float)
@@ -27,7 +35,7 @@ def check_positions(positions):
     return limits.check_coordinates(p, "positions", "position", np.arange(len(p)))
 
 
-def check_directions(value, n, name):
+def check_directions(value: ArrayLike, n: int, name: str) -> Floats:
     """Unit (n, 3) directions from one (3,) or per-frame (n, 3) vectors, or a PaloozaError."""
     arr = np.asarray(value, dtype=float)
     try:
@@ -40,7 +48,7 @@ def check_directions(value, n, name):
     return arr / length[:, None]
 
 
-def check_positive(value, name):
+def check_positive(value: float, name: str) -> float:
     """A finite number > 0, or a PaloozaError."""
     v = float(value)
     if not (np.isfinite(v) and v > 0.0):
@@ -48,7 +56,7 @@ def check_positive(value, name):
     return v
 
 
-def ground_steps(positions, normals=None):
+def ground_steps(positions: Floats, normals: Floats | None = None) -> Floats:
     """Per-frame displacement (N, 3) along the ground: ``p[i] - p[i-1]`` minus its part
     along the unit ``normals[i]`` (the whole displacement when ``normals`` is None).
     Row 0 is zero."""
@@ -59,7 +67,7 @@ def ground_steps(positions, normals=None):
     return d - np.einsum("ij,ij->i", d, normals)[:, None] * normals
 
 
-def still_threshold(positions, min_speed):
+def still_threshold(positions: ArrayLike, min_speed: float | None) -> float:
     """Step length at or below which a frame counts as still: ``min_speed`` if given, else
     1e-9 of the path's extent (only exact holds and round-off)."""
     if min_speed is not None:
@@ -69,11 +77,13 @@ def still_threshold(positions, min_speed):
     return 1e-9 * float(np.ptp(positions, axis=0).max())
 
 
-def keyed_curve(positions):
+def keyed_curve(positions: Floats) -> Any:
     """The keyed path through ``positions`` as a function of (fractional) frame.
 
     Piecewise-cubic Hermite interpolation per component (PCHIP, Fritsch & Carlson 1980):
     C1, passes through every key, never overshoots, and holds (repeated keys) stay still.
+    Frames (any shape) -> positions (that shape + (3,)): a scipy PchipInterpolator (scipy
+    has no type stubs, so Any), or for a single key a constant function.
     """
     n = len(positions)
     if n == 1:
@@ -91,7 +101,7 @@ class ArcLength:
     steps on s(t) - s safeguarded by bisection, converging to round-off.
     """
 
-    def __init__(self, positions, samples=8):
+    def __init__(self, positions: Floats, samples: int = 8) -> None:
         self.positions = positions
         self.curve = keyed_curve(positions)
         n = len(positions)
@@ -102,37 +112,37 @@ class ArcLength:
         self.table = np.concatenate(([0.0], np.cumsum(pieces)))
 
     @property
-    def total(self):
+    def total(self) -> float:
         """Length of the whole path."""
         return float(self.table[-1])
 
-    def speed(self, t):
+    def speed(self, t: ArrayLike) -> Floats:
         """|C'(t)| at frames ``t``."""
         return np.linalg.norm(self._velocity(t), axis=-1)
 
-    def _integral(self, a, b):
+    def _integral(self, a: Floats, b: Floats) -> Floats:
         if len(self.positions) == 1:
             return np.zeros(np.shape(a))
         t = a[:, None] + (b - a)[:, None] * _GL_X
         return (b - a) * (self.speed(t) @ _GL_W)
 
-    def length(self, t):
+    def length(self, t: ArrayLike) -> Floats:
         """Arc length from frame 0 to frames ``t`` (array)."""
-        t = np.clip(np.asarray(t, dtype=float), self.knots[0], self.knots[-1])
-        j = np.clip(np.searchsorted(self.knots, t, side="right") - 1, 0, len(self.knots) - 1)
-        return self.table[j] + self._integral(self.knots[j], t)
+        frames = np.clip(np.asarray(t, dtype=float), self.knots[0], self.knots[-1])
+        j = np.clip(np.searchsorted(self.knots, frames, side="right") - 1, 0, len(self.knots) - 1)
+        return self.table[j] + self._integral(self.knots[j], frames)
 
-    def time_at(self, s, iterations=60):
+    def time_at(self, s: ArrayLike, iterations: int = 60) -> Floats:
         """Frames t with arc length ``s`` (array, clipped to [0, total])."""
-        s = np.clip(np.asarray(s, dtype=float), 0.0, self.total)
+        length = np.clip(np.asarray(s, dtype=float), 0.0, self.total)
         if len(self.positions) == 1:
-            return np.zeros_like(s)
-        j = np.clip(np.searchsorted(self.table, s, side="left") - 1, 0, len(self.knots) - 2)
+            return np.zeros_like(length)
+        j = np.clip(np.searchsorted(self.table, length, side="left") - 1, 0, len(self.knots) - 2)
         lo, hi = self.knots[j], self.knots[j + 1]
-        t = np.interp(s, self.table, self.knots)
+        t = np.interp(length, self.table, self.knots)
         tol = 1e-14 * max(self.total, 1.0)
         for _ in range(iterations):
-            f = self.length(t) - s
+            f = self.length(t) - length
             done = np.abs(f) <= tol
             if done.all():
                 break

@@ -104,7 +104,8 @@ def from_matrix(m: ArrayLike) -> np.ndarray:
     k = int(np.argmax(np.r_[trace, diag]))
     if k == 0:
         s = 2.0 * np.sqrt(1.0 + trace)
-        q = [0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s]
+        q = np.array([0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s,
+                      (m[1, 0] - m[0, 1]) / s])
     else:
         i = k - 1
         j, h = (i + 1) % 3, (i + 2) % 3
@@ -114,7 +115,6 @@ def from_matrix(m: ArrayLike) -> np.ndarray:
         q[1 + i] = 0.25 * s
         q[1 + j] = (m[j, i] + m[i, j]) / s
         q[1 + h] = (m[h, i] + m[i, h]) / s
-    q = np.asarray(q)
     return normalize(q if q[0] >= 0 else -q)
 
 
@@ -136,6 +136,7 @@ def block_size(n: int) -> int:
 def chain(steps: ArrayLike, start: ArrayLike = IDENTITY) -> np.ndarray:
     """Orientations (N, 4) from world-space per-step rotations: ``q_i = steps[i] * q_{i-1}``,
     ``q_0 = steps[0] * start``."""
+    steps = np.asarray(steps, dtype=float)
     block = block_size(len(steps))
     local, anchors = chain_blocks(steps, start, block)
     return resolve(local, anchors, block)
@@ -209,7 +210,7 @@ def resolve_one(local: np.ndarray, anchors: np.ndarray, block: int, i: int) -> n
     return _unit(np.array(_product(local[:, i], anchors[i // block])))
 
 
-def chain_blocks_from(steps: ArrayLike, local: np.ndarray, anchors: np.ndarray, block: int,
+def chain_blocks_from(steps: np.ndarray, local: np.ndarray, anchors: np.ndarray, block: int,
                       k: int) -> tuple[np.ndarray, np.ndarray]:
     """Recompute :func:`chain_blocks` results in place for frames >= k after ``steps`` changed.
 

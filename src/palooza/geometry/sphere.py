@@ -9,15 +9,15 @@ from palooza.errors import PaloozaError
 def frame_axes(up: ArrayLike, forward: ArrayLike
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Right-handed orthonormal (right, up, forward) from an up axis and a forward hint."""
-    up = np.asarray(up, dtype=float)
-    up = up / np.linalg.norm(up)
-    forward = np.asarray(forward, dtype=float)
-    forward = forward - np.dot(forward, up) * up
-    norm = np.linalg.norm(forward)
+    axis = np.asarray(up, dtype=float)
+    unit_up = axis / np.linalg.norm(axis)
+    hint = np.asarray(forward, dtype=float)
+    side = hint - np.dot(hint, unit_up) * unit_up
+    norm = np.linalg.norm(side)
     if norm < 1e-12:
         raise PaloozaError("forward axis must not be parallel to the up axis")
-    forward = forward / norm
-    return np.cross(up, forward), up, forward
+    ahead = side / norm
+    return np.cross(unit_up, ahead), unit_up, ahead
 
 
 def direction(azimuth: ArrayLike, elevation: ArrayLike, up: ArrayLike = (0, 1, 0),
