@@ -7,9 +7,14 @@ and the viewer's bounds use them; the viewer's GLSL keeps its own copy of the B-
 weights, which tests/test_viewer_glsl_basis.py checks against this one.
 """
 
+from __future__ import annotations
+
 from math import comb
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+Floats = NDArray[np.float64]
 
 # (s order, t order) of the derivatives a patch evaluation returns, in order: P, dP/ds,
 # dP/dt, d2P/ds2, d2P/dsdt, d2P/dt2 (OpenSubdiv's wP, wDs, wDt, wDss, wDst, wDtt).
@@ -33,7 +38,7 @@ POWER_TO_BEZIER = np.linalg.inv(BEZIER_TO_POWER)
 GREGORY_BEZIER_SLOTS = ((0, 1, 4, 5), (3, 7, 2, 6), (15, 14, 11, 10), (12, 8, 13, 9))
 
 
-def bspline_basis(t, order=1):
+def bspline_basis(t: ArrayLike, order: int = 1) -> tuple[Floats, ...]:
     """Uniform cubic B-spline weights at parameters ``t`` and their derivatives.
 
     The four blending functions of one span of a uniform cubic B-spline (de Boor 1978,
@@ -47,10 +52,10 @@ def bspline_basis(t, order=1):
     w = np.stack((s**3, 3 * t**3 - 6 * t**2 + 4, -3 * t**3 + 3 * t**2 + 3 * t + 1, t**3), -1) / 6
     dw = np.stack((-(s**2), 3 * t**2 - 4 * t, -3 * t**2 + 2 * t + 1, t**2), -1) / 2
     d2w = np.stack((s, 3 * t - 2, -3 * t + 1, t), -1) if order >= 2 else None
-    return (w, dw, d2w)[: order + 1]
+    return tuple(x for x in (w, dw, d2w)[: order + 1] if x is not None)
 
 
-def bezier_basis(t, order=1):
+def bezier_basis(t: ArrayLike, order: int = 1) -> tuple[Floats, ...]:
     """Cubic Bernstein polynomials at parameters ``t`` and their derivatives.
 
     ``B_i(t) = C(3, i) t^i (1 - t)^(3 - i)`` (OpenSubdiv ``EvalBasisBezier``). t: (n,);
@@ -62,10 +67,10 @@ def bezier_basis(t, order=1):
     w = np.stack([u**3, 3 * t * u**2, 3 * t**2 * u, t**3], -1)
     dw = np.stack([-3 * u**2, 3 * u**2 - 6 * t * u, 6 * t * u - 3 * t**2, 3 * t**2], -1)
     d2w = np.stack([6 * u, 6 * t - 12 * u, 6 * u - 12 * t, 6 * t], -1) if order >= 2 else None
-    return (w, dw, d2w)[: order + 1]
+    return tuple(x for x in (w, dw, d2w)[: order + 1] if x is not None)
 
 
-def power_basis(t, order=1):
+def power_basis(t: ArrayLike, order: int = 1) -> Floats:
     """(n, order + 1, 4): rows ``[1, t, t^2, t^3]`` and their derivatives up to ``order``
     (0 to 2), the row vector that multiplies a span's power-basis coefficients."""
     t = np.asarray(t, dtype=float)
@@ -79,7 +84,7 @@ def power_basis(t, order=1):
     return out
 
 
-def patch_weights(s, t, order=1):
+def patch_weights(s: ArrayLike, t: ArrayLike, order: int = 1) -> tuple[Floats, ...]:
     """Weights of a bicubic B-spline patch's 16 control points at local (s, t).
 
     The tensor product of :func:`bspline_basis` in s and t (OpenSubdiv
@@ -90,14 +95,14 @@ def patch_weights(s, t, order=1):
     """
     bs, bt = bspline_basis(s, order), bspline_basis(t, order)
 
-    def outer(a, b):
+    def outer(a: Floats, b: Floats) -> Floats:
         return (b[:, :, None] * a[:, None, :]).reshape(len(a), 16)
 
     count = (order + 1) * (order + 2) // 2
     return tuple(outer(bs[i], bt[j]) for i, j in DERIVATIVES[:count])
 
 
-def gregory_weights(s, t):
+def gregory_weights(s: ArrayLike, t: ArrayLike) -> tuple[Floats, Floats, Floats]:
     """(n, 20) weights of P, dP/ds, dP/dt of a Gregory patch at local (s, t).
 
     Points per corner k (counter-clockwise from (0, 0)): P, Ep, Em, Fp, Fm. A bicubic
@@ -129,7 +134,7 @@ def gregory_weights(s, t):
     return w, ws, wt
 
 
-def power_coefficients(points):
+def power_coefficients(points: Floats) -> Floats:
     """(n, 4, 4, 3) power-basis coefficients [patch, s power, t power, xyz] of bicubic
     B-spline patches from their (n, 16, 3) control points (row j of t, column i of s,
     point ``4 j + i``), as one matrix product over all patches."""
@@ -140,7 +145,8 @@ def power_coefficients(points):
     return np.ascontiguousarray(coeffs.reshape(4, 4, n, 3).transpose(2, 0, 1, 3))
 
 
-def evaluate_power(coeffs, s, t, order=1):
+def evaluate_power(coeffs: Floats, s: ArrayLike, t: ArrayLike,
+                   order: int = 1) -> tuple[Floats, ...]:
     """Patch positions and derivatives at (s, t) from power-basis coefficients:
     ``(P,)`` for order 0, ``(P, dP/ds, dP/dt)`` for 1, and also ``d2P/ds2, d2P/dsdt,
     d2P/dt2`` for 2: the power rows in s, then in t, as two batched matrix products.
@@ -154,7 +160,7 @@ def evaluate_power(coeffs, s, t, order=1):
     return tuple(Y[:, i, j] for i, j in DERIVATIVES[:count])
 
 
-def power_to_bezier(x0, h):
+def power_to_bezier(x0: float, h: float) -> Floats:
     """(4, 4) map from a span's power coefficients to the Bezier points of its piece
     ``[x0, x0 + h]``: ``(x0 + h y)^a = sum_b C(a, b) x0^(a - b) h^b y^b`` re-expands
     the span in the piece's own parameter y, then :data:`POWER_TO_BEZIER`."""
@@ -164,7 +170,7 @@ def power_to_bezier(x0, h):
     return POWER_TO_BEZIER @ shift.T
 
 
-def bernstein_product_weights(deg_a, deg_b):
+def bernstein_product_weights(deg_a: int, deg_b: int) -> Floats:
     """w[k, a, b]: the product of two Bernstein polynomials in the Bernstein basis of
     the summed degree, ``B^deg_a_a B^deg_b_b = sum_k w[k, a, b] B^(deg_a + deg_b)_k``
     (Farin, "Curves and Surfaces for CAGD", the product of Bezier polynomials)."""

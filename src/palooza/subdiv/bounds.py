@@ -4,12 +4,16 @@ Bounding spheres (convex-hull property), cones of normals from the Bezier normal
 and second-derivative bounds; all vectorised over patches, recomputed per ground frame.
 """
 
+from __future__ import annotations
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from palooza.subdiv.basis import BSPLINE_TO_BEZIER, bernstein_product_weights
 
 
-def patch_controls(cvs, control_vertices):
+def patch_controls(cvs: NDArray[np.integer], control_vertices: ArrayLike
+                   ) -> NDArray[np.float64]:
     """(n, 4, 4, 3) B-spline control points ``[patch, j (along t), i (along s)]``.
 
     cvs: (n, 16) PatchTable.cvs; control_vertices: (n_cv, 3) positions.
@@ -17,7 +21,7 @@ def patch_controls(cvs, control_vertices):
     return np.asarray(control_vertices, dtype=float)[cvs].reshape(-1, 4, 4, 3)
 
 
-def bounding_spheres(ctrl):
+def bounding_spheres(ctrl: NDArray[np.float64]) -> NDArray[np.float64]:
     """(n, 4) centre and radius of a sphere holding each patch (it lies in its CVs' hull)."""
     lo, hi = ctrl.min(axis=(1, 2)), ctrl.max(axis=(1, 2))
     centre = 0.5 * (lo + hi)
@@ -25,7 +29,7 @@ def bounding_spheres(ctrl):
     return np.concatenate([centre, radius[:, None]], axis=1)
 
 
-def normal_cones(ctrl, normal_sign=1.0):
+def normal_cones(ctrl: NDArray[np.float64], normal_sign: float = 1.0) -> NDArray[np.float64]:
     """(n, 4) unit axis and half-angle (radians) of a cone holding every patch normal.
 
     The unnormalised normal dP/ds x dP/dt of a bicubic patch is a bidegree-(5, 5)
@@ -55,7 +59,7 @@ def normal_cones(ctrl, normal_sign=1.0):
     return np.concatenate([axis, half_angle[:, None]], axis=1)
 
 
-def curvature_bounds(ctrl):
+def curvature_bounds(ctrl: NDArray[np.float64]) -> NDArray[np.float64]:
     """(n,) ``Mss + 2 Mst + Mtt``: bounds on each patch's second derivatives in (s, t).
 
     For a uniform B-spline the second derivatives are convex combinations of the
@@ -67,7 +71,7 @@ def curvature_bounds(ctrl):
     dtt = ctrl[:, :-2] - 2.0 * ctrl[:, 1:-1] + ctrl[:, 2:]
     dst = ctrl[:, 1:, 1:] - ctrl[:, 1:, :-1] - ctrl[:, :-1, 1:] + ctrl[:, :-1, :-1]
 
-    def largest(d):
+    def largest(d: NDArray[np.float64]) -> NDArray[np.float64]:
         return np.linalg.norm(d, axis=-1).max(axis=(1, 2))
 
     return largest(dss) + 2.0 * largest(dst) + largest(dtt)

@@ -4,10 +4,14 @@ The limit-surface queries (:mod:`palooza.subdiv.queries`) cull patches with it; 
 nothing about patches, only boxes and the items they bound.
 """
 
+from __future__ import annotations
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 
-def morton_codes(points, lo, hi):
+def morton_codes(points: NDArray[np.float64], lo: NDArray[np.float64], hi: NDArray[np.float64]
+                 ) -> NDArray[np.int64]:
     """30-bit Morton (Z-order) codes of ``points`` (n, 3) quantised in the box [lo, hi].
 
     The cells are cubes (the box's largest side over 1024), so a flat ground is split
@@ -27,14 +31,16 @@ def _spread_bits(x):
     return (x | (x << 2)) & 0x09249249
 
 
-def inverse_directions(directions):
+def inverse_directions(directions: NDArray[np.float64]) -> NDArray[np.float64]:
     """``1 / directions`` per axis for :func:`ray_box_interval`: +inf for a zero component
     of either sign, so the slab test needs only one convention."""
     with np.errstate(divide="ignore"):
         return 1.0 / np.where(directions == 0.0, 0.0, directions)
 
 
-def ray_box_interval(origins, inv_directions, lo, hi):
+def ray_box_interval(origins: NDArray[np.float64], inv_directions: NDArray[np.float64],
+                     lo: NDArray[np.float64], hi: NDArray[np.float64]
+                     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Entry and exit ray parameters of rays (..., 3) through boxes [lo, hi] (..., 3).
 
     The slab method (Kay & Kajiya 1986); ``inv_directions`` from
@@ -66,13 +72,14 @@ class BVH:
     the children of node i are nodes 2i and 2i+1 of the next level.
     """
 
-    def __init__(self, lo, hi):
+    def __init__(self, lo: ArrayLike, hi: ArrayLike) -> None:
         lo = np.asarray(lo, dtype=float)
         hi = np.asarray(hi, dtype=float)
         self.size = len(lo)
         self.depth = max(int(np.ceil(np.log2(max(self.size, 1)))), 0)
         width = 1 << self.depth
-        codes = morton_codes((lo + hi) / 2, lo.min(axis=0), hi.max(axis=0)) if self.size else []
+        codes: NDArray[np.int64] | list[int] = (
+            morton_codes((lo + hi) / 2, lo.min(axis=0), hi.max(axis=0)) if self.size else [])
         order = np.argsort(codes, kind="stable")
         # Padding repeats the last item: its duplicates change no box and no answer.
         self.order = np.concatenate((order, np.full(width - self.size, order[-1]))) if \
@@ -86,7 +93,7 @@ class BVH:
         self._signed = [np.concatenate((lo, -hi), axis=1)
                         for lo, hi in zip(self.levels_lo, self.levels_hi, strict=True)]
 
-    def overlaps(self, lo, hi):
+    def overlaps(self, lo: ArrayLike, hi: ArrayLike) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
         """(box, leaf) pairs where boxes [lo, hi] (m, 3) overlap (or touch) leaf boxes;
         ``self.order[leaf]`` are the items (the last item may repeat).
 

@@ -5,10 +5,16 @@ computes them, and the exact conversion of the matching bicubic Bezier patch to 
 B-spline basis the viewer draws; the Gregory weights themselves are in basis.py.
 """
 
+from __future__ import annotations
+
+from typing import Any
+
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import NDArray
 
 from palooza.subdiv.basis import BEZIER_TO_BSPLINE, GREGORY_BEZIER_SLOTS
+from palooza.subdiv.topology import Topology
 
 
 def _tangent_scale(n):
@@ -190,7 +196,8 @@ def _pad(m, shape, scale=None):
     return sp.csr_matrix((data, m.indices, m.indptr), shape=shape)
 
 
-def end_cap_patches(topo, wall, sharp, faces):
+def end_cap_patches(topo: Topology, wall: NDArray[np.bool_], sharp: NDArray[np.bool_],
+                    faces: NDArray[np.intp]) -> tuple[Any, Any]:
     """Gregory end caps on ``faces``: ``(gregory (20 P, V), bspline (16 P, V))`` sparse.
 
     gregory: per corner P, Ep, Em, Fp, Fm as OpenSubdiv 3.5's ``GregoryConverter``
@@ -207,7 +214,7 @@ def end_cap_patches(topo, wall, sharp, faces):
     corners = _corner_frames(topo, wall, sharp, h0)
     shape = (p_count, n_v)
     quad = [topo.vert[h0 + d] for d in range(4)]
-    points = [None] * 20
+    points: list[Any] = [None] * 20  # sparse rows, one per Gregory control point
     for k in range(4):
         c = corners[k]
         nxt, prv = (k + 1) % 4, (k + 3) % 4
@@ -235,7 +242,7 @@ def end_cap_patches(topo, wall, sharp, faces):
                                  _pad(c["rows"][2], shape), fp_final, fm_final]):
             points[5 * k + r] = row
     gregory = _interleave(points, p_count)
-    bezier = [None] * 16
+    bezier: list[Any] = [None] * 16
     for k in range(4):
         slots = GREGORY_BEZIER_SLOTS[k]
         bezier[slots[0]], bezier[slots[1]], bezier[slots[2]] = points[5 * k: 5 * k + 3]

@@ -6,10 +6,11 @@ costs one sparse stencil product and, for grids of locations, three dense GEMMs.
 """
 
 from concurrent.futures import ThreadPoolExecutor
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
-from numpy.typing import ArrayLike, DTypeLike
+from numpy.typing import ArrayLike, DTypeLike, NDArray
 
 from palooza.errors import PaloozaError
 from palooza.subdiv.basis import gregory_weights, patch_weights
@@ -40,7 +41,8 @@ def _whole_face_patch(patch_face, depth, face):
     return np.where(known, whole[np.where(known, face, 0)], -1)
 
 
-def locate(table, face, u, v):
+def locate(table: PatchTable, face: ArrayLike, u: ArrayLike, v: ArrayLike
+           ) -> tuple[NDArray[np.intp], NDArray[np.float64], NDArray[np.float64]]:
     """Patch holding each ptex location and the local (s, t) there.
 
     table: :class:`~palooza.subdiv.patches.PatchTable`; face, u, v: (N,) ptex faces
@@ -94,7 +96,8 @@ def locate(table, face, u, v):
     return patch, s, t
 
 
-def location_weights(table, patch, s, t):
+def location_weights(table: PatchTable, patch: NDArray[np.intp], s: NDArray[np.float64],
+                     t: NDArray[np.float64]) -> tuple[NDArray[np.int64], list[NDArray[np.float64]]]:
     """Control vertices (N, 20) and weights ``[w, w_u, w_v]`` (each (N, 20)) of P,
     dP/du, dP/dv at local (s, t) of ``patch``: B-spline patches fill 16 columns,
     Gregory end caps all 20 (derivatives are with respect to ptex u, v)."""
@@ -113,7 +116,8 @@ def location_weights(table, patch, s, t):
     return cvs, [weights[0], weights[1] * scale, weights[2] * scale]
 
 
-def evaluate_patches(table, cv, patch, s, t):
+def evaluate_patches(table: PatchTable, cv: NDArray[np.float64], patch: NDArray[np.intp],
+                     s: NDArray[np.float64], t: NDArray[np.float64]) -> Jets:
     """P, dP/du, dP/dv (each (N, 3)) at local (s, t) of ``patch`` for control vertices
     ``cv`` (n_cv, 3); derivatives are with respect to ptex (u, v)."""
     cvs, weights = location_weights(table, patch, s, t)
@@ -160,11 +164,11 @@ class Evaluator:
             self._cvs = cvs.reshape(-1, 20)
             self._weights = [w.astype(self.dtype) for w in weights]
 
-    def empty(self) -> bool:
+    def empty(self) -> NDArray[Any]:
         """A (3, 3, N) output buffer for ``__call__(points, out=...)``."""
         return np.empty((3, 3, self.n), dtype=self.dtype)
 
-    def __call__(self, points: ArrayLike, out: Jets | None = None) -> Jets:
+    def __call__(self, points: ArrayLike, out: NDArray[Any] | None = None) -> Jets:
         """(P, dPdu, dPdv), each (N, 3), at the locations for ``points`` (n_points, 3).
 
         out: optional buffer from :meth:`empty` to write into (frame after frame,
@@ -387,7 +391,9 @@ def _stencil_classes(table, patch, s, t, block_len):
     return classes
 
 
-def _grid_blocks(table, patch, face, u, v):
+def _grid_blocks(table: PatchTable, patch: NDArray[np.intp], face: NDArray[np.int64],
+                 u: NDArray[np.float64], v: NDArray[np.float64]
+                 ) -> tuple[int, int, NDArray[np.bool_]] | None:
     """Fast-path layout ``(L, ref, whole)`` when the locations are blocks of L on one
     ptex face each, all with the same (u, v) pattern, else None: ``whole`` (B,) marks
     the blocks inside one base-level patch (GEMM rows), ``ref`` is one of them."""

@@ -84,7 +84,7 @@ class Mesh:
         counts = self.topology.counts
         self.ptex_count = np.where(counts == 4, 1, counts)
         self.ptex_start = np.concatenate(([0], np.cumsum(self.ptex_count)))[:-1]
-        self._tables = {}
+        self._tables: dict[int, PatchTable] = {}
 
     @property
     def n_ptex_faces(self) -> int:
@@ -248,7 +248,7 @@ def _unsharpened_boundary_faces(topo, edge_sharpness):
     return np.bincount(topo.face, vert[topo.vert], minlength=topo.n_faces) > 0
 
 
-def bilinear_patch_table(mesh):
+def bilinear_patch_table(mesh: Mesh) -> PatchTable:
     """Patches of the polygons themselves (schemes bilinear/none): each ptex quad
     (a quad, or a corner's quad of centroid and edge midpoints) is bilinear, which
     a bicubic B-spline patch holds exactly with linearly extrapolated control points."""

@@ -8,16 +8,26 @@ its place in the ptex face. End caps (endcaps.py) also carry their Gregory point
 exact CPU evaluation.
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 import scipy.sparse as sp
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from palooza.subdiv.endcaps import end_cap_patches
-from palooza.subdiv.refine import face_regular, grow, refinement, same_structure, subdivide
+from palooza.subdiv.refine import (
+    Level,
+    face_regular,
+    grow,
+    refinement,
+    same_structure,
+    subdivide,
+)
 from palooza.subdiv.rules import CORNER, SHARPNESS_INFINITE, vertex_rule
+from palooza.subdiv.topology import Topology
 
 
 @dataclass(frozen=True)
@@ -45,7 +55,7 @@ class PatchTable:
     size: np.ndarray
     gregory: np.ndarray | None = None
 
-    def __len__(self):
+    def __len__(self) -> int:
         return len(self.cvs)
 
     def control_vertices(self, points: ArrayLike) -> np.ndarray:
@@ -81,7 +91,8 @@ def _terms_matrix(idx, w, n_vertices):
                          shape=(idx.shape[0], n_vertices))
 
 
-def regular_patch_cvs(topo, wall, faces):
+def regular_patch_cvs(topo: Topology, wall: NDArray[np.bool_], faces: NDArray[np.intp]
+                      ) -> tuple[NDArray[np.int64], NDArray[np.float64]]:
     """Control vertices of the regular B-spline patches of ``faces`` as terms: ``(idx,
     w)``, each (16 P, 4), control vertex r = sum of ``w[r, j]`` times vertex ``idx[r, j]``.
 
@@ -141,7 +152,7 @@ def _check_exact(level, used, what):
         raise RuntimeError(f"internal error: {what} patch uses a point outside the refined region")
 
 
-def build_patch_table(base, max_level, rings=1):
+def build_patch_table(base: Level, max_level: int, rings: int = 1) -> PatchTable:
     """Feature-adaptive :class:`PatchTable` of a base :class:`~palooza.subdiv.refine.Level`.
 
     Regular faces become B-spline patches at the level where they appear; faces next

@@ -6,10 +6,13 @@ and corners, irregular sharp features, non-quads) are refined, as in OpenSubdiv'
 ``TopologyRefiner::RefineAdaptive``; regular faces stop and become B-spline patches.
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import NDArray
 
 from palooza.subdiv.rules import (
     CORNER,
@@ -21,7 +24,9 @@ from palooza.subdiv.rules import (
     vertex_masks,
     vertex_rule,
 )
-from palooza.subdiv.topology import build_topology
+from palooza.subdiv.topology import Topology, build_topology
+
+Mask = NDArray[np.bool_]
 
 SMOOTH_TRIANGLE_WEIGHT = 0.470  # Sdc's "smooth triangle" face weight in edge masks
 _CORNER_OFFSETS = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=float)
@@ -41,7 +46,7 @@ class Level:
     smooth_triangles: apply the "smooth triangle" edge rule (base level only).
     """
 
-    topo: object
+    topo: Topology
     edge_sharpness: np.ndarray
     vertex_sharpness: np.ndarray
     stencil: sp.csr_matrix
@@ -55,7 +60,7 @@ class Level:
     smooth_triangles: bool = False
 
 
-def vertex_regular(level):
+def vertex_regular(level: Level) -> Mask:
     """(V,) vertices around which a quad is a regular B-spline patch (Vtr's tags).
 
     Irregular: extraordinary valence, an incident non-quad face (Vtr's
@@ -88,7 +93,7 @@ def vertex_regular(level):
     return ~xord & ~non_quad & inf_regular & ~semi_v & (semi_e == 0)
 
 
-def face_regular(level):
+def face_regular(level: Level) -> Mask:
     """(F,) quads whose four vertices are all :func:`vertex_regular`."""
     t = level.topo
     reg = vertex_regular(level)
@@ -96,7 +101,7 @@ def face_regular(level):
     return (t.counts == 4) & (bad == 0)
 
 
-def grow(topo, faces, rings):
+def grow(topo: Topology, faces: Mask, rings: int) -> Mask:
     """Faces within ``rings`` vertex-rings of the faces marked in ``faces``."""
     for _ in range(rings):
         verts = np.zeros(topo.n_vertices, dtype=bool)
@@ -181,7 +186,7 @@ class Refinement:
     """
 
     mask: sp.csr_matrix
-    topo: object
+    topo: Topology
     edge_sharpness: np.ndarray
     vertex_sharpness: np.ndarray
     true_boundary: np.ndarray
@@ -192,7 +197,7 @@ class Refinement:
     quad: np.ndarray
 
 
-def refinement(level, keep, target):
+def refinement(level: Level, keep: Mask, target: Mask) -> Refinement:
     """Refine the faces ``keep`` of ``level`` once (see :func:`subdivide`)."""
     t = level.topo
     fmat = _face_points(t)
@@ -253,7 +258,8 @@ def refinement(level, keep, target):
     )
 
 
-def subdivide(level, keep, target, plan=None):
+def subdivide(level: Level, keep: Mask | None, target: Mask | None,
+              plan: Refinement | None = None) -> Level:
     """Refine the faces ``keep`` of ``level`` once; their children form the next level.
 
     keep: (F,) faces to subdivide (the irregular ones and the rings around them that
@@ -262,7 +268,10 @@ def subdivide(level, keep, target, plan=None):
     level identical in structure to one refined before). Returns the child
     :class:`Level`.
     """
-    plan = refinement(level, keep, target) if plan is None else plan
+    if plan is None:
+        if keep is None or target is None:
+            raise ValueError("subdivide needs keep and target, or their plan")
+        plan = refinement(level, keep, target)
     f, k, quad = plan.face, plan.corner, plan.quad
     size = 0.5 ** (level.depth[f] + 1)
     ptex_base = level.ptex[f]
@@ -282,7 +291,7 @@ def subdivide(level, keep, target, plan=None):
     )
 
 
-def same_structure(a, b):
+def same_structure(a: Level, b: Level) -> bool:
     """Whether levels ``a`` and ``b`` refine alike: equal topology, sharpness, validity,
     boundaries, holes and targets (deep levels around isolated features repeat)."""
     pairs = ((a.topo.counts, b.topo.counts), (a.topo.vert, b.topo.vert),
@@ -292,8 +301,9 @@ def same_structure(a, b):
     return all(x.shape == y.shape and np.array_equal(x, y) for x, y in pairs)
 
 
-def base_level(topo, n_points, edge_sharpness, vertex_sharpness, hole, ptex,
-               smooth_triangles):
+def base_level(topo: Topology, n_points: int, edge_sharpness: NDArray[np.float64],
+               vertex_sharpness: NDArray[np.float64], hole: Mask, ptex: NDArray[np.int64],
+               smooth_triangles: bool) -> Level:
     """The unrefined mesh as level 0 (every point exact, every face a target)."""
     true_boundary = topo.edge_faces == 1
     return Level(

@@ -4,27 +4,34 @@ Smooth, crease and corner vertex masks, the fractional blend between rules as
 sharpness decays (Sdc's UNIFORM creasing method), and the edge masks, all over arrays.
 """
 
+from __future__ import annotations
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+Floats = NDArray[np.float64]
 
 SHARPNESS_INFINITE = 10.0  # Sdc::Crease::SHARPNESS_INFINITE: 10 or more never decays
 
 SMOOTH, CREASE, CORNER = 0, 1, 2
 
 
-def decay(sharpness):
+def decay(sharpness: ArrayLike) -> Floats:
     """Sharpness one level down (UNIFORM method): ``s - 1`` floored at 0; infinite stays."""
     s = np.asarray(sharpness, dtype=float)
     return np.where(s >= SHARPNESS_INFINITE, s, np.maximum(s - 1.0, 0.0))
 
 
-def vertex_rule(vertex_sharpness, sharp_edge_count):
+def vertex_rule(vertex_sharpness: NDArray[np.float64], sharp_edge_count: NDArray[np.int64]
+                ) -> NDArray[np.int64]:
     """Sdc vertex rule: CORNER if the vertex is sharp or has 3+ sharp edges, CREASE
     with exactly 2 sharp edges, SMOOTH otherwise (a dart, 1 sharp edge, is smooth)."""
     rule = np.where(sharp_edge_count == 2, CREASE, SMOOTH)
     return np.where((vertex_sharpness > 0) | (sharp_edge_count > 2), CORNER, rule)
 
 
-def vertex_masks(rule, valence):
+def vertex_masks(rule: NDArray[np.int64], valence: NDArray[np.int64]
+                 ) -> tuple[Floats, Floats, Floats, Floats]:
     """Weights of the vertex-point mask of each rule.
 
     rule: (n,) SMOOTH / CREASE / CORNER; valence: (n,) incident edges.
@@ -41,7 +48,9 @@ def vertex_masks(rule, valence):
     return w_self, w_ring, w_ring.copy(), w_crease
 
 
-def fractional_weight(parent_vertex, child_vertex, parent_edges, child_edges, edge_vertex):
+def fractional_weight(parent_vertex: NDArray[np.float64], child_vertex: NDArray[np.float64],
+                      parent_edges: NDArray[np.float64], child_edges: NDArray[np.float64],
+                      edge_vertex: NDArray[np.intp]) -> Floats:
     """Weight of the parent rule where a vertex's rule changes between levels (Sdc).
 
     The average sharpness of the vertex and incident edges that drop to zero at this
@@ -60,7 +69,7 @@ def fractional_weight(parent_vertex, child_vertex, parent_edges, child_edges, ed
     return np.minimum(total / np.maximum(count, 1), 1.0)
 
 
-def edge_masks(sharpness):
+def edge_masks(sharpness: NDArray[np.float64]) -> tuple[Floats, Floats]:
     """Weights ``(w_end, w_face)`` of an interior edge point on each end vertex and on
     each of the two face centroids: smooth 1/4 and 1/4, sharp (s >= 1) 1/2 and 0,
     and the linear blend ``s * sharp + (1 - s) * smooth`` for 0 < s < 1."""

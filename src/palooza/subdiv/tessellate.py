@@ -5,13 +5,21 @@ Every ptex face (a quad, or one corner's quad of a polygon) is cut into a regula
 so the triangle mesh has no cracks and no duplicated vertices.
 """
 
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import NDArray
 
 from palooza.subdiv.topology import build_topology
 
+if TYPE_CHECKING:  # palooza.subdiv.mesh imports this module where it tessellates
+    from palooza.subdiv.mesh import Mesh
 
-def ptex_quads(mesh):
+
+def ptex_quads(mesh: Mesh) -> tuple[NDArray[np.int64], Any, NDArray[np.int64]]:
     """The ptex faces as quads over base points, edge midpoints and centroids.
 
     Returns ``(quads (Q, 4), stencil (n, n_points), face (Q,))``: quad corners in
@@ -43,12 +51,13 @@ def ptex_quads(mesh):
     quads.append(np.stack([t.vert[h_poly], mid[t.edge[h_poly]], centroid[t.face[h_poly]],
                            mid[t.edge[t.prev[h_poly]]]], 1))
     faces.append(mesh.ptex_start[t.face[h_poly]] + (h_poly - t.offsets[t.face[h_poly]]))
-    quads, faces = np.concatenate(quads), np.concatenate(faces)
-    order = np.argsort(faces)
-    return quads[order], stencil, faces[order]
+    all_quads, all_faces = np.concatenate(quads), np.concatenate(faces)
+    order = np.argsort(all_faces)
+    return all_quads[order], stencil, all_faces[order]
 
 
-def ptex_grid(mesh, level):
+def ptex_grid(mesh: Mesh, level: int) -> tuple[NDArray[np.int64], NDArray[np.float64],
+                                        NDArray[np.float64], NDArray[np.int64]]:
     """Grid samples over the non-hole ptex faces, ``2**level`` cells a side.
 
     Returns ``(face, u, v, triangles)``: one ptex location per unique sample and

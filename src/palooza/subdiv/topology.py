@@ -5,9 +5,13 @@ and edge tables of :mod:`palooza.polymesh` (which also validates the input);
 refinement, patch building and tessellation walk these arrays.
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from palooza.polymesh import (
     check_edges,
@@ -44,23 +48,23 @@ class Topology:
     n_vertices: int
 
     @property
-    def n_faces(self):
+    def n_faces(self) -> int:
         return len(self.counts)
 
-    def dest(self, h):
+    def dest(self, h: NDArray[np.integer[Any]] | int) -> NDArray[np.int64]:
         """End vertex of half-edges ``h``."""
         return self.vert[self.next[h]]
 
-    def vertex_faces(self):
+    def vertex_faces(self) -> NDArray[np.intp]:
         """(V,) number of faces around each vertex."""
         return np.bincount(self.vert, minlength=self.n_vertices)
 
-    def vertex_edges(self):
+    def vertex_edges(self) -> NDArray[np.intp]:
         """(V,) number of edges at each vertex."""
         return np.bincount(self.edges.ravel(), minlength=self.n_vertices)
 
 
-def build_topology(counts, indices, n_vertices):
+def build_topology(counts: ArrayLike, indices: ArrayLike, n_vertices: int) -> Topology:
     """Half-edge :class:`Topology` of faces given as USD ``faceVertexCounts`` and
     ``faceVertexIndices``; raises :class:`PaloozaError` on non-manifold edges (more
     than two faces) or faces of opposite orientation across an edge
@@ -76,7 +80,7 @@ def build_topology(counts, indices, n_vertices):
                     edge_count, int(n_vertices))
 
 
-def check_manifold_vertices(topo):
+def check_manifold_vertices(topo: Topology) -> None:
     """Raise :class:`PaloozaError` at a vertex whose faces form more than one fan (a
     "bowtie"; :func:`palooza.polymesh.check_fans`)."""
     check_fans(topo.vert, topo.next, topo.twin, topo.n_vertices)
