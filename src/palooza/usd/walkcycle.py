@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
+from typing import TypeVar
 
 import numpy as np
 from pxr import Gf, Usd, UsdGeom
@@ -18,11 +19,12 @@ from palooza.errors import PaloozaError
 from palooza.io.atomic import atomic_path
 
 FEET = ("LeftFoot", "RightFoot")
+PathT = TypeVar("PathT", bound=str | os.PathLike[str])
 
 
-def write_walk_cycle(path: str | os.PathLike[str], stride: float, cycle_length: int,
-                     up_axis: str = "Y", forward: Sequence[float] = (0, 0, 1),
-                     ground: float = 0.0, **shape: float) -> str | os.PathLike[str]:
+def write_walk_cycle(path: PathT, stride: float, cycle_length: float, up_axis: str = "Y",
+                     forward: Sequence[float] = (0, 0, 1), ground: float = 0.0,
+                     **shape: float) -> PathT:
     """Write the cycle to ``path`` (.usda/.usdc) with one sample per cycle frame; returns it.
 
     up_axis: "Y" or "Z", the asset's upAxis and the feet's up; forward: the character's

@@ -13,10 +13,14 @@ Each step reads the previous layer-writing step's output of the same shot (the f
 reads the shot). Bad plans get one-line errors naming the file and line.
 """
 
+from __future__ import annotations
+
 import glob
+import os
 import re
 import string
 import tomllib
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -52,7 +56,7 @@ class Plan:
     report: Path
     steps: list[Step] = field(default_factory=list)
 
-    def output_of(self, shot, step):
+    def output_of(self, shot: Path, step: Step) -> Path:
         """The layer (or, for steps that write no layer, the base name) of ``step`` on
         ``shot``: the output template filled in, relative to the plan's folder."""
         text = self.output.format(stem=shot.stem, step=step.name, name=shot.name,
@@ -60,7 +64,8 @@ class Plan:
         path = Path(text)
         return (path if path.is_absolute() else self.path.parent / path).resolve()
 
-    def argv(self, shot, step, source, force=False):
+    def argv(self, shot: Path, step: Step, source: str | os.PathLike[str],
+         force: bool = False) -> list[str]:
         """The command line of ``step`` on ``shot`` reading ``source``: what a shell
         loop of single commands would run."""
         out = self.output_of(shot, step)
@@ -150,7 +155,7 @@ def _shots(patterns, folder, where):
     return list(dict.fromkeys(shots))
 
 
-def load_plan(path, commands):
+def load_plan(path: str | os.PathLike[str], commands: Iterable[click.Command]) -> Plan:
     """Read and check the plan at ``path`` against the click ``commands`` it may run."""
     path = Path(path)
     try:
@@ -213,11 +218,11 @@ def load_plan(path, commands):
         command = usable[run]
         _check_options(command, options, path, keys)
         writes = any(p.name == "output" for p in command.params)
-        plan.steps.append(Step(name, run, options, keys["[[step]]"], writes))
+        plan.steps.append(Step(name, str(run), options, keys["[[step]]"], writes))
     # Outputs beside the shots match the shots' glob on a second run: not shots.
     produced = {plan.output_of(shot, step) for shot in shots for step in plan.steps}
     plan.shots = shots = [shot for shot in shots if shot not in produced]
-    outputs = {}
+    outputs: dict[Path, str] = {}
     for shot in shots:
         for step in plan.steps:
             out = plan.output_of(shot, step)

@@ -2,25 +2,31 @@
 page listing every shot with its status, its steps' figures and its float-report
 picture."""
 
+from __future__ import annotations
+
 import html
 import json
 import os
 import time
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import palooza
-from palooza.apps.batch.run import GOOD
+from palooza.apps.batch.plan import Plan
+from palooza.apps.batch.run import GOOD, StepResult
 from palooza.io.atomic import atomic_path
 
 SCHEMA = "palooza.batch-report/1"
 
 
-def document(plan, results, seconds, workers):
+def document(plan: Plan, results: Sequence[StepResult], seconds: float,
+             workers: int) -> dict[str, Any]:
     """The combined report as a JSON-able dict."""
-    shots = {}
+    shots: dict[str, list[StepResult]] = {}
     for r in results:
         shots.setdefault(r.shot, []).append(r)
-    counts = {}
+    counts: dict[str, int] = {}
     for r in results:
         counts[r.status] = counts.get(r.status, 0) + 1
     return {
@@ -47,7 +53,8 @@ def _shot_status(steps):
     return bad[0] if bad else "ok"
 
 
-def write(plan, results, seconds, workers, path=None):
+def write(plan: Plan, results: Sequence[StepResult], seconds: float, workers: int,
+          path: str | os.PathLike[str] | None = None) -> tuple[Path, Path]:
     """Write the JSON report (to ``path``, default the plan's) and the HTML page beside
     it; returns their paths."""
     path = Path(path or plan.report)

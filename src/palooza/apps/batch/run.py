@@ -10,6 +10,8 @@ other shots go on. A worker that dies mid-task leaves no partial file (outputs a
 written to a temporary file and renamed) and Dask runs the task again elsewhere.
 """
 
+from __future__ import annotations
+
 import contextlib
 import io
 import json
@@ -18,10 +20,20 @@ import shutil
 import tempfile
 import time
 import uuid
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from palooza.io import progress
+
+if TYPE_CHECKING:
+    from distributed import Client, Future
+
+    from palooza.apps.batch.plan import Plan, Step
+
+# The palooza entry point: runs a command line and exits with its status.
+Entry = Callable[[list[str]], object]
 
 # How a step ended: ran and wrote, found up to date, failed its --fail-above check,
 # failed, or was not run because an earlier step of its shot did not succeed.
@@ -75,7 +87,8 @@ def _sweep_temporaries(target):
             stale.unlink()
 
 
-def run_step(entry, shot, step, argv, outputs, upstream=None):
+def run_step(entry: Entry, shot: str, step: str, argv: list[str], outputs: Sequence[Path],
+             upstream: StepResult | None = None) -> StepResult:
     """Run one step's command line with ``entry`` (the ``palooza`` entry point, which
     exits with the command's status) in this process; returns a :class:`StepResult`.
 
@@ -116,7 +129,7 @@ def run_step(entry, shot, step, argv, outputs, upstream=None):
 
 
 @contextlib.contextmanager
-def connect(scheduler=None, workers=None):
+def connect(scheduler: str | None = None, workers: int | None = None) -> Iterator[Client]:
     """A Dask client: to the scheduler at ``scheduler`` with this palooza shipped to its
     workers, or to a new LocalCluster of ``workers`` processes (default: one per core)
     with one thread each."""
@@ -133,7 +146,7 @@ def connect(scheduler=None, workers=None):
         yield client
 
 
-def ship_package(client):
+def ship_package(client: Client) -> None:
     """Upload this palooza (its Python sources, zipped) to every worker, as Dask's
     ``Client.upload_file`` documents, so workers run the same code as the client."""
     import palooza
@@ -147,10 +160,11 @@ def ship_package(client):
         client.upload_file(archive)
 
 
-def submit(client, plan, entry, force=False):
+def submit(client: Client, plan: Plan, entry: Entry,
+           force: bool = False) -> list[tuple[Path, Step, Future[StepResult]]]:
     """Submit every (shot, step) of ``plan``; returns ``[(shot, step, future)]`` in plan
     order. A step depends on its shot's previous step."""
-    tasks = []
+    tasks: list[tuple[Path, Step, Future[StepResult]]] = []
     run_id = uuid.uuid4().hex[:8]  # keys of an earlier run may still name its results
     for shot in plan.shots:
         source, previous = shot, None
@@ -169,7 +183,7 @@ def submit(client, plan, entry, force=False):
     return tasks
 
 
-def collect(tasks):
+def collect(tasks: Sequence[tuple[Path, Step, Future[StepResult]]]) -> list[StepResult]:
     """Wait for every task, with a progress bar on a terminal; returns the
     :class:`StepResult` of each, in plan order. A task Dask gave up on (its worker died
     too often) is an error, and the steps after it are blocked."""
@@ -178,7 +192,8 @@ def collect(tasks):
     futures = [f for _, _, f in tasks]
     for _ in progress.bar(as_completed(futures), "batch", min_items=2, total=len(futures)):
         pass
-    results, failed = [], {}
+    results: list[StepResult] = []
+    failed: dict[Path, str] = {}
     for shot, step, future in tasks:
         try:
             result = future.result()
@@ -194,7 +209,8 @@ def collect(tasks):
     return results
 
 
-def run_plan(plan, entry, client=None, scheduler=None, workers=None, force=False):
+def run_plan(plan: Plan, entry: Entry, client: Client | None = None, scheduler: str | None = None,
+             workers: int | None = None, force: bool = False) -> tuple[list[StepResult], float]:
     """Run ``plan`` and return ``(results, seconds)``. client: an existing Dask client;
     else one from :func:`connect` (``scheduler``, ``workers``)."""
     start = time.perf_counter()

@@ -5,10 +5,12 @@ markup or emoji codes: both consoles print text as it is, which is the one way e
 message reaches the terminal.
 """
 
+from typing import Any
+
 from rich.console import Console
 from rich.text import Text
 
-_PLAIN = dict(markup=False, emoji=False, highlight=False, soft_wrap=True)
+_PLAIN: dict[str, Any] = dict(markup=False, emoji=False, highlight=False, soft_wrap=True)
 stdout = Console(**_PLAIN)
 stderr = Console(stderr=True, **_PLAIN)
 

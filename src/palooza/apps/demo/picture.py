@@ -4,17 +4,28 @@ A point fixed on the ball's surface (at the top at the first frame) is drawn at 
 frames; rolling without slipping makes it cycle over and under as the ball travels.
 """
 
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable
+from typing import TypeVar
+
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from numpy.typing import NDArray  # noqa: E402
 
 from palooza.geometry import quaternion as quat  # noqa: E402
 from palooza.io.atomic import atomic_path  # noqa: E402
 
+PathT = TypeVar("PathT", bound=str | os.PathLike[str])
 
-def render(path, centres, orientations, radius, up, guides=(), every=4):
+
+def render(path: PathT, centres: NDArray[np.float64], orientations: NDArray[np.float64],
+           radius: float, up: NDArray[np.float64],
+           guides: Iterable[tuple[str, NDArray[np.float64]]] = (), every: int = 4) -> PathT:
     """Write a PNG: path from above (x, z) with the marked point, and its height over time."""
     marker = centres + radius * quat.rotate(orientations, up)
     fig, (top, side) = plt.subplots(1, 2, figsize=(11, 4.6), width_ratios=(1.2, 1))

@@ -3,6 +3,7 @@ its walk cycle, draw it (a plot of the path and a contact sheet of the shot)."""
 
 import os
 from pathlib import Path
+from typing import Any
 
 from palooza.apps.demo import picture, scene
 from palooza.apps.render import render_sheet
@@ -15,7 +16,7 @@ from palooza.usd.walkcycle import write_walk_cycle
 
 # A scurrying hamster-ball walk: one stride per ball diameter, planted at the stand-in's
 # foot height below the character's root.
-WALK = {"stride": 2 * scene.BALL_RADIUS, "cycle_length": 8}
+WALK: dict[str, Any] = {"stride": 2 * scene.BALL_RADIUS, "cycle_length": 8}
 
 
 def run(out_dir: str | os.PathLike) -> dict[str, Path]:

@@ -8,15 +8,20 @@ camera tracks the ball from behind and above. :class:`Variation` makes other sho
 the same kind (benchmarks, batch tests): other hills, another path, another length.
 """
 
+from __future__ import annotations
+
 import os
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 from pxr import Gf, Sdf, Usd, UsdGeom
 
 from palooza.geometry.raster import look_at
 from palooza.io.atomic import atomic_path
 
+PathT = TypeVar("PathT", bound=str | os.PathLike[str])
 BALL = "/World/Ball"
 GROUND = "/World/Ground"
 CHARACTER = "/World/Rhino"
@@ -31,13 +36,13 @@ class Variation:
     """A demo-like shot: hill heights and frequencies, the path's sway and turns, its
     last frame. The defaults are the demo shot."""
 
-    hills: tuple = (0.25, 0.35, 0.3, 0.1, 0.9, 0.4)
+    hills: tuple[float, float, float, float, float, float] = (0.25, 0.35, 0.3, 0.1, 0.9, 0.4)
     sway: float = 6.0
     turns: float = 1.0
     last: int = LAST
 
     @classmethod
-    def random(cls, seed, frames=(100, 500)):
+    def random(cls, seed: int | None, frames: tuple[int, int] = (100, 500)) -> Variation:
         """A varied shot from ``seed``: hills, path and a length in ``frames``."""
         rng = np.random.default_rng(seed)
         hills = (rng.uniform(0.1, 0.4), rng.uniform(0.2, 0.6), rng.uniform(0.2, 0.6),
@@ -46,13 +51,16 @@ class Variation:
                    int(rng.integers(frames[0], frames[1] + 1)))
 
 
-def terrain_height(x, z, variation=Variation()):
+def terrain_height(x: ArrayLike, z: ArrayLike,
+                   variation: Variation = Variation()) -> NDArray[np.float64]:
     """Height of the stand-in's vertices: gentle hills over a plane at y = 0."""
     a, fx, fz, b, gx, gz = variation.hills
+    x, z = np.asarray(x, dtype=float), np.asarray(z, dtype=float)
     return a * np.sin(fx * x) * np.cos(fz * z) + b * np.sin(gx * x + gz * z)
 
 
-def grid(n=40, size=20.0, variation=Variation()):
+def grid(n: int = 40, size: float = 20.0, variation: Variation = Variation()
+         ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """Points (n+1)^2 and quad faces of an n x n terrain stand-in centred at the origin."""
     s = np.linspace(-size / 2, size / 2, n + 1)
     x, z = np.meshgrid(s, s, indexing="xy")
@@ -64,7 +72,8 @@ def grid(n=40, size=20.0, variation=Variation()):
     return points, faces
 
 
-def ball_keys(every=8, variation=Variation()):
+def ball_keys(every: int = 8, variation: Variation = Variation()
+              ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """(frame, centre) keys every ``every`` frames along an S-shaped path across the
     terrain, resting on the stand-in's vertex heights."""
     last = variation.last
@@ -76,7 +85,7 @@ def ball_keys(every=8, variation=Variation()):
     return frames, np.stack((x, y, z), axis=1)
 
 
-def build(path: str | os.PathLike, variation: "Variation" = Variation()) -> str | os.PathLike:
+def build(path: PathT, variation: Variation = Variation()) -> PathT:
     """Write the demo shot (or a ``variation`` of it) to ``path`` (atomically) and
     return the path."""
     stage = Usd.Stage.CreateInMemory()
