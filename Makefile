@@ -103,6 +103,7 @@ test-numpy1: $(STAMP1) $(BUNDLE)
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check src tests benchmarks
+	$(VENV)/bin/mypy
 
 bench: $(STAMP) $(EXT_ZIP)
 	for b in benchmarks/bench_*.py; do \

@@ -1,21 +1,61 @@
-"""The public API is annotated (the package ships ``py.typed``): every function, class
-and method that a package lists in ``__all__`` has annotated parameters and returns."""
+"""The public API is annotated (the package ships ``py.typed``): every public function,
+class and method of every public module has annotated parameters and returns, and mypy
+finds no error in the annotated code."""
 
 import functools
 import importlib
 import inspect
+import pkgutil
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
-PUBLIC = ["palooza.rolling", "palooza.rig", "palooza.orient", "palooza.cycle",
-          "palooza.walkcycle", "palooza.subdiv", "palooza.apps.render", "palooza.shot.render",
-          "palooza.geometry.raster", "palooza.geometry.shapes", "palooza.usd.camera",
-          "palooza.shot.roll", "palooza.shot.orient", "palooza.shot.rig", "palooza.shot.cycle",
-          "palooza.shot.contact", "palooza.shot.float_report", "palooza.geometry.quaternion",
-          "palooza.geometry.sphere", "palooza.apps.viewer.scene", "palooza.apps.demo"]
+import palooza
+
+ROOT = Path(__file__).parents[1]
+SOURCE = Path(palooza.__file__).parent
+
+# Modules left out of the walk, each with the reason; keep this list short.
+EXCLUDED = {
+    "palooza.dent": "annotated in the dent work",
+    "palooza.apps.cli": "command-line internals: click commands, no Python API",
+    "palooza.apps.blender": "imports bpy (runs inside Blender only); Blender calls it, not users",
+}
+
+
+def public_modules():
+    """Every module of the package with no ``_`` in its dotted name, less the exclusions."""
+    names = ["palooza"] + [m.name for m in pkgutil.walk_packages(palooza.__path__, "palooza.")]
+    return [name for name in names
+            if not any(part.startswith("_") for part in name.split("."))
+            and not any(name == e or name.startswith(e + ".") for e in EXCLUDED)]
+
+
+def written_here(function):
+    """Whether palooza's source defines the function (not dataclass or namedtuple code)."""
+    return Path(function.__code__.co_filename).is_relative_to(SOURCE)
+
+
+def methods(cls):
+    """The methods a class defines, its properties' accessors and wrapped methods too."""
+    for attr, member in vars(cls).items():
+        if isinstance(member, staticmethod | classmethod):
+            member = member.__func__
+        if isinstance(member, functools.cached_property):
+            member = member.func
+        accessors = ((member.fget, member.fset, member.fdel) if isinstance(member, property)
+                     else (member,))
+        for function in accessors:
+            function = inspect.unwrap(function) if callable(function) else function
+            if inspect.isfunction(function):
+                yield attr, function
 
 
 def public_callables(module_name):
+    """The module's ``__all__`` (or what it defines with a public name), as functions:
+    each function, and each public or special method of each class."""
     module = importlib.import_module(module_name)
     names = getattr(module, "__all__", None) or [
         n for n, v in vars(module).items()
@@ -24,29 +64,42 @@ def public_callables(module_name):
     for name in names:
         value = getattr(module, name)
         if inspect.isclass(value):
-            # Named tuples' and dataclasses' __init__ come from their annotated fields.
-            generated = issubclass(value, tuple) or hasattr(value, "__dataclass_fields__")
-            for attr, member in vars(value).items():
-                if isinstance(member, property | functools.cached_property):
-                    member = getattr(member, "fget", None) or member.func
-                if inspect.isfunction(member) and (
-                        not attr.startswith("_") or (attr == "__init__" and not generated)):
+            for attr, member in methods(value):
+                special = attr.startswith("__") and attr.endswith("__")
+                if (special or not attr.startswith("_")) and written_here(member):
                     yield f"{module_name}.{name}.{attr}", member
-        elif inspect.isfunction(value):
-            yield f"{module_name}.{name}", value
+        elif inspect.isfunction(value) and written_here(inspect.unwrap(value)):
+            yield f"{module_name}.{name}", inspect.unwrap(value)
 
 
 def unannotated(function):
     signature = inspect.signature(function)
-    missing = [p.name for p in signature.parameters.values()
-               if p.name not in ("self", "cls") and p.annotation is inspect.Parameter.empty]
+    parameters = list(signature.parameters.values())
+    if parameters and parameters[0].name in ("self", "cls"):
+        parameters = parameters[1:]
+    missing = [p.name for p in parameters if p.annotation is inspect.Parameter.empty]
     if signature.return_annotation is inspect.Signature.empty:
         missing.append("return")
     return missing
 
 
-@pytest.mark.parametrize("module_name", PUBLIC)
+def test_the_walk_reaches_every_layer_of_the_package():
+    modules = public_modules()
+    for name in ("palooza.io.atomic", "palooza.usd.layer", "palooza.apps.viewer.server",
+                 "palooza.apps.batch.run", "palooza.subdiv.basis"):
+        assert name in modules
+    assert not [m for m in modules if m.startswith(("palooza.dent", "palooza.apps.cli"))]
+
+
+@pytest.mark.parametrize("module_name", public_modules())
 def test_every_public_function_is_annotated(module_name):
     gaps = {name: unannotated(f) for name, f in public_callables(module_name)}
     gaps = {name: missing for name, missing in gaps.items() if missing}
     assert not gaps, gaps
+
+
+def test_mypy_finds_no_type_error():
+    result = subprocess.run([sys.executable, "-m", "mypy"], capture_output=True, text=True,
+                            cwd=ROOT, timeout=600)
+    assert "No module named mypy" not in result.stderr, "mypy is in the dev extra (.[dev])"
+    assert result.returncode == 0, result.stdout + result.stderr
