@@ -5,7 +5,6 @@ finds no error in the annotated code."""
 import functools
 import importlib
 import inspect
-import pkgutil
 import subprocess
 import sys
 from pathlib import Path
@@ -26,8 +25,15 @@ EXCLUDED = {
 
 
 def public_modules():
-    """Every module of the package with no ``_`` in its dotted name, less the exclusions."""
-    names = ["palooza"] + [m.name for m in pkgutil.walk_packages(palooza.__path__, "palooza.")]
+    """Every module of the package with no ``_`` in its dotted name, less the exclusions.
+
+    Read from the source tree, not with pkgutil: late in a full run of the suite,
+    pkgutil.walk_packages found no submodule at all (the earlier test that leaves it
+    so is not known)."""
+    names = []
+    for path in sorted(SOURCE.rglob("*.py")):
+        parts = ("palooza", *path.relative_to(SOURCE).with_suffix("").parts)
+        names.append(".".join(parts[:-1] if parts[-1] == "__init__" else parts))
     return [name for name in names
             if not any(part.startswith("_") for part in name.split("."))
             and not any(name == e or name.startswith(e + ".") for e in EXCLUDED)]
