@@ -27,9 +27,7 @@ EXCLUDED = {
 def public_modules():
     """Every module of the package with no ``_`` in its dotted name, less the exclusions.
 
-    Read from the source tree, not with pkgutil: late in a full run of the suite,
-    pkgutil.walk_packages found no submodule at all (the earlier test that leaves it
-    so is not known)."""
+    Read from the source tree, not with pkgutil on ``palooza.__path__``: see MODULES."""
     names = []
     for path in sorted(SOURCE.rglob("*.py")):
         parts = ("palooza", *path.relative_to(SOURCE).with_suffix("").parts)
@@ -37,6 +35,12 @@ def public_modules():
     return [name for name in names
             if not any(part.startswith("_") for part in name.split("."))
             and not any(name == e or name.startswith(e + ".") for e in EXCLUDED)]
+
+
+# Imported once, at collection: a later test (the batch run with --scheduler, whose
+# in-process scheduler imports the shipped zip of palooza, now deleted) reloads palooza
+# from elsewhere, after which a submodule not yet imported cannot be found.
+MODULES = {name: importlib.import_module(name) for name in public_modules()}
 
 
 def written_here(function):
@@ -62,7 +66,7 @@ def methods(cls):
 def public_callables(module_name):
     """The module's ``__all__`` (or what it defines with a public name), as functions:
     each function, and each public or special method of each class."""
-    module = importlib.import_module(module_name)
+    module = MODULES[module_name]
     names = getattr(module, "__all__", None) or [
         n for n, v in vars(module).items()
         if not n.startswith("_") and getattr(v, "__module__", None) == module_name
@@ -90,14 +94,14 @@ def unannotated(function):
 
 
 def test_the_walk_reaches_every_layer_of_the_package():
-    modules = public_modules()
+    modules = list(MODULES)
     for name in ("palooza.io.atomic", "palooza.usd.layer", "palooza.apps.viewer.server",
                  "palooza.apps.batch.run", "palooza.subdiv.basis"):
         assert name in modules
     assert not [m for m in modules if m.startswith(("palooza.dent", "palooza.apps.cli"))]
 
 
-@pytest.mark.parametrize("module_name", public_modules())
+@pytest.mark.parametrize("module_name", list(MODULES))
 def test_every_public_function_is_annotated(module_name):
     gaps = {name: unannotated(f) for name, f in public_callables(module_name)}
     gaps = {name: missing for name, missing in gaps.items() if missing}
