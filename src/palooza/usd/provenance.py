@@ -8,10 +8,15 @@ Running the same command on unchanged inputs gives the same hash, so a batch (or
 shell loop with ``--skip-unchanged``) can tell that an output is up to date.
 """
 
+from __future__ import annotations
+
 import hashlib
 import json
+import os
 import re
+from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
 from pxr import Sdf, Tf
 
@@ -98,7 +103,7 @@ def _binary_asset_paths(path):
         list(layer.GetExternalAssetDependencies())
 
 
-def file_digest(path):
+def file_digest(path: str | os.PathLike[str]) -> str:
     """SHA-256 of a file's bytes."""
     h = hashlib.sha256()
     with open(path, "rb") as f:
@@ -117,7 +122,8 @@ def digest(command, options, inputs, version, files=None):
     return hashlib.sha256(json.dumps(record, sort_keys=True).encode()).hexdigest()
 
 
-def stamp(command, options, run_hash, version):
+def stamp(command: str, options: dict[str, Any], run_hash: str,
+          version: str) -> dict[str, dict[str, str]]:
     """The ``customLayerData`` that records a run in its output layer."""
     return {KEY: {"version": version, "command": command, "hash": run_hash,
                   "options": json.dumps(options, sort_keys=True)}}

@@ -12,6 +12,8 @@ run, the other shots go on. A worker that dies mid-task leaves no partial file (
 are written to a temporary file and renamed) and Dask runs the task again elsewhere.
 """
 
+from __future__ import annotations
+
 import contextlib
 import io
 import json
@@ -20,11 +22,21 @@ import shutil
 import tempfile
 import time
 import uuid
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from palooza.io import progress
 from palooza.usd import provenance
+
+if TYPE_CHECKING:
+    from distributed import Client, Future
+
+    from palooza.apps.batch.plan import Plan, Step
+
+# The palooza entry point: runs a command line and exits with its status.
+Entry = Callable[[list[str]], object]
 
 # How a step ended: ran and wrote, found up to date, failed its --fail-above check,
 # failed, or was not run because an earlier step of its shot did not succeed.
@@ -88,7 +100,8 @@ def _sweep_temporaries(targets):
                     (folder / name).unlink()
 
 
-def run_step(entry, shot, step, argv, outputs, upstream=None):
+def run_step(entry: Entry, shot: str, step: str, argv: list[str], outputs: Sequence[Path],
+             upstream: StepResult | None = None) -> StepResult:
     """Run one step's command line with ``entry`` (the ``palooza`` entry point, which
     exits with the command's status) in this process; returns a :class:`StepResult`.
 
@@ -128,7 +141,7 @@ def run_step(entry, shot, step, argv, outputs, upstream=None):
 
 
 @contextlib.contextmanager
-def connect(scheduler=None, workers=None):
+def connect(scheduler: str | None = None, workers: int | None = None) -> Iterator[Client]:
     """A Dask client: to the scheduler at ``scheduler`` with this palooza shipped to its
     workers, or to a new LocalCluster of ``workers`` processes (default: one per core)
     with one thread each."""
@@ -145,7 +158,7 @@ def connect(scheduler=None, workers=None):
         yield client
 
 
-def ship_package(client):
+def ship_package(client: Client) -> None:
     """Upload this palooza (its Python sources, zipped) to every worker, as Dask's
     ``Client.upload_file`` documents, so workers run the same code as the client."""
     import palooza
@@ -209,7 +222,7 @@ def submit(client, plan, entry, force=False, settled=None):
     return tasks
 
 
-def collect(tasks):
+def collect(tasks: Sequence[tuple[Path, Step, Future[StepResult]]]) -> list[StepResult]:
     """Wait for every task, with a progress bar on a terminal; returns the
     :class:`StepResult` of each, in plan order (a result already known is kept). A task
     Dask gave up on (its worker died too often) is an error, and the steps after it are
@@ -219,7 +232,8 @@ def collect(tasks):
     futures = [f for _, _, f in tasks if not isinstance(f, StepResult)]
     for _ in progress.bar(as_completed(futures), "batch", min_items=2, total=len(futures)):
         pass
-    results, failed = [], {}
+    results: list[StepResult] = []
+    failed: dict[Path, str] = {}
     for shot, step, future in tasks:
         if isinstance(future, StepResult):
             results.append(future)
