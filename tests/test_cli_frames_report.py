@@ -9,6 +9,7 @@ import urllib.request
 
 import numpy as np
 import pytest
+from matplotlib.image import imread
 from pxr import Sdf, Usd, UsdGeom
 from test_dent_cli import animated_shot, plane_trough, shot_result
 
@@ -275,3 +276,37 @@ def test_dent_reports_how_far_the_region_moved_on_each_frame(tmp_path, dent_shot
     part = {s["name"]: s for s in json.loads(report.read_text())["per_frame"]}
     assert part["region largest motion"]["frames"] == [2.0, 3.0]
     assert part["region largest motion"]["values"] == pytest.approx(largest["values"][1:3])
+
+
+def test_render_reports_the_sheet_each_frame_written_and_the_gaps_it_drew(tmp_path, shot):
+    sheet, folder, report = tmp_path / "sheet.png", tmp_path / "frames", tmp_path / "r.json"
+    assert palooza("render", shot, "--frames", "1-9x4", "--frame-dir", folder, "-o", sheet,
+                   "--report", report) == 0
+    doc = json.loads(report.read_text())
+    assert doc["schema"] == "palooza.report/1" and doc["command"] == "render"
+    assert doc["status"] == "ok" and doc["read"] == [str(shot.resolve())]
+    assert doc["outputs"] == {"output": str(sheet), "frame_dir": str(folder)}
+    # What was written is what is on disk: the sheet, then one PNG per frame drawn.
+    frames = sorted(folder.iterdir())
+    assert [p.name for p in frames] == ["shot.0001.png", "shot.0005.png", "shot.0009.png"]
+    assert doc["written"] == [str(sheet), *map(str, frames)]
+    assert all(imread(p).shape[:2] == (300, 400) for p in frames)
+    assert imread(sheet).shape[1] >= 3 * 400
+    figures = doc["figures"]
+    assert figures["frames_drawn"] == 3 and figures["frame_range"] == [1, 9]
+    assert figures["camera"] == "/World/TrackingCamera"   # the shot's first camera
+    # The ball's gap is that of contact's report (before correction) on the same frames.
+    contact = tmp_path / "contact.json"
+    assert palooza("contact", shot, "--ground", "/World/Ground", "--ball", "/World/Ball",
+                   "--frames", "1-9x4", "-o", tmp_path / "c.usda", "--report", contact) == 0
+    expected = next(s for s in json.loads(contact.read_text())["per_frame"]
+                    if s["name"] == "/World/Ball gap")
+    gaps = {s["name"]: s for s in doc["per_frame"]}
+    ball = gaps["Ball gap"]
+    assert ball["frames"] == expected["frames"] == [1.0, 5.0, 9.0]
+    np.testing.assert_allclose(ball["values"], expected["values"], atol=1e-6)
+    worst = int(np.argmax(np.abs(ball["values"])))
+    assert figures["largest_gap"]["Ball"] == {"gap": ball["values"][worst],
+                                              "frame": ball["frames"][worst]}
+    assert doc["warnings"] == [] and doc["timings"]["total_s"] > 0
+

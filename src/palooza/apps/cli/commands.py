@@ -36,7 +36,7 @@ from palooza.apps.cli.output import say, warning
 from palooza.apps.cli.report import FRAMES, reported, up_to_date
 from palooza.apps.demo import scene as demo
 from palooza.apps.demo.run import run as run_demo
-from palooza.apps.render import render_sheet
+from palooza.apps.render import frame_files, render_sheet
 from palooza.apps.viewer.scene import export_scene
 from palooza.apps.viewer.server import HOST, ViewerServer, bundle_files, is_loopback
 from palooza.apps.viewer.watch import ShotWatcher, version_file
@@ -413,6 +413,7 @@ def _scene_figures(shot, scene):
 
 
 @click.command("render")
+@reported(inputs=("shot",), outputs=("output", "frame_dir"), skip=False)
 @SHOT
 @_prim_option("ground", demo.GROUND, "the ground UsdGeom.Mesh, drawn as its limit surface")
 @_prim_option("ball", demo.BALL, "the ball (skipped if the stage has none)")
@@ -430,13 +431,19 @@ def _scene_figures(shot, scene):
               help="Also write each frame as a numbered PNG into this folder.")
 @click.option("-o", "--output", required=True, type=click.Path(dir_okay=False),
               help="The contact sheet PNG to write.")
-def render_command(shot, ground, ball, character, frames, camera, contacts, columns,
+def render_command(run, shot, ground, ball, character, frames, camera, contacts, columns,
                    frame_dir, output):
-    """Draw a contact sheet of SHOT in software: limit surface, ball, character, gaps."""
+    """Draw a contact sheet of SHOT in software: limit surface, ball, character, gaps.
+
+    With --report, the report lists the sheet and each frame's PNG, the frames drawn and
+    each contact's gap to the limit surface per frame.
+    """
     pictures = render_sheet(shot, output, ground, ball=ball, character=character,
                             frames=None if frames is None else FrameRange.parse(frames).times(),
                             camera=camera, contacts=list(contacts) or None, columns=columns,
                             frame_dir=frame_dir)
+    run.wrote(output, *(frame_files(shot, frame_dir, pictures.frames) if frame_dir else ()))
+    run.pictures(pictures)
     f = pictures.frames
     say(f"drew {len(f)} frames ({f[0]:g}-{f[-1]:g}) through "
         f"{pictures.camera or 'a framing camera'} -> {output}")

@@ -166,6 +166,23 @@ class Run:
             self.series("region largest motion", d.times, d.largest, "stage units")
             self.series("region RMS motion", d.times, d.rms, "stage units")
 
+    def pictures(self, pictures):
+        """Figures of a :class:`palooza.shot.render.ShotPictures`: the frames drawn, the
+        camera, and per contact its gap per frame and the largest (by size)."""
+        frames = pictures.frames
+        self.figure("frames_drawn", len(frames))
+        self.figure("frame_range", [frames[0], frames[-1]])
+        self.figure("camera", pictures.camera)
+        self.figure("gap_scale", pictures.gap_scale)
+        largest = {}
+        for name, gap in pictures.gaps.items():
+            self.series(f"{name} gap", frames, gap, "stage units")
+            worst = int(np.argmax(np.abs(gap)))
+            largest[name] = {"gap": gap[worst], "frame": frames[worst]}
+        self.figure("largest_gap", largest)
+        if not pictures.gaps:
+            self.warn("no contacts found: the sheet shows no gaps (name them with --contact)")
+
     def warn(self, message):
         self.warnings.append(message)
 

@@ -18,7 +18,6 @@ from palooza.shot.render import ShotPictures, gap_colors, render_stage  # noqa: 
 from palooza.usd.stage import open_stage, stage_info, transform_times  # noqa: E402
 
 SHEET_FRAMES = 12
-_NUMBER = r"(-?\d+(?:\.\d+)?)"
 
 def shot_range(stage: Usd.Stage, prims: list[Usd.Prim]) -> tuple[float, float]:
     """(first, last): the stage's time range if authored, else the prims' transform
@@ -49,12 +48,19 @@ def render_sheet(shot: str | Path, output: str | Path, ground: str, ball: str | 
     title = f"{Path(shot).name} through {pictures.camera or 'a framing camera'}"
     write_sheet(pictures, output, title, columns, stage_info(stage).meters_per_unit)
     if frame_dir is not None:
-        folder = Path(frame_dir)
-        folder.mkdir(parents=True, exist_ok=True)
-        for t, image in zip(pictures.frames, pictures.images, strict=True):
-            with atomic_path(folder / f"{Path(shot).stem}.{int(round(t)):04d}.png") as tmp:
+        Path(frame_dir).mkdir(parents=True, exist_ok=True)
+        for path, image in zip(frame_files(shot, frame_dir, pictures.frames),
+                               pictures.images, strict=True):
+            with atomic_path(path) as tmp:
                 plt.imsave(tmp, image, format="png")
     return pictures
+
+
+def frame_files(shot: str | Path, frame_dir: str | Path, frames: ArrayLike) -> list[Path]:
+    """The numbered PNGs :func:`render_sheet` writes for ``frames`` of SHOT into
+    ``frame_dir``: ``NAME.####.png``, NAME the shot's stem, #### the frame rounded."""
+    stem = Path(shot).stem
+    return [Path(frame_dir) / f"{stem}.{int(round(t)):04d}.png" for t in frames]
 
 
 def write_sheet(pictures: ShotPictures, path: str | Path, title: str, columns: int,
