@@ -310,3 +310,16 @@ def test_render_reports_the_sheet_each_frame_written_and_the_gaps_it_drew(tmp_pa
                                               "frame": ball["frames"][worst]}
     assert doc["warnings"] == [] and doc["timings"]["total_s"] > 0
 
+
+def test_every_command_of_the_command_line_takes_a_report():
+    # Walks what `palooza --help` lists, so a command added later cannot miss --report;
+    # batch's is its combined report, in a schema of its own.
+    from palooza.apps.cli import _register, cli
+
+    _register()
+    assert len(cli.commands) >= 12
+    for name, command in cli.commands.items():
+        option = next((p for p in command.params if "--report" in getattr(p, "opts", ())),
+                      None)
+        assert option is not None, f"palooza {name} has no --report"
+        assert "schema palooza." in option.help, name

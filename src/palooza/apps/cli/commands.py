@@ -462,8 +462,9 @@ class BatchFailed(click.ClickException):
               help="LocalCluster worker processes (default: one per core).")
 @click.option("--force", is_flag=True, help="Run every step, even those up to date.")
 @click.option("--report", type=click.Path(dir_okay=False), default=None,
-              help="The combined JSON report (an HTML page goes beside it); default: the "
-                   "plan's report, batch-report.json beside the plan.")
+              help="Write the combined JSON report here (an HTML page goes beside it; schema "
+                   "palooza.batch-report/1); default: the plan's report, batch-report.json "
+                   "beside the plan.")
 def batch_command(plan, scheduler, workers, force, report):
     """Run PLAN (TOML: shots, output template, [[step]] tables) on Dask distributed."""
     from palooza.apps.cli import main
