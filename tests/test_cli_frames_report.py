@@ -14,6 +14,7 @@ from pxr import Sdf, Usd, UsdGeom
 from test_dent_cli import animated_shot, plane_trough, shot_result
 
 from palooza.apps.cli import main
+from palooza.apps.cli.report import up_to_date
 from palooza.apps.demo.scene import Variation, build
 from palooza.usd import provenance
 
@@ -183,6 +184,37 @@ def test_skip_unchanged_leaves_an_up_to_date_output_and_reruns_a_changed_one(tmp
     build(src, Variation.random(4, (30, 30)))
     assert run_command("roll", src, out, "--skip-unchanged", "--frames", "5-9") == 0
     assert "up to date" not in capsys.readouterr().out
+
+
+class Asked(provenance.Files):
+    """Input files for hashes that note each file asked about."""
+
+    def __init__(self):
+        super().__init__()
+        self.asked = []
+
+    def digest(self, path):
+        self.asked.append(path)
+        return super().digest(path)
+
+    def assets(self, path):
+        self.asked.append(path)
+        return super().assets(path)
+
+
+def test_the_up_to_date_check_decides_a_missing_output_without_reading_the_shot(tmp_path,
+                                                                                shot):
+    # A batch's first run asks this of every shot before anything is submitted.
+    from palooza.apps.cli.commands import roll_command
+
+    out = tmp_path / "out.usda"
+    argv = [str(shot), *COMMANDS["roll"], "--output", str(out), "--skip-unchanged"]
+    files = Asked()
+    assert not up_to_date(roll_command, argv, files) and files.asked == []
+    assert palooza("roll", *argv) == 0
+    assert not up_to_date(roll_command, argv[:-1], files) and files.asked == []
+    # With the output there, the shot is read and hashed to compare with its record.
+    assert up_to_date(roll_command, argv, files) and files.asked
 
 
 def test_the_recorded_hash_reads_the_same_from_a_layer_header_as_through_sdf(tmp_path, shot):

@@ -80,7 +80,7 @@ class Run:
         # An input that names no file (dent's --region as a primvar) is an option.
         self.inputs = {k: params[k] for k in inputs if params.get(k)
                        and Path(params[k]).is_file()}
-        self.outputs = {k: params[k] for k in outputs if params.get(k)}
+        self.outputs = _named(params, outputs)
         self.options = _jsonable({k: v for k, v in params.items()
                                   if k not in (*NOT_RESULT, *self.inputs, *outputs)})
         files = files or provenance.Files()
@@ -208,9 +208,9 @@ class Run:
     def up_to_date(self, report_path):
         """Whether every output exists and records this run's hash: a USD output in its
         metadata, other outputs through the report of the earlier run."""
-        files = [Path(p) for p in self.outputs.values()]
-        if not files or not all(p.is_file() for p in files):
+        if not _present(self.outputs):
             return False
+        files = [Path(p) for p in self.outputs.values()]
         layers = [p for p in files if p.suffix.lower() in provenance.USD_SUFFIXES]
         if any(provenance.recorded_hash(p) != self.hash for p in layers):
             return False
@@ -231,6 +231,16 @@ class Run:
             "fail_above": self.fail_above, "warnings": self.warnings,
             "timings": {"total_s": round(seconds, 6), **self.timings},
         }
+
+
+def _named(params, names):
+    """The parameters ``names`` of ``params`` that were given: ``{name: path}``."""
+    return {k: params[k] for k in names if params.get(k)}
+
+
+def _present(outputs):
+    """Whether there are ``outputs`` and each is a file: else nothing is up to date."""
+    return bool(outputs) and all(Path(p).is_file() for p in outputs.values())
 
 
 def _read_json(path):
@@ -269,13 +279,16 @@ def up_to_date(command, argv, files=None):
 
     False unless ``argv`` asks for ``--skip-unchanged``, and when the check cannot be
     made (a missing input, an option the command refuses): running the command then
-    reports what is wrong.
+    reports what is wrong. Without ``--skip-unchanged`` or with an output missing (a
+    first run) it is decided before any input is read or hashed.
     """
     inputs, outputs = command.callback.reported_files
     try:
         params = dict(command.make_context(command.name, list(argv)).params)
-        run, report_path, skip = _begin(command.name, params, inputs, outputs, files)
-        return skip and run.up_to_date(report_path)
+        if not params.get("skip_unchanged") or not _present(_named(params, outputs)):
+            return False
+        run, report_path, _ = _begin(command.name, params, inputs, outputs, files)
+        return run.up_to_date(report_path)
     except Exception:  # the command, run, says what is wrong
         return False
 
