@@ -9,10 +9,12 @@ import urllib.request
 
 import numpy as np
 import pytest
+from matplotlib.image import imread
 from pxr import Sdf, Usd, UsdGeom
 from test_dent_cli import animated_shot, plane_trough, shot_result
 
 from palooza.apps.cli import main
+from palooza.apps.cli.report import up_to_date
 from palooza.apps.demo.scene import Variation, build
 from palooza.usd import provenance
 
@@ -184,6 +186,37 @@ def test_skip_unchanged_leaves_an_up_to_date_output_and_reruns_a_changed_one(tmp
     assert "up to date" not in capsys.readouterr().out
 
 
+class Asked(provenance.Files):
+    """Input files for hashes that note each file asked about."""
+
+    def __init__(self):
+        super().__init__()
+        self.asked = []
+
+    def digest(self, path):
+        self.asked.append(path)
+        return super().digest(path)
+
+    def assets(self, path):
+        self.asked.append(path)
+        return super().assets(path)
+
+
+def test_the_up_to_date_check_decides_a_missing_output_without_reading_the_shot(tmp_path,
+                                                                                shot):
+    # A batch's first run asks this of every shot before anything is submitted.
+    from palooza.apps.cli.commands import roll_command
+
+    out = tmp_path / "out.usda"
+    argv = [str(shot), *COMMANDS["roll"], "--output", str(out), "--skip-unchanged"]
+    files = Asked()
+    assert not up_to_date(roll_command, argv, files) and files.asked == []
+    assert palooza("roll", *argv) == 0
+    assert not up_to_date(roll_command, argv[:-1], files) and files.asked == []
+    # With the output there, the shot is read and hashed to compare with its record.
+    assert up_to_date(roll_command, argv, files) and files.asked
+
+
 def test_the_recorded_hash_reads_the_same_from_a_layer_header_as_through_sdf(tmp_path, shot):
     out = tmp_path / "out.usda"
     assert run_command("roll", shot, out, "--report", tmp_path / "r.json") == 0
@@ -275,3 +308,50 @@ def test_dent_reports_how_far_the_region_moved_on_each_frame(tmp_path, dent_shot
     part = {s["name"]: s for s in json.loads(report.read_text())["per_frame"]}
     assert part["region largest motion"]["frames"] == [2.0, 3.0]
     assert part["region largest motion"]["values"] == pytest.approx(largest["values"][1:3])
+
+
+def test_render_reports_the_sheet_each_frame_written_and_the_gaps_it_drew(tmp_path, shot):
+    sheet, folder, report = tmp_path / "sheet.png", tmp_path / "frames", tmp_path / "r.json"
+    assert palooza("render", shot, "--frames", "1-9x4", "--frame-dir", folder, "-o", sheet,
+                   "--report", report) == 0
+    doc = json.loads(report.read_text())
+    assert doc["schema"] == "palooza.report/1" and doc["command"] == "render"
+    assert doc["status"] == "ok" and doc["read"] == [str(shot.resolve())]
+    assert doc["outputs"] == {"output": str(sheet), "frame_dir": str(folder)}
+    # What was written is what is on disk: the sheet, then one PNG per frame drawn.
+    frames = sorted(folder.iterdir())
+    assert [p.name for p in frames] == ["shot.0001.png", "shot.0005.png", "shot.0009.png"]
+    assert doc["written"] == [str(sheet), *map(str, frames)]
+    assert all(imread(p).shape[:2] == (300, 400) for p in frames)
+    assert imread(sheet).shape[1] >= 3 * 400
+    figures = doc["figures"]
+    assert figures["frames_drawn"] == 3 and figures["frame_range"] == [1, 9]
+    assert figures["camera"] == "/World/TrackingCamera"   # the shot's first camera
+    # The ball's gap is that of contact's report (before correction) on the same frames.
+    contact = tmp_path / "contact.json"
+    assert palooza("contact", shot, "--ground", "/World/Ground", "--ball", "/World/Ball",
+                   "--frames", "1-9x4", "-o", tmp_path / "c.usda", "--report", contact) == 0
+    expected = next(s for s in json.loads(contact.read_text())["per_frame"]
+                    if s["name"] == "/World/Ball gap")
+    gaps = {s["name"]: s for s in doc["per_frame"]}
+    ball = gaps["Ball gap"]
+    assert ball["frames"] == expected["frames"] == [1.0, 5.0, 9.0]
+    np.testing.assert_allclose(ball["values"], expected["values"], atol=1e-6)
+    worst = int(np.argmax(np.abs(ball["values"])))
+    assert figures["largest_gap"]["Ball"] == {"gap": ball["values"][worst],
+                                              "frame": ball["frames"][worst]}
+    assert doc["warnings"] == [] and doc["timings"]["total_s"] > 0
+
+
+def test_every_command_of_the_command_line_takes_a_report():
+    # Walks what `palooza --help` lists, so a command added later cannot miss --report;
+    # batch's is its combined report, in a schema of its own.
+    from palooza.apps.cli import _register, cli
+
+    _register()
+    assert len(cli.commands) >= 12
+    for name, command in cli.commands.items():
+        option = next((p for p in command.params if "--report" in getattr(p, "opts", ())),
+                      None)
+        assert option is not None, f"palooza {name} has no --report"
+        assert "schema palooza." in option.help, name
