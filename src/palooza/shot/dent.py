@@ -9,6 +9,7 @@ the pull moved the region on each frame (:class:`Dented`), for reports.
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -36,12 +37,13 @@ class Dented(NamedTuple):
     vertices: int
     region: int
     frames: int
-    times: list
-    largest: np.ndarray
-    rms: np.ndarray
+    times: list[float | None]
+    largest: NDArray[np.float64]
+    rms: NDArray[np.float64]
 
 
-def region_motion(puller, before, after):
+def region_motion(puller: Puller, before: NDArray[np.float64],
+                  after: NDArray[np.float64]) -> tuple[float, float]:
     """The (largest, root-mean-square) distance the vertices ``puller`` may move (its
     patch's vertices of non-zero weight) went from ``before`` to ``after`` ((n, 3) each)."""
     moving = puller.patch.vertices[puller.patch.weights > 0.0]
@@ -49,13 +51,15 @@ def region_motion(puller, before, after):
     return float(distance.max()), float(np.sqrt(np.mean(distance ** 2)))
 
 
-def _dented(n, region, times, puller, before, after):
+def _dented(n: int, region: int, times: Sequence[float | None], puller: Puller,
+            before: Sequence[NDArray[np.float64]], after: Sequence[NDArray[np.float64]]) -> Dented:
     motion = np.array([region_motion(puller, b, a) for b, a in zip(before, after, strict=True)])
     return Dented(n, region, len(times), list(times), motion[:, 0], motion[:, 1])
 
 
-def dent_file(input_path, output_path, region, prim_path=None, method=DEFAULT, iterations=None,
-              rest=None, **options):
+def dent_file(input_path: FilePath, output_path: FilePath, region: FilePath,
+              prim_path: str | None = None, method: str = DEFAULT, iterations: int | None = None,
+              rest: FilePath | None = None, **options: Any) -> Dented:
     """Pull the dents of a mesh file; returns what it did, a :class:`Dented`.
 
     region: a path to a vertex-index file (see :func:`palooza.io.meshio.read_region`),
@@ -96,7 +100,7 @@ def rest_points(rest: FilePath | None, n: int) -> NDArray[np.float64] | None:
 def dent_stage(shot_stage: Usd.Stage, region: FilePath, prim_path: str | None = None,
                method: str = DEFAULT, iterations: int | None = None,
                frames: FrameRange | str | None = None,
-               rest: FilePath | None = None) -> tuple[int, int, int]:
+               rest: FilePath | None = None) -> Dented:
     """Pull every time sample of a USD mesh's points; author them into the edit target.
 
     region: a vertex-index file or a per-vertex primvar name (see :func:`dent_file`).
@@ -134,7 +138,7 @@ def dent_stage(shot_stage: Usd.Stage, region: FilePath, prim_path: str | None = 
 
 def dent_shot(input_path: FilePath, output_path: FilePath, region: FilePath,
               prim_path: str | None = None, method: str = DEFAULT, iterations: int | None = None,
-              rest: FilePath | None = None, **options: Any) -> tuple[int, int, int]:
+              rest: FilePath | None = None, **options: Any) -> Dented:
     """:func:`dent_stage` on the shot at ``input_path``, written as a layer over it."""
     inputs = [f for f in (region, rest) if f is not None and Path(f).is_file()]
     return layer.write_over(input_path, output_path, dent_stage, region, prim_path, method,

@@ -21,6 +21,7 @@ from typing import Any
 from pxr import Sdf, Tf
 
 KEY = "palooza"
+PathLike = str | os.PathLike[str]
 USD_SUFFIXES = (".usd", ".usda", ".usdc")
 
 
@@ -30,26 +31,26 @@ class Files:
     inputs (in a batch the shot is an input of every step of its chain) while the files
     do not change: a batch's check before anything is submitted, or one command's run."""
 
-    def __init__(self):
-        self._known = {}
+    def __init__(self) -> None:
+        self._known: dict[Path, tuple[str, list[Path]]] = {}
 
-    def _entry(self, path):
+    def _entry(self, path: PathLike) -> tuple[str, list[Path]]:
         path = Path(path)
         entry = self._known.get(path)
         if entry is None:
             entry = self._known[path] = _digest_and_assets(path)
         return entry
 
-    def digest(self, path):
+    def digest(self, path: PathLike) -> str:
         """SHA-256 of the bytes of the file ``path``."""
         return self._entry(path)[0]
 
-    def assets(self, path):
+    def assets(self, path: PathLike) -> list[Path]:
         """The files ``path`` names as assets (absolute, unchecked; none unless a layer)."""
         return self._entry(path)[1]
 
 
-def layer_files(path, files=None):
+def layer_files(path: PathLike, files: Files | None = None) -> list[Path]:
     """The file ``path`` and every file it names as an asset, recursively (absolute
     paths, in the order found): sublayers, references, payloads, value-clip assets.
     Assets that do not exist as files are left out. files: a :class:`Files` to share
@@ -73,7 +74,7 @@ def layer_files(path, files=None):
 _ASSET = re.compile(rb"@@@(.*?)@@@|@([^@\n]+)@")
 
 
-def _digest_and_assets(path):
+def _digest_and_assets(path: Path) -> tuple[str, list[Path]]:
     """(SHA-256 of the file's bytes, the absolute paths of the assets it names)."""
     if path.suffix.lower() not in USD_SUFFIXES:
         return file_digest(path), []
@@ -86,11 +87,11 @@ def _digest_and_assets(path):
     return file_digest(path), _resolved(path, _binary_asset_paths(path))
 
 
-def _resolved(path, names):
+def _resolved(path: Path, names: list[str]) -> list[Path]:
     return [(path.parent / name).resolve() for name in names]
 
 
-def _binary_asset_paths(path):
+def _binary_asset_paths(path: Path) -> list[str]:
     # A fresh read: the layer registry may hold an older copy of an edited file. A file
     # USD cannot read names no assets; the job that opens it says what is wrong.
     try:
@@ -112,7 +113,8 @@ def file_digest(path: str | os.PathLike[str]) -> str:
     return h.hexdigest()
 
 
-def digest(command, options, inputs, version, files=None):
+def digest(command: str, options: dict[str, Any], inputs: Iterable[PathLike], version: str,
+           files: Files | None = None) -> str:
     """The hash of a run: ``command`` name, ``options`` (a JSON-able dict), the bytes of
     the ``inputs`` files (in order) and the palooza ``version``. files: a :class:`Files`
     that may already know some inputs' digests."""
@@ -138,7 +140,7 @@ _RECORD = re.compile(rb'#usda 1\.0\n\(\n'
                      rb'            string hash = "([0-9a-f]{64})"\n')
 
 
-def recorded_hash(path):
+def recorded_hash(path: PathLike) -> str | None:
     """The run hash recorded in the layer at ``path`` (None if none or unreadable).
 
     A layer written by palooza starts with the record, so it is read from the file's

@@ -71,7 +71,7 @@ class Plan:
                                   else self.path.parent / path).resolve()
         return self._outputs[key]
 
-    def outputs_of(self, shot, step):
+    def outputs_of(self, shot: Path, step: Step) -> list[Path]:
         """The files ``step`` writes on ``shot``: its layer (or picture), then its report."""
         out = self.output_of(shot, step)
         return [out if step.writes_layer else out.with_suffix(".png"), out.with_suffix(".json")]

@@ -25,7 +25,7 @@ import uuid
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from palooza.io import progress
 from palooza.usd import provenance
@@ -35,8 +35,11 @@ if TYPE_CHECKING:
 
     from palooza.apps.batch.plan import Plan, Step
 
+
 # The palooza entry point: runs a command line and exits with its status.
 Entry = Callable[[list[str]], object]
+# The commands' up-to-date check: (click command, argv, shared files) -> up to date.
+UpToDate = Callable[[Any, list[str], provenance.Files], bool]
 
 # How a step ended: ran and wrote, found up to date, failed its --fail-above check,
 # failed, or was not run because an earlier step of its shot did not succeed.
@@ -56,6 +59,11 @@ class StepResult:
     report: dict | None = None
     argv: list[str] = field(default_factory=list)
     worker: str | None = None
+
+
+if TYPE_CHECKING:
+    # A submitted step, or its result when it was settled before submitting.
+    Task = tuple[Path, Step, Future[StepResult] | StepResult]
 
 
 def _last_line(text):
@@ -172,7 +180,7 @@ def ship_package(client: Client) -> None:
         client.upload_file(archive)
 
 
-def settle(plan, up_to_date):
+def settle(plan: Plan, up_to_date: UpToDate) -> dict[tuple[Path, str], StepResult]:
     """The leading steps of each shot that are up to date, found here before anything
     is submitted: ``{(shot, step name): StepResult}``. ``up_to_date(command, argv,
     files)`` is the commands' own check (:func:`palooza.apps.cli.report.up_to_date`) on
@@ -180,7 +188,9 @@ def settle(plan, up_to_date):
     whole plan, so a shot's files are read once. A shot's first step that is not up to
     date and every step after it are left to tasks: once it runs, the later steps read
     a new layer."""
-    files, settled, written = provenance.Files(), {}, []
+    files = provenance.Files()
+    settled: dict[tuple[Path, str], StepResult] = {}
+    written: list[Path] = []
     for shot in plan.shots:
         source = shot
         for step in plan.steps:
@@ -199,12 +209,13 @@ def settle(plan, up_to_date):
     return settled
 
 
-def submit(client, plan, entry, force=False, settled=None):
+def submit(client: Client, plan: Plan, entry: Entry, force: bool = False,
+           settled: dict[tuple[Path, str], StepResult] | None = None) -> list[Task]:
     """Submit every (shot, step) of ``plan`` but those ``settled`` (results found before,
     see :func:`settle`); returns ``[(shot, step, future or StepResult)]`` in plan order.
     A step depends on its shot's previous submitted step."""
     settled = settled or {}
-    tasks = []
+    tasks: list[Task] = []
     run_id = uuid.uuid4().hex[:8]  # keys of an earlier run may still name its results
     for shot in plan.shots:
         source, previous = shot, None
@@ -222,7 +233,7 @@ def submit(client, plan, entry, force=False, settled=None):
     return tasks
 
 
-def collect(tasks: Sequence[tuple[Path, Step, Future[StepResult]]]) -> list[StepResult]:
+def collect(tasks: Sequence[Task]) -> list[StepResult]:
     """Wait for every task, with a progress bar on a terminal; returns the
     :class:`StepResult` of each, in plan order (a result already known is kept). A task
     Dask gave up on (its worker died too often) is an error, and the steps after it are
@@ -252,8 +263,10 @@ def collect(tasks: Sequence[tuple[Path, Step, Future[StepResult]]]) -> list[Step
     return results
 
 
-def run_plan(plan, entry, up_to_date=None, client=None, scheduler=None, workers=None,
-             force=False):
+def run_plan(plan: Plan, entry: Entry, up_to_date: UpToDate | None = None,
+             client: Client | None = None, scheduler: str | None = None,
+             workers: int | None = None, force: bool = False,
+             ) -> tuple[list[StepResult], float, int]:
     """Run ``plan``; returns ``(results, seconds, workers)``, workers being how many the
     cluster had, 0 when no step needed one.
 

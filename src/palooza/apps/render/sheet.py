@@ -60,7 +60,8 @@ def frame_files(shot: str | Path, frame_dir: str | Path, frames: ArrayLike) -> l
     """The numbered PNGs :func:`render_sheet` writes for ``frames`` of SHOT into
     ``frame_dir``: ``NAME.####.png``, NAME the shot's stem, #### the frame rounded."""
     stem = Path(shot).stem
-    return [Path(frame_dir) / f"{stem}.{int(round(t)):04d}.png" for t in frames]
+    return [Path(frame_dir) / f"{stem}.{int(round(t)):04d}.png"
+            for t in np.asarray(frames, dtype=np.float64).ravel()]
 
 
 def write_sheet(pictures: ShotPictures, path: str | Path, title: str, columns: int,
