@@ -12,7 +12,8 @@ import sys
 import pytest
 from viewer_support import grid_mesh, rolling_hills, write_shot
 
-from palooza.apps.viewer.server import ViewerServer
+from palooza.apps.viewer.server import ViewerServer, bundle_files
+from palooza.errors import PaloozaError
 
 BUNDLE = {"/index.html": b"<!doctype html><title>t</title>", "/assets/app.js": b"console.log(1)"}
 SCENE = {"scene.json": b'{"name": "s"}', "scene.bin": b"\x00" * 16}
@@ -185,3 +186,12 @@ def test_view_reports_a_missing_shot_in_one_line(tmp_path):
     # One message (rich may wrap it at the console width), no traceback.
     message = " ".join(result.stderr.split())
     assert message.startswith("error:") and message.endswith("no such file"), result.stderr
+
+
+def test_a_missing_bundle_tells_a_pip_user_to_reinstall_and_a_checkout_to_build_it(tmp_path):
+    with pytest.raises(PaloozaError) as error:
+        bundle_files(tmp_path)
+    message = str(error.value)
+    assert str(tmp_path / "index.html") in message
+    assert "pip install --force-reinstall palooza" in message
+    assert "`make viewer`" in message and "checkout" in message

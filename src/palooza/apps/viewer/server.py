@@ -32,7 +32,9 @@ def bundle_files(static=STATIC):
     index = static / "index.html"
     if not index.is_file():
         raise PaloozaError(
-            f"the viewer bundle is not built ({index} is missing): run `make viewer`"
+            f"this palooza installation has no built viewer ({index} is missing): "
+            "reinstall palooza from its wheel or sdist (pip install --force-reinstall "
+            "palooza), which include the viewer; in a source checkout, `make viewer` builds it"
         )
     files = {
         "/" + p.relative_to(static).as_posix(): p.read_bytes()
