@@ -1,8 +1,10 @@
 """Viewer benchmark: adaptive tessellation plus culling against uniform subdivision for a
-layout camera over a terrain (10k faces, and 500k with --faces-per-side 708) at a
-1-pixel error target, in headless Chromium (WebGL2 on SwiftShader): triangles drawn,
-per-frame CPU work with the hierarchical culling and with culling every patch, frames
-per second.
+layout camera and a shot camera over a terrain (10k faces, and 500k with
+--faces-per-side 708) at a 1-pixel error target, in headless Chromium (WebGL2 on
+SwiftShader): triangles drawn, per-frame CPU work with the hierarchy's top-down culling
+into ranges (levels in the vertex shader) and with culling and levelling every patch on
+the CPU, frames per second (CPU and GPU: the levels' and the per-patch culling's cost
+on the GPU shows there).
 
 Run: .venv/bin/python benchmarks/bench_viewer.py [--runs 3] [--faces-per-side 708]
 """
@@ -52,22 +54,31 @@ def measure(page, cpu_runs=300, frames=10):
 
 
 def measure_view(page, camera):
-    """Both cullings, the adaptive draw and the uniform comparison from ``camera``."""
+    """Both cullings, the adaptive draw and the uniform comparison from ``camera``: the
+    per-patch culling draws each patch on its own level, so its stats give the triangles
+    the adaptive levels draw and the level uniform subdivision needs."""
     page.evaluate("palooza.setUniformLevel(0)")
     page.evaluate(f"palooza.setCamera({camera[0]}, {camera[1]})")
     page.evaluate("palooza.setCulling('flat')")
+    per_patch = page.evaluate("palooza.renderNow()")
     flat = page.evaluate("palooza.cpuBenchmark(50)")
     page.evaluate("palooza.setCulling('hierarchy')")
-    # Fewer repetitions where one takes a large part of a second (500k patches).
-    adaptive, cpu, fps = measure(page, cpu_runs=300 if flat["meanMs"] < 20 else 30,
-                                 frames=10 if flat["meanMs"] < 20 else 3)
-    level = adaptive["uniformLevel"]
+    # Fewer repetitions where one takes a large part of a second.
+    adaptive, cpu, fps = measure(page, cpu_runs=300 if flat["meanMs"] < 20 else 100,
+                                 frames=10 if quick(per_patch) else 3)
+    level = per_patch["uniformLevel"]
     uniform = uniform_fps = None
-    if adaptive["uniformTriangles"] <= UNIFORM_DRAW_LIMIT:
+    if 2 * level**2 * adaptive["patchesTotal"] <= UNIFORM_DRAW_LIMIT:
         page.evaluate(f"palooza.setUniformLevel({level})")
         uniform, _, uniform_fps = measure(page, cpu_runs=1, frames=1)
-    return {"adaptive": adaptive, "cpu": cpu, "flat": flat, "fps": fps, "uniform": uniform,
-            "uniform_fps": uniform_fps, "level": level}
+        page.evaluate("palooza.setUniformLevel(0)")
+    return {"adaptive": adaptive, "per_patch": per_patch, "cpu": cpu, "flat": flat, "fps": fps,
+            "uniform": uniform, "uniform_fps": uniform_fps, "level": level}
+
+
+def quick(stats):
+    """Whether a frame is quick enough to draw ten of."""
+    return stats["frameMs"] < 2000
 
 
 def run_once(shot, cameras):
@@ -81,42 +92,53 @@ def run_once(shot, cameras):
 
 def report(name, n, runs):
     best = min(runs, key=lambda r: r["cpu"]["levelsMeanMs"])
-    a, u = best["adaptive"], best["uniform"]
-    uniform_triangles = u["triangles"] if u else a["uniformTriangles"]
-    ratio = a["triangles"] / uniform_triangles
+    a, f, u = best["adaptive"], best["per_patch"], best["uniform"]
+    uniform_triangles = u["triangles"] if u else 2 * best["level"] ** 2 * a["patchesTotal"]
+    total = a["patchesTotal"]
     print(
         f"Viewer: {name} over a {n**2:,}-face terrain, 1 px error target, "
         f"{VIEWPORT[0]}x{VIEWPORT[1]}, Chromium + SwiftShader (best of {len(runs)} runs)"
     )
-    print(f"{'':34}{'adaptive + culling':>20}{'uniform':>16}")
+    print(f"{'':38}{'adaptive + culling':>22}{'uniform':>16}")
     print(
-        f"{'patches drawn / total':34}{a['patchesDrawn']:>12} / {a['patchesTotal']:<5}"
-        f"{a['patchesTotal']:>9} / {a['patchesTotal']:<5}"
+        f"{'patches drawn / total':38}{a['patchesDrawn']:>14,} / {total:<6,}"
+        f"{total:>9,} / {total:<6,}"
     )
     print(
-        f"{'patches culled (frustum, back)':34}{a['culledFrustum']:>13}, {a['culledBack']:<5}"
+        f"{'patches culled (frustum, back)':38}{a['culledFrustum']:>15,}, {a['culledBack']:<6,}"
         f"{'-':>15}"
     )
-    print(f"{'grid level':34}{'1-64 per patch':>20}{best['level']:>16}")
-    print(f"{'triangles drawn':34}{a['triangles']:>20,}{uniform_triangles:>16,}"
-          + ("" if u else " (counted, not drawn)"))
-    print(f"{'triangles, adaptive / uniform':34}{ratio:>20.1%}{'(target <= 20%)':>16}")
+    print(
+        f"{'  culling each patch: drawn':38}{f['patchesDrawn']:>22,}"
+        f" ({f['culledFrustum']:,} frustum-, {f['culledBack']:,} back-culled)"
+    )
+    print(f"{'grid level':38}{'1-64 per patch':>22}{best['level']:>16}")
+    print(
+        f"{'triangles drawn (each patch its level)':38}{f['triangles']:>22,}"
+        f"{uniform_triangles:>16,}" + ("" if u else " (counted, not drawn)")
+    )
+    print(f"{'triangles, adaptive / uniform':38}{f['triangles'] / uniform_triangles:>22.1%}"
+          f"{'(target <= 20%)':>16}")
+    print(f"{'triangles in the draws (collapsed too)':38}{a['triangles']:>22,}"
+          f"   ({a['triangles'] / uniform_triangles:.1%} of uniform)")
     cpu, flat = best["cpu"], best["flat"]
     print(
-        f"{'CPU per frame: culling + levels':34}{cpu['levelsMeanMs']:>17.2f} ms mean, "
+        f"{'CPU per frame: culling + levels':38}{cpu['levelsMeanMs']:>19.2f} ms mean, "
         f"{cpu['levelsMedianMs']:.2f} ms median (target <= 2 ms)"
     )
     print(
-        f"{'  + regrouping the draws':34}{cpu['meanMs']:>17.2f} ms mean, "
+        f"{'  + handing the ranges to the draws':38}{cpu['meanMs']:>19.2f} ms mean, "
         f"{cpu['medianMs']:.2f} ms median"
     )
     print(
-        f"{'  culling every patch instead':34}{flat['levelsMeanMs']:>17.2f} ms mean, "
-        f"{flat['meanMs']:.2f} ms with regrouping"
+        f"{'  culling and levelling each patch':38}{flat['levelsMeanMs']:>19.2f} ms mean, "
+        f"{flat['meanMs']:.2f} ms with the draws"
     )
-    print(f"{'hierarchy nodes opened':34}{a['nodesVisited']:>20,}")
+    print(f"{'hierarchy nodes opened, ranges drawn':38}{a['nodesVisited']:>14,}, {a['ranges']:<6,}")
     uniform_fps = f"{best['uniform_fps']['fps']:>16.3f}" if u else f"{'not drawn':>16}"
-    print(f"{'frames per second (SwiftShader)':34}{best['fps']['fps']:>20.2f}{uniform_fps}")
+    print(f"{'frames per second (SwiftShader)':38}{best['fps']['fps']:>22.2f}{uniform_fps}")
+    print(f"{'  ms per frame (CPU + GPU)':38}{best['fps']['msPerFrame']:>22.0f}"
+          + (f"{best['uniform_fps']['msPerFrame']:>16.0f}" if u else ""))
     print(
         "all runs: culling + levels mean ms "
         + ", ".join(f"{r['cpu']['levelsMeanMs']:.2f}" for r in runs)

@@ -226,17 +226,54 @@ CAMERAS = [
 ]
 
 
-def test_hierarchical_culling_draws_what_culling_every_patch_draws(chromium, hills):
+def drawn_rows(page):
+    """What the page drew, by patch: (grid level, 4 edge levels, the draw's grid)."""
+    rows = np.array(page.evaluate("palooza.drawnLevels()"), dtype=int).reshape(-1, 7)
+    return {int(r[0]): r[1:] for r in rows}
+
+
+def test_the_hierarchy_draws_every_patch_the_per_patch_culling_keeps_and_the_same_picture(
+    chromium, hills
+):
     with viewer_page(chromium, hills) as (page, _):
+        # Lit, without the panels (whose timings differ from frame to frame).
+        page.evaluate("d => palooza.setDisplay(d)", {"panels": False, "standin": "off"})
         page.evaluate("palooza.setErrorPx(1)")
         for eye, target in CAMERAS:
-            drawn, stats = {}, {}
+            drawn, stats, rgb = {}, {}, {}
             for mode in ("flat", "hierarchy"):
                 page.evaluate(f"palooza.setCulling('{mode}')")
                 stats[mode] = page.evaluate(f"palooza.setCamera({eye}, {target})")
-                drawn[mode] = page.evaluate("palooza.drawnLevels()")
-            assert drawn["hierarchy"] == drawn["flat"], eye
-            # (Which of the two tests culls a patch both outside and back-facing may differ.)
-            for key in ("patchesDrawn", "patchesCulled", "triangles", "uniformLevel"):
-                assert stats["hierarchy"][key] == stats["flat"][key], (eye, key)
-            assert stats["hierarchy"]["nodesVisited"] > 0
+                drawn[mode] = drawn_rows(page)
+                rgb[mode] = screenshot_rgb(page).astype(int)
+            flat, tree = drawn["flat"], drawn["hierarchy"]
+            # Conservative: culled only with whole nodes outside or facing away.
+            assert set(flat) <= set(tree), eye
+            tree_stats = stats["hierarchy"]
+            assert tree_stats["patchesDrawn"] == len(tree)
+            assert tree_stats["patchesCulled"] == tree_stats["patchesTotal"] - len(tree)
+            # Every draw's grid holds its patches' levels: nothing is clamped in the shader.
+            for rows in (flat, tree):
+                assert all(r[5] >= r[0] for r in rows.values()), eye
+            assert all((tree[p][:5] == flat[p][:5]).all() for p in flat), eye
+            assert tree_stats["nodesVisited"] > 0
+            # Grids collapsed to each patch's level, and patches dropped in the shader, draw
+            # what drawing each visible patch on its own grid does.
+            assert (rgb["flat"] == rgb["hierarchy"]).all(), eye
+
+
+def test_the_shader_computes_the_levels_lod_ts_computes_and_stays_within_its_bound(
+    chromium, hills
+):
+    with viewer_page(chromium, hills) as (page, pkg):
+        patches = list(range(pkg.meta["ground"]["patchCount"]))
+        for px, stitch in ((1.0, True), (0.3, True), (1.0, False)):
+            page.evaluate(f"palooza.setStitching({'true' if stitch else 'false'})")
+            page.evaluate(f"palooza.setErrorPx({px})")
+            page.evaluate("palooza.setCamera([-9.5, 2.6, -9.5], [4, -0.5, 4])")
+            got = page.evaluate("p => palooza.evaluateLevels(p)", patches)
+            gpu, cpu, bound = (np.array(got[k]).reshape(-1, 5) for k in ("gpu", "cpu", "bound"))
+            assert len(np.unique(gpu[:, 0])) >= 3 and len(np.unique(gpu[:, 1:])) >= 3
+            # float32 on the GPU, float64 here: the same but at a rounding boundary.
+            assert (gpu == cpu).all(axis=1).mean() > 0.99, (px, stitch)
+            assert (gpu <= bound).all(), (px, stitch)

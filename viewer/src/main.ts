@@ -3,7 +3,7 @@
 // cameras, reloads the shot when it changes on disk, and exposes `window.palooza`.
 import * as THREE from "three";
 import { OrbitControls } from "three/examples/jsm/controls/OrbitControls.js";
-import { evaluateGrid, type GridQuery } from "./ground/feedback";
+import { evaluateGrid, evaluateLevels, type GridQuery } from "./ground/feedback";
 import { Ground } from "./ground/ground";
 import type { Shading } from "./ground/surface";
 import { loadScene, sceneVersion, type SceneData } from "./sceneData";
@@ -100,7 +100,7 @@ async function main() {
   const stats = {
     frameMs: 0, patchesTotal: shot.ground.patchCount, patchesDrawn: 0, patchesCulled: 0, triangles: 0,
     culledFrustum: 0, culledBack: 0, cpuMs: 0, uniformLevel: 0, uniformTriangles: 0, maxGap: 0,
-    reloads: 0, nodesVisited: 0,
+    reloads: 0, nodesVisited: 0, ranges: 0,
   };
   let errorPx = 1;
   let frameIndex = 0;
@@ -167,6 +167,7 @@ async function main() {
       uniformLevel: g.uniformLevel,
       uniformTriangles: g.uniformTriangles,
       nodesVisited: g.nodesVisited,
+      ranges: g.ranges,
     });
     showStats(byId("stats"), { ...g, frameMs: stats.frameMs });
     return { ...stats };
@@ -339,6 +340,13 @@ async function main() {
       const mean = (a: number[]) => a.reduce((x, y) => x + y, 0) / a.length;
       const median = (a: number[]) => [...a].sort((x, y) => x - y)[a.length >> 1];
       return { levelsMeanMs: mean(levels), levelsMedianMs: median(levels), meanMs: mean(all), medianMs: median(all) };
+    },
+    /** The shader's levels of `patches` for the last view, read back through transform
+     * feedback, beside lod.ts's levels and bound (test mode): 5 numbers per patch each. */
+    evaluateLevels(patches: number[]) {
+      const q = shot.ground.levelQuery(patches);
+      const gpu = evaluateLevels(q.levelTexels, q.keyTexels, q.slots, q.uniforms);
+      return { gpu: Array.from(gpu), cpu: q.cpu, bound: q.bound };
     },
     /** Transform-feedback readback of the shader's surface at grid vertices (test mode). */
     evaluateGrid(q: GridQuery) {

@@ -1,6 +1,8 @@
-// Per-patch visibility, recomputed as the camera moves: view-frustum culling of each
-// patch's bounding sphere and back-face culling with its cone of normals (Shirman &
-// Abi-Ezzi 1993, "The cone of normals technique for fast processing of curved patches").
+// Visibility tests: the camera's frustum planes, and the per-patch reference the
+// hierarchy (hierarchy.ts, which applies the same tests to its nodes) is checked against:
+// view-frustum culling of each patch's bounding sphere and back-face culling with its
+// cone of normals (Shirman & Abi-Ezzi 1993, "The cone of normals technique for fast
+// processing of curved patches").
 import * as THREE from "three";
 
 export interface CullCounts {

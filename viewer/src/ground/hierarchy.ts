@@ -1,20 +1,34 @@
-// A bounding-volume hierarchy over the ground's patches, culled and levelled top-down, so
-// the per-frame CPU work follows what is in view rather than the size of the ground.
+// A bounding-volume hierarchy over the ground's patches, culled and levelled top-down
+// into ranges of slots to draw, so the per-frame CPU work follows the nodes in view,
+// not the patches (the patches' own levels are found in the vertex shader).
 //
 // Patches are sorted by the way they face, then along a Morton curve of their
-// bounding-sphere centres, and cut into leaves of LEAF consecutive patches; a complete binary tree over the leaves (heap order)
-// holds per node a sphere around its patches' spheres, a cone around their normal cones,
-// and the range of their curvature bounds. A node outside the frustum or wholly
-// back-facing is skipped with all its patches. A node wholly inside the frustum, wholly
-// front-facing and whose level bounds (largest curvature at its nearest depth, smallest
-// at its farthest) agree gives that level to all its patches without looking at them
-// one by one. Elsewhere the node is opened; at the leaves each patch is tested as the
-// flat culling did (culling.ts, lod.ts's patchLevel), so the result is the same.
+// bounding-sphere centres (the slots: the order of every per-patch texture), and cut
+// into leaves of LEAF consecutive slots; a complete binary tree over the leaves (heap
+// order) holds per node a sphere around its patches' spheres, a cone around their normal
+// cones (Shirman & Abi-Ezzi 1993), the range of their curvature bounds and a sphere
+// around those and their edge keys' spheres. A node outside the frustum or wholly
+// back-facing is skipped with all its patches; otherwise it is drawn as one range of
+// slots on a grid that bounds every level its patches and their edges take
+// (distance-based LOD over a tree, as in CDLOD: Strugar 2009, "Continuous
+// distance-dependent level of detail for rendering heightmaps", with the grid collapsed
+// per patch in the shader instead of morphed), unless its grid vertices exceed OPEN_COST
+// and it is partly outside the frustum or part of it needs a coarser grid: then it is
+// opened. Patches that are out of view in a node drawn whole are dropped per instance in
+// the vertex shader. A leaf still above SPLIT_COST (near the eye) draws each patch on the
+// grid of its own bound, so the per-patch CPU work follows the patches drawn finely,
+// which the screen's size bounds, not the ground's.
 import * as THREE from "three";
 import type { CullCounts } from "./culling";
-import { patchLevel } from "./lod";
+import { BOUND_MARGIN, levelBound, patchLevel, type LevelTables } from "./lod";
+import { encloseSphere, nearestDepth } from "./spheres";
+import type { DrawRanges } from "./surface";
 
 const LEAF = 16;
+/** Grid vertices (patches x (grid + 1)^2) up to which a node is drawn whole... */
+const OPEN_COST = 256;
+/** ...and above which a leaf draws each patch on its own bound's grid. */
+const SPLIT_COST = 1024;
 
 export interface HierarchyView {
   eye: THREE.Vector3;
@@ -38,13 +52,8 @@ function morton(x: number, y: number, z: number): number {
 }
 
 export class PatchHierarchy {
-  /** Patch indices in leaf order; node k's patches are order[first[k] .. last[k]). */
+  /** The patch in each slot; node k holds slots first[k] .. last[k]). */
   readonly order: Int32Array;
-  /** The patches the last `cull` found visible, count of them in `visibleCount`. */
-  readonly visible: Int32Array;
-  visibleCount = 0;
-  /** The level each visible patch needs (indexed by patch); others are stale. */
-  readonly need: Int32Array;
   /** Nodes opened by the last `cull` (its cost, for the stats). */
   nodesVisited = 0;
   private readonly leaves: number;
@@ -52,16 +61,17 @@ export class PatchHierarchy {
   private readonly first: Int32Array;
   private readonly last: Int32Array;
   private readonly sphere: Float64Array;
+  private readonly levelSphere: Float64Array;
   private readonly cone: Float64Array;
   private readonly curvature: Float64Array;
+  private readonly minLevel: Int32Array;
   private readonly stack: Int32Array;
   private readonly coneCos: Float64Array;
   private readonly coneSin: Float64Array;
-  /** Per patch in leaf order, so the leaves read memory in sequence: sphere (4), cone
-   * axis (3), curvature bound, and the cosine and sine of the cone's half-angle. */
-  private readonly leafData: Float64Array;
 
-  constructor(bounds: Float32Array, cones: Float32Array) {
+  private readonly scratch = new Int32Array(5);
+
+  constructor(bounds: Float32Array, cones: Float32Array, private readonly levels: LevelTables) {
     const n = bounds.length / 4;
     const lo = [Infinity, Infinity, Infinity], hi = [-Infinity, -Infinity, -Infinity];
     for (let p = 0; p < n; p++) {
@@ -70,7 +80,10 @@ export class PatchHierarchy {
         hi[c] = Math.max(hi[c], bounds[4 * p + c]);
       }
     }
-    const scale = hi.map((h, c) => 1023 / Math.max(h - lo[c], 1e-30));
+    // One scale for the three axes, so that leaves are compact in space (a terrain's
+    // small height range stretched to the full code would order its patches by height).
+    const extent = Math.max(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], 1e-30);
+    const scale = [0, 1, 2].map(() => 1023 / extent);
     // Patches are grouped first by the way they face (the cone axis's main direction,
     // six ways, or none), so the two sides of a thin shell (a board's top and underside)
     // fall in different nodes and a node can be wholly back-facing; then along the curve.
@@ -99,33 +112,28 @@ export class PatchHierarchy {
       }
     }
     this.sphere = new Float64Array(4 * this.nodes);
+    this.levelSphere = new Float64Array(4 * this.nodes);
     this.cone = new Float64Array(4 * this.nodes);
     this.curvature = new Float64Array(2 * this.nodes);
+    this.minLevel = new Int32Array(this.nodes);
     this.coneCos = new Float64Array(this.nodes);
     this.coneSin = new Float64Array(this.nodes);
     this.stack = new Int32Array(64);
-    this.leafData = new Float64Array(10 * n);
-    this.visible = new Int32Array(n);
-    this.need = new Int32Array(n);
   }
 
-  /** Fit every node to this frame's patch spheres, cones and curvature bounds (once per
-   * frame of an animated ground; the camera moving needs none of it). */
+  /** Fit every node to this frame's patch spheres, cones and curvature bounds and to the
+   * keys' spheres of the level tables (refitted first; once per frame of an animated ground). */
   refit(bounds: Float32Array, cones: Float32Array, curvature: Float32Array): void {
-    const { first, last, sphere, cone, leafData, order } = this;
-    for (let i = 0; i < order.length; i++) {
-      const p = order[i], a = cones[4 * p + 3];
-      leafData.set([bounds[4 * p], bounds[4 * p + 1], bounds[4 * p + 2], bounds[4 * p + 3],
-        cones[4 * p], cones[4 * p + 1], cones[4 * p + 2], curvature[p],
-        a >= Math.PI / 2 ? 0 : Math.cos(a), Math.sin(Math.min(a, Math.PI / 2))], 10 * i);
-    }
+    const levels = this.levels;
+    const { first, last, sphere, levelSphere, cone } = this;
     for (let k = this.nodes - 1; k >= 0; k--) {
       if (first[k] >= last[k]) {
         sphere[4 * k + 3] = -1;  // empty
+        levelSphere[4 * k + 3] = -1;
         continue;
       }
       if (k >= this.leaves - 1) {
-        this.fitLeaf(k, bounds, cones, curvature);
+        this.fitLeaf(k, bounds, cones, curvature, levels);
       } else {
         this.merge(k, 2 * k + 1, 2 * k + 2);
       }
@@ -135,11 +143,13 @@ export class PatchHierarchy {
     }
   }
 
-  private fitLeaf(k: number, bounds: Float32Array, cones: Float32Array, curvature: Float32Array) {
+  private fitLeaf(k: number, bounds: Float32Array, cones: Float32Array, curvature: Float32Array,
+    levels: LevelTables) {
     const { order, first, last, sphere, cone } = this;
+    const keys = levels.tables.edgeKey, keySphere = levels.keySphere;
     // Sphere: around the box of the patch spheres, grown to hold each of them.
     const lo = [Infinity, Infinity, Infinity], hi = [-Infinity, -Infinity, -Infinity];
-    let ax = 0, ay = 0, az = 0, cmin = Infinity, cmax = 0, open = false;
+    let ax = 0, ay = 0, az = 0, cmin = Infinity, cmax = 0, open = false, minLevel = 1;
     for (let i = first[k]; i < last[k]; i++) {
       const p = order[i];
       for (let c = 0; c < 3; c++) {
@@ -150,6 +160,7 @@ export class PatchHierarchy {
       ax += cones[4 * p]; ay += cones[4 * p + 1]; az += cones[4 * p + 2];
       cmin = Math.min(cmin, curvature[p]);
       cmax = Math.max(cmax, curvature[p]);
+      minLevel = Math.max(minLevel, levels.minLevel[p]);
     }
     const cx = (lo[0] + hi[0]) / 2, cy = (lo[1] + hi[1]) / 2, cz = (lo[2] + hi[2]) / 2;
     let r = 0;
@@ -159,6 +170,12 @@ export class PatchHierarchy {
       r = Math.max(r, d + bounds[4 * p + 3]);
     }
     sphere.set([cx, cy, cz, r], 4 * k);
+    // The level sphere: that, grown to hold the spheres of the patches' edge keys.
+    const ls = this.levelSphere;
+    ls.set([cx, cy, cz, r], 4 * k);
+    for (let i = first[k]; i < last[k]; i++) {
+      for (let e = 4 * order[i]; e < 4 * order[i] + 4; e++) encloseSphere(ls, 4 * k, keySphere, 4 * keys[e]);
+    }
     const len = Math.hypot(ax, ay, az);
     let half = Math.PI;
     if (!open && len > 0) {
@@ -173,26 +190,20 @@ export class PatchHierarchy {
     cone.set([ax, ay, az, half], 4 * k);
     this.curvature[2 * k] = cmin;
     this.curvature[2 * k + 1] = cmax;
+    this.minLevel[k] = minLevel;
   }
 
   private merge(k: number, a: number, b: number) {
-    const { sphere, cone, curvature } = this;
+    const { sphere, levelSphere, cone, curvature } = this;
+    for (const s of [sphere, levelSphere]) {
+      s.copyWithin(4 * k, 4 * a, 4 * a + 4);
+      encloseSphere(s, 4 * k, s, 4 * b);
+    }
+    this.minLevel[k] = Math.max(this.minLevel[a], this.minLevel[b]);
     if (sphere[4 * b + 3] < 0) {
-      sphere.copyWithin(4 * k, 4 * a, 4 * a + 4);
       cone.copyWithin(4 * k, 4 * a, 4 * a + 4);
       curvature.copyWithin(2 * k, 2 * a, 2 * a + 2);
       return;
-    }
-    // The smallest sphere around two spheres.
-    const dx = sphere[4 * b] - sphere[4 * a], dy = sphere[4 * b + 1] - sphere[4 * a + 1],
-      dz = sphere[4 * b + 2] - sphere[4 * a + 2];
-    const d = Math.hypot(dx, dy, dz), ra = sphere[4 * a + 3], rb = sphere[4 * b + 3];
-    if (d + rb <= ra) sphere.copyWithin(4 * k, 4 * a, 4 * a + 4);
-    else if (d + ra <= rb) sphere.copyWithin(4 * k, 4 * b, 4 * b + 4);
-    else {
-      const r = (d + ra + rb) / 2, t = (r - ra) / d;
-      sphere.set([sphere[4 * a] + t * dx, sphere[4 * a + 1] + t * dy, sphere[4 * a + 2] + t * dz,
-        r], 4 * k);
     }
     // A cone around two cones: about the bisector of their axes.
     const ha = cone[4 * a + 3], hb = cone[4 * b + 3];
@@ -212,19 +223,21 @@ export class PatchHierarchy {
   }
 
   /**
-   * Fill `visible` (and `need` for them) for this view and count the culled patches:
-   * the same patches and levels as testing every patch, with work only where the view
-   * changes across the ground.
+   * Fill `ranges` with the slots to draw for this view, each range on a grid at least
+   * the level the shader gives each of its patches, and count the patches culled. Culling
+   * is conservative: a patch is left out only with a node outside the frustum or wholly
+   * back-facing.
    */
-  cull(view: HierarchyView): CullCounts {
-    const { order, first, last, sphere, cone, stack, visible, need, coneCos, coneSin } = this;
+  cull(view: HierarchyView, stitch: boolean, ranges: DrawRanges): CullCounts {
+    const { order, first, last, sphere, levelSphere, cone, curvature, minLevel, stack,
+      coneCos, coneSin, levels, scratch } = this;
     const planes = view.planes;
-    this.leafOutside = 0;
-    this.leafBack = 0;
     const ex = view.eye.x, ey = view.eye.y, ez = view.eye.z;
     const fx = view.forward.x, fy = view.forward.y, fz = view.forward.z;
     const { focal, errorPx, near } = view;
-    let count = 0, outside = 0, back = 0, visited = 0;
+    const openBelow = this.leaves - 1;
+    let drawn = 0, outside = 0, back = 0, visited = 0;
+    ranges.clear();
     // Stack entries: node index * 2 + (1 if wholly inside the frustum).
     let top = 0;
     stack[top++] = 0;
@@ -250,86 +263,39 @@ export class PatchHierarchy {
       // Cone of the node against the directions from the eye to its sphere.
       const dx = cx - ex, dy = cy - ey, dz = cz - ez;
       const dist = Math.sqrt(dx * dx + dy * dy + dz * dz);
-      let front = false;
       const cosA = coneCos[k];
       if (cosA > 0 && dist > r) {
         const sinA = coneSin[k], sinB = r / dist, cosB = Math.sqrt(1 - sinB * sinB);
         const cosSum = cosA * cosB - sinA * sinB, sinSum = sinA * cosB + cosA * sinB;
         const cosG = (cone[4 * k] * dx + cone[4 * k + 1] * dy + cone[4 * k + 2] * dz) / dist;
         if (cosSum > 0 && cosG > sinSum) { back += size; continue; }
-        front = cosSum > 0 && -cosG > sinSum;
       }
-      if (inside && front) {
-        const depth = dx * fx + dy * fy + dz * fz;
-        const lo = patchLevel(this.curvature[2 * k], depth + r, focal, errorPx);
-        const hi = patchLevel(this.curvature[2 * k + 1], Math.max(depth - r, near), focal, errorPx);
-        if (lo === hi) {
-          for (let i = first[k]; i < last[k]; i++) {
-            const p = order[i];
-            visible[count++] = p;
-            need[p] = lo;
-          }
+      // The grid: the largest level at the level sphere's nearest depth (a bound on the
+      // patches' and their edges' levels); the smallest own level, at the farthest depth.
+      let grid = levelBound(curvature[2 * k + 1], nearestDepth(levelSphere, 4 * k, ex, ey, ez,
+        fx, fy, fz, near), view);
+      if (minLevel[k] > grid) grid = minLevel[k];
+      if (k < openBelow && size * (grid + 1) * (grid + 1) > OPEN_COST) {
+        const far = dx * fx + dy * fy + dz * fz + r;
+        const low = patchLevel(curvature[2 * k], far > near ? far : near, focal, errorPx);
+        if (low < grid || !inside) {
+          stack[top++] = (2 * k + 2) * 2 + inside;
+          stack[top++] = (2 * k + 1) * 2 + inside;
           continue;
         }
       }
-      if (k < this.leaves - 1) {
-        stack[top++] = (2 * k + 2) * 2 + inside;
-        stack[top++] = (2 * k + 1) * 2 + inside;
+      drawn += size;
+      if (k >= openBelow && size * (grid + 1) * (grid + 1) > SPLIT_COST) {
+        // An expensive leaf (near the eye): each patch on the grid of its own bound.
+        for (let i = first[k]; i < last[k]; i++) {
+          levels.levels(order[i], view, stitch, scratch, 0, BOUND_MARGIN);
+          ranges.add(scratch[0], i, 1);
+        }
         continue;
       }
-      count = this.leafPatches(k, inside === 1, view, count);
+      ranges.add(grid, first[k], size);
     }
-    this.visibleCount = count;
     this.nodesVisited = visited;
-    return { visible: count, outsideFrustum: outside + this.leafOutside, backFacing: back + this.leafBack };
-  }
-
-  private leafOutside = 0;
-  private leafBack = 0;
-
-  /** The patches of leaf k one by one, as culling.ts's cullPatches and lod.ts test them. */
-  private leafPatches(k: number, inside: boolean, view: HierarchyView, count: number): number {
-    const { order, first, last, visible, need, leafData: d } = this;
-    const planes = view.planes;
-    const ex = view.eye.x, ey = view.eye.y, ez = view.eye.z;
-    const fx = view.forward.x, fy = view.forward.y, fz = view.forward.z;
-    const { near, focal, errorPx } = view;
-    let outside = 0, back = 0;
-    for (let i = first[k]; i < last[k]; i++) {
-      const o = 10 * i;
-      const cx = d[o], cy = d[o + 1], cz = d[o + 2], r = d[o + 3];
-      if (!inside) {
-        let out = false;
-        for (let j = 0; j < 24; j += 4) {
-          if (planes[j] * cx + planes[j + 1] * cy + planes[j + 2] * cz + planes[j + 3] < -r) {
-            out = true;
-            break;
-          }
-        }
-        if (out) {
-          outside++;
-          continue;
-        }
-      }
-      const cosA = d[o + 8];
-      const dx = cx - ex, dy = cy - ey, dz = cz - ez;
-      const dist = Math.sqrt(dx * dx + dy * dy + dz * dz);
-      if (cosA > 0 && dist > r) {
-        const sinA = d[o + 9], sinB = r / dist, cosB = Math.sqrt(1 - sinB * sinB);
-        const cosSum = cosA * cosB - sinA * sinB, sinSum = sinA * cosB + cosA * sinB;
-        const cosG = (d[o + 4] * dx + d[o + 5] * dy + d[o + 6] * dz) / dist;
-        if (cosSum > 0 && cosG > sinSum) {
-          back++;
-          continue;
-        }
-      }
-      const depth = dx * fx + dy * fy + dz * fz - r;
-      const p = order[i];
-      need[p] = patchLevel(d[o + 7], depth > near ? depth : near, focal, errorPx);
-      visible[count++] = p;
-    }
-    this.leafOutside += outside;
-    this.leafBack += back;
-    return count;
+    return { visible: drawn, outsideFrustum: outside, backFacing: back };
   }
 }

@@ -7,12 +7,17 @@ export const TEXTURE_WIDTH = 1024;
 
 export const patchEvalGlsl = /* glsl */ `
 uniform highp sampler2D cvTexture;    // rgb: control vertex position
-uniform highp sampler2D patchTexture; // 4 texels per patch: its 16 control-vertex indices
+uniform highp sampler2D patchTexture; // 4 texels per patch (slot): its 16 control-vertex indices
 
 const int TEX_W = ${TEXTURE_WIDTH};
 
+// Texel i of a texture in rows of TEX_W.
+vec4 texel(highp sampler2D t, int i) {
+  return texelFetch(t, ivec2(i % TEX_W, i / TEX_W), 0);
+}
+
 vec3 controlVertex(int i) {
-  return texelFetch(cvTexture, ivec2(i % TEX_W, i / TEX_W), 0).xyz;
+  return texel(cvTexture, i).xyz;
 }
 
 // Uniform cubic B-spline weights and their derivatives at t in [0, 1].
@@ -30,8 +35,7 @@ void evalPatch(int p, vec2 st, out vec3 P, out vec3 dPds, out vec3 dPdt) {
   bsplineBasis(st.y, wt, dwt);
   P = vec3(0.0); dPds = vec3(0.0); dPdt = vec3(0.0);
   for (int j = 0; j < 4; j++) {
-    int texel = 4 * p + j;
-    vec4 ids = texelFetch(patchTexture, ivec2(texel % TEX_W, texel / TEX_W), 0);
+    vec4 ids = texel(patchTexture, 4 * p + j);
     vec3 row = vec3(0.0), drow = vec3(0.0);
     for (int i = 0; i < 4; i++) {
       vec3 c = controlVertex(int(ids[i]));
