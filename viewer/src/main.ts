@@ -328,7 +328,7 @@ async function main() {
       const ms = (performance.now() - start) / frames;
       return { msPerFrame: ms, fps: 1000 / ms };
     },
-    /** Per-frame CPU work over `runs` updates: culling and levels, and with the draws' regrouping. */
+    /** Per-frame CPU work over `runs` updates: culling and levels, and with handing the ranges to the draws. */
     cpuBenchmark(runs: number) {
       const height = renderer.getDrawingBufferSize(new THREE.Vector2()).y;
       const levels: number[] = [], all: number[] = [];
