@@ -4,13 +4,14 @@ region of a closed surface, a band beside a patch, and the biharmonic yardstick.
 import numpy as np
 import pytest
 from conftest import squeezed_limb
+from dent_cases import belly
 from dent_family import biharmonic_reference
 from scipy.spatial import ConvexHull
 
 from palooza import PaloozaError
 from palooza.dent import pull
 from palooza.dent.fairing import region_parts, validated_fill
-from palooza.dent.loft import annulus_sides
+from palooza.dent.loft import LoftBase, annulus_sides
 from palooza.dent.operators import mass_matrix
 from palooza.dent.pull import DentPatch
 
@@ -118,3 +119,14 @@ def test_a_region_covering_a_whole_closed_surface_is_a_clear_error():
     for method in ("fair", "biharmonic"):
         with pytest.raises(PaloozaError, match="whole closed piece"):
             pull(V2, F2, region, method=method)
+
+
+def test_fixed_surroundings_in_two_pieces_that_are_no_limb_are_no_loft():
+    # The dented belly's three dents as one region: what is fixed falls into two pieces,
+    # but the coordinate between them barely changes, so there is no limb to loft (it
+    # once asked for petabytes of knots).
+    case = belly()
+    patch = DentPatch(case.dented, case.F, case.region)
+    V, F, free = patch.V[patch.vertices], patch.faces, patch.free
+    assert annulus_sides(F, free) is not None
+    assert not LoftBase(V, F, free, 3).applies

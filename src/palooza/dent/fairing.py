@@ -12,7 +12,7 @@ from palooza.dent.loft import LoftBase
 from palooza.dent.operators import vertex_normals
 from palooza.dent.polyharmonic import PolyharmonicFill, fill_operators
 from palooza.errors import PaloozaError
-from palooza.polymesh import adjacency, rings
+from palooza.polymesh import adjacency, border_vertices, rings
 
 # How much better than the safe biharmonic fill another candidate must validate to win.
 MARGIN = 0.25
@@ -105,7 +105,8 @@ def validation_scores(V, F, free, band=3, operators=None):
     the rings' size, so candidates that all restore the rings exactly (a plane) tie and
     the first (the safe one) is kept.
     """
-    ring = np.any(rings(adjacency(F, len(V)), free, band), axis=0)
+    # The left-out rings stop at the mesh's open border, which a pull never moves.
+    ring = np.any(rings(adjacency(F, len(V)), free, band), axis=0) & ~border_vertices(F, len(V))
     test = free | ring
     floor = 1e-12 * float(np.ptp(V[ring], axis=0).max())
     offsets = {None: np.zeros_like(V)}

@@ -98,7 +98,13 @@ class LoftBase:
         # centroids (vertex areas would pull them to the stretched outside of a bend).
         length = np.repeat(_level_set_length(V[self.domain], faces, s), len(_QUADRATURE))
         width = _BANDWIDTH * np.ptp(s[faces], axis=1).mean()
-        self.knots = np.linspace(s.min(), s.max(), int(np.ceil(2.0 * np.ptp(s) / width)) + 1)
+        knots = 2.0 * np.ptp(s) / width if width > 0.0 else np.inf
+        # A coordinate s that barely changes across faces is no coordinate along a limb
+        # (more knots than vertices): the band is no tube the loft can follow.
+        self.applies = bool(np.isfinite(knots) and knots < len(s))
+        if not self.applies:
+            return
+        self.knots = np.linspace(s.min(), s.max(), int(np.ceil(knots)) + 1)
         self.weights, self.moments, self.fit = _local_quadratic(
             self.samples @ s, length, self.knots, width)
         self.blend = np.clip((s - s[self.rims[0]].mean())
