@@ -15,7 +15,7 @@ from palooza.errors import PaloozaError
 from palooza.polymesh import adjacency, border_vertices, rings
 
 # How much better than the safe biharmonic fill another candidate must validate to win.
-MARGIN = 0.25
+MARGIN = 0.35
 # The default's candidates, (base or None, order); the first is the safe one.
 CANDIDATES = ((None, 2), ("cubic", 2), ("cubic", 3), ("loft", 2))
 

@@ -41,11 +41,11 @@ METHODS = {
 }
 DEFAULT = "fair"
 # Surrounding rings each method reads: a k-harmonic fill sees k rings out, the
-# operators of the outermost ring read one more, and the default's validation fills 3
-# more rings and fits its base on the 3 beyond them (up to order 4: 3 + 4 + 1); the
-# loft base of a band reaches 2 rings past those and fixes its coordinate on the ring
-# beyond (3 + 3 + 2 + 1: ring 9 comes with ring 8's faces).
-_MARGIN = 8
+# operators of the outermost ring read one more, and the default's validation leaves
+# out up to 4 more rings and fits its base on the 4 beyond them (up to order 4: 4 + 4
+# + 1); the loft base of a band reaches 2 rings past those and fixes its coordinate on
+# the ring beyond (4 + 4 + 2 + 1), so a band's loft is scored at every hole size.
+_MARGIN = 11
 
 
 def pull(V, F, region, method=DEFAULT, iterations=None, rest=None, **options):
