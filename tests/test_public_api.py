@@ -12,7 +12,10 @@ PUBLIC = ["palooza.rolling", "palooza.rig", "palooza.orient", "palooza.cycle",
           "palooza.geometry.raster", "palooza.geometry.shapes", "palooza.usd.camera",
           "palooza.shot.roll", "palooza.shot.orient", "palooza.shot.rig", "palooza.shot.cycle",
           "palooza.shot.contact", "palooza.shot.float_report", "palooza.geometry.quaternion",
-          "palooza.geometry.sphere", "palooza.apps.viewer.scene", "palooza.apps.demo"]
+          "palooza.geometry.sphere", "palooza.apps.viewer.scene", "palooza.apps.demo",
+          "palooza.dent", "palooza.dent.pull", "palooza.dent.fairing", "palooza.dent.baselines",
+          "palooza.dent.geodesic", "palooza.dent.loft", "palooza.dent.operators",
+          "palooza.dent.polyharmonic", "palooza.dent.rest"]
 
 
 def public_callables(module_name):

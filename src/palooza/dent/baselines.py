@@ -6,8 +6,10 @@ fixed (the surroundings are boundary conditions); ``iterations`` sets how far it
 """
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.sparse.linalg import splu
 
+from palooza.dent.arrays import Mask, Points, Triangles
 from palooza.dent.fairing import polyharmonic_fill
 from palooza.dent.operators import (
     cotangent_laplacian,
@@ -19,7 +21,8 @@ from palooza.errors import PaloozaError
 from palooza.polymesh import adjacency
 
 
-def laplacian_smooth(V, F, free, iterations=10, step=0.5):
+def laplacian_smooth(V: Points, F: Triangles, free: Mask, iterations: int = 10,
+                     step: float = 0.5) -> Points:
     """Iterative uniform Laplacian smoothing (umbrella operator, Taubin 1995 with mu = 0).
 
     Each iteration moves every free vertex ``step`` (0..1] of the way to the mean of its
@@ -33,7 +36,8 @@ def laplacian_smooth(V, F, free, iterations=10, step=0.5):
     return X
 
 
-def taubin_smooth(V, F, free, iterations=10, lam=0.5, mu=-0.53):
+def taubin_smooth(V: Points, F: Triangles, free: Mask, iterations: int = 10, lam: float = 0.5,
+                  mu: float = -0.53) -> Points:
     """Taubin's lambda|mu smoothing (Taubin 1995, "A signal processing approach to fairing").
 
     Each iteration is a shrinking step ``lam`` > 0 then an inflating step ``mu`` < -lam
@@ -48,7 +52,8 @@ def taubin_smooth(V, F, free, iterations=10, lam=0.5, mu=-0.53):
     return X
 
 
-def curvature_flow(V, F, free, iterations=10, step=1.0):
+def curvature_flow(V: Points, F: Triangles, free: Mask, iterations: int = 10,
+                   step: float = 1.0) -> Points:
     """Implicit mean curvature flow with cotangent weights (Desbrun et al. 1999).
 
     Each iteration solves (M - dt L) X' = M X for the free vertices, with L and M
@@ -68,7 +73,7 @@ def curvature_flow(V, F, free, iterations=10, step=1.0):
     return X
 
 
-def biharmonic_fill(V, F, free, iterations=1):
+def biharmonic_fill(V: Points, F: Triangles, free: Mask, iterations: int = 1) -> Points:
     """Fill the free vertices with the biharmonic surface over fixed surroundings.
 
     Solves L M^-1 L X = 0 on the free vertices with every other vertex fixed: the thin
@@ -85,7 +90,8 @@ def _mean_edge_squared(V, F):
     return float(np.mean(np.sum(e * e, axis=2)))
 
 
-def delta_mush(V, F, free, rest=None, iterations=20, step=0.5):
+def delta_mush(V: Points, F: Triangles, free: Mask, rest: Points | None = None,
+               iterations: int = 20, step: float = 0.5) -> Points:
     """Delta Mush (Mancewicz et al. 2014, "Delta Mush: smoothing deformations while
     preserving detail"): smooth the frame, then add back the rest pose's detail.
 
@@ -110,7 +116,8 @@ class DeltaMush:
     leave part of the dent; more spread the correction.
     """
 
-    def __init__(self, rest, F, free, iterations=20, step=0.5):
+    def __init__(self, rest: ArrayLike, F: Triangles, free: Mask, iterations: int = 20,
+                 step: float = 0.5) -> None:
         rest = np.asarray(rest, dtype=np.float64)
         A = adjacency(F, len(rest)).tocsr()
         self.F, self.free = F, free
@@ -134,7 +141,7 @@ class DeltaMush:
         T /= np.linalg.norm(T, axis=1, keepdims=True)
         return np.stack((N, T, np.cross(N, T)), axis=1)
 
-    def __call__(self, V):
+    def __call__(self, V: ArrayLike) -> Points:
         """(n, 3): the frame ``V`` with its free vertices mushed."""
         S = self._smooth(V)
         S[self.free] += np.einsum("nij,ni->nj", self._frames(S), self.delta)

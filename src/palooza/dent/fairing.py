@@ -5,9 +5,15 @@ from a base fitted to the rim (a cubic height field; for a band around a limb, a
 generalized cylinder); rim validation picks it per connected region.
 """
 
+from __future__ import annotations
+
+from collections.abc import Sequence
+
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.sparse.csgraph import connected_components
 
+from palooza.dent.arrays import Candidate, Mask, Operators, Points, Triangles
 from palooza.dent.loft import LoftBase
 from palooza.dent.operators import vertex_normals
 from palooza.dent.polyharmonic import PolyharmonicFill, fill_operators
@@ -20,7 +26,8 @@ MARGIN = 0.35
 CANDIDATES = ((None, 2), ("cubic", 2), ("cubic", 3), ("loft", 2))
 
 
-def polyharmonic_fill(V, F, free, order=None, iterations=1):
+def polyharmonic_fill(V: Points, F: Triangles, free: Mask, order: int | None = None,
+                      iterations: int = 1) -> Points:
     """Replace the free vertices by the solution of (L M^-1)^(k-1) L X = 0, k = ``order``.
 
     The discrete k-harmonic surface over fixed surroundings (Botsch & Kobbelt 2004, "An
@@ -42,13 +49,15 @@ def polyharmonic_fill(V, F, free, order=None, iterations=1):
     return X
 
 
-def fill_operator(V, F, free, order=None):
+def fill_operator(V: Points, F: Triangles, free: Mask,
+                  order: int | None = None) -> ValidatedFill | PolyharmonicFill:
     """The fill of :func:`polyharmonic_fill` factored on V, F for any positions of the mesh:
     a :class:`ValidatedFill` (order None) or a :class:`PolyharmonicFill` of that order."""
     return ValidatedFill(V, F, free) if order is None else PolyharmonicFill(V, F, free, order)
 
 
-def validated_fill(V, F, free, bands=(2, 3, 4), margin=MARGIN):
+def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (2, 3, 4),
+                   margin: float = MARGIN) -> Candidate:
     """The fill, (base or None, order), that best predicts the region's undented rim.
 
     Candidates (:data:`CANDIDATES`): the biharmonic fill of the positions (Botsch &
@@ -92,7 +101,8 @@ def validated_fill(V, F, free, bands=(2, 3, 4), margin=MARGIN):
     return min(winners, key=winners.get) if winners else (None, 2)
 
 
-def validation_scores(V, F, free, band=3, operators=None):
+def validation_scores(V: Points, F: Triangles, free: Mask, band: int = 3,
+                      operators: Operators | None = None) -> dict[Candidate, float]:
     """{candidate: RMS on the left-out rings} for the :data:`CANDIDATES` that apply.
 
     The region and the ``band`` rings around it are filled from what lies beyond (a
@@ -133,7 +143,7 @@ def validation_scores(V, F, free, band=3, operators=None):
     return scores
 
 
-def region_parts(F, free):
+def region_parts(F: Triangles, free: Mask) -> list[Mask]:
     """Boolean masks of the connected parts of the region ``free`` (largest first)."""
     idx = np.flatnonzero(free)
     A = adjacency(F, len(free))[idx][:, idx]
@@ -155,7 +165,7 @@ class ValidatedFill:
     over the others as they are after their own fill.
     """
 
-    def __init__(self, V, F, free, band=3):
+    def __init__(self, V: Points, F: Triangles, free: Mask, band: int = 3) -> None:
         self.parts = []
         operators = fill_operators(V, F)
         for part in region_parts(F, free):
@@ -166,7 +176,7 @@ class ValidatedFill:
                 base, fill = None, PolyharmonicFill(V, F, part, 2, operators)
             self.parts.append((part, base, fill))
 
-    def __call__(self, V):
+    def __call__(self, V: ArrayLike) -> Points:
         """(n, 3) positions with every region part filled from the others in ``V``."""
         X = np.array(V, dtype=np.float64)
         for part, base, fill in self.parts:
@@ -195,7 +205,7 @@ class CubicBase:
     # Whether applies can fail for want of rings around the region (see validated_fill).
     needs_room = False
 
-    def __init__(self, V, F, free, band, fit=True):
+    def __init__(self, V: Points, F: Triangles, free: Mask, band: int, fit: bool = True) -> None:
         self.ring = np.any(rings(adjacency(F, len(V)), free, band), axis=0)
         # A cubic has 10 coefficients: fewer ring vertices cannot fit one.
         self.applies = int(self.ring.sum()) >= 10
@@ -210,7 +220,7 @@ class CubicBase:
         up = vertex_normals(V, F)[self.ring] @ self.frame[2]
         self.applies = bool(np.all(up > 0.0) or np.all(up < 0.0))
 
-    def __call__(self, V):
+    def __call__(self, V: ArrayLike) -> Points:
         """(n, 3): ``V`` moved along the frame's z onto the cubic fitted to its rings."""
         Q = (np.asarray(V, dtype=np.float64) - self.origin) @ self.frame.T
         coefficients = np.linalg.lstsq(_cubic_terms(Q[self.ring]), Q[self.ring, 2],

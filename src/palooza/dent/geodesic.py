@@ -7,12 +7,14 @@ traced with geometry-central's tracer (potpourri3d.GeodesicTracer) over the dent
 import numpy as np
 import potpourri3d as pp3d
 import scipy.sparse as sp
+from numpy.typing import ArrayLike, NDArray
 
+from palooza.dent.arrays import Mask, Points, Triangles
 from palooza.dent.operators import mass_matrix, vertex_normals
 from palooza.polymesh import adjacency, rings
 
 
-def tangent_frames(N):
+def tangent_frames(N: Points) -> tuple[Points, Points]:
     """Two (n, 3) unit tangent vectors completing each unit normal to an orthonormal frame."""
     helper = np.where(np.abs(N[:, :1]) < 0.9, [[1.0, 0.0, 0.0]], [[0.0, 1.0, 0.0]])
     T1 = np.cross(N, helper)
@@ -20,7 +22,7 @@ def tangent_frames(N):
     return T1, np.cross(N, T1)
 
 
-def total_curvature(polyline, tol=1e-9):
+def total_curvature(polyline: ArrayLike, tol: float = 1e-9) -> float:
     """Total curvature of a polyline in space: the sum of its turning angles.
 
     Segments shorter than ``tol`` times the polyline's length (edge crossings at
@@ -35,7 +37,8 @@ def total_curvature(polyline, tol=1e-9):
     return float(np.sum(np.arccos(np.clip(np.sum(seg[1:] * seg[:-1], axis=1), -1.0, 1.0))))
 
 
-def dent_directions(V, F, vertices, length, directions=8):
+def dent_directions(V: Points, F: Triangles, vertices: ArrayLike, length: float,
+                    directions: int = 8) -> tuple[Points, NDArray[np.float64]]:
     """For each vertex, the tangent direction of the geodesic of largest total curvature.
 
     Through every vertex in ``vertices`` a geodesic is traced both ways along each of
@@ -60,13 +63,14 @@ def dent_directions(V, F, vertices, length, directions=8):
     return best, best_k
 
 
-def trace_length(V, F, free):
+def trace_length(V: Points, F: Triangles, free: Mask) -> float:
     """Default trace length each way: half the radius of a disc with the region's area."""
     return 0.5 * float(np.sqrt(mass_matrix(V, F).diagonal()[free].sum() / np.pi))
 
 
-def geodesic_pull(V, F, free, iterations=30, directions=8, refresh=5, step=0.5, sharpness=2.0,
-                  length=None):
+def geodesic_pull(V: Points, F: Triangles, free: Mask, iterations: int = 30,
+                  directions: int = 8, refresh: int = 5, step: float = 0.5,
+                  sharpness: float = 2.0, length: float | None = None) -> Points:
     """Pull a dent by averaging each free vertex with neighbours aligned with its geodesic.
 
     The talk's method: every ``refresh`` iterations the dent's orientation at each free

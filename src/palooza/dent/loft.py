@@ -11,8 +11,10 @@ cross-section from the undented rings just outside each rim, which skinning flat
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import ArrayLike
 from scipy.sparse.csgraph import connected_components
 
+from palooza.dent.arrays import Mask, Points, Triangles
 from palooza.dent.polyharmonic import PolyharmonicFill
 from palooza.polymesh import adjacency, rings
 
@@ -28,7 +30,7 @@ _QUADRATURE = np.array([[4.0, 1.0, 1.0], [1.0, 4.0, 1.0], [1.0, 1.0, 4.0]]) / 6.
 _REACH = 2
 
 
-def annulus_sides(F, free):
+def annulus_sides(F: Triangles, free: Mask) -> Mask | None:
     """The two sides of a band ``free``: masks of the two components of what is fixed.
 
     Returns None unless the vertices outside ``free`` next to it fall into exactly two
@@ -76,7 +78,7 @@ class LoftBase:
     # applies is False around a band too close to the patch's edge for the fit's rings.
     needs_room = True
 
-    def __init__(self, V, F, free, band, fit=True):
+    def __init__(self, V: Points, F: Triangles, free: Mask, band: int, fit: bool = True) -> None:
         sides = annulus_sides(F, free)
         self.applies = sides is not None
         if not self.applies:
@@ -110,7 +112,7 @@ class LoftBase:
         self.blend = np.clip((s - s[self.rims[0]].mean())
                              / (s[self.rims[1]].mean() - s[self.rims[0]].mean()), 0.0, 1.0)
 
-    def __call__(self, V):
+    def __call__(self, V: ArrayLike) -> Points:
         """(n, 3): ``V`` with the band and its rings moved onto the lofted surface."""
         X = np.array(V, dtype=np.float64)
         P = X[self.domain]

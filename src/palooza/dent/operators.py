@@ -6,9 +6,12 @@ mean curvature over plain ``V`` (n, 3), ``F`` (m, 3) arrays, in the manner of li
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import NDArray
+
+from palooza.dent.arrays import Points, Triangles
 
 
-def cotangent_laplacian(V, F):
+def cotangent_laplacian(V: Points, F: Triangles) -> sp.csr_matrix:
     """(n, n) symmetric cotangent Laplacian L, with (L x)_i = sum_j w_ij (x_j - x_i).
 
     w_ij = (cot a_ij + cot b_ij) / 2 over the two angles opposite edge ij (Pinkall &
@@ -29,7 +32,7 @@ def cotangent_laplacian(V, F):
     return W - sp.diags(np.asarray(W.sum(axis=1)).ravel())
 
 
-def mass_matrix(V, F, kind="barycentric"):
+def mass_matrix(V: Points, F: Triangles, kind: str = "barycentric") -> sp.dia_matrix:
     """(n, n) diagonal lumped mass: each vertex's share of the area of its triangles.
 
     kind: ``"barycentric"``, a third of each triangle; or ``"voronoi"``, the mixed
@@ -62,14 +65,14 @@ def mass_matrix(V, F, kind="barycentric"):
     return sp.diags(np.bincount(F.ravel(), weights=share.ravel(), minlength=len(V)))
 
 
-def uniform_laplacian(A):
+def uniform_laplacian(A: sp.spmatrix) -> sp.spmatrix:
     """(n, n) umbrella Laplacian from adjacency A: (L x)_i = mean of neighbours - x_i."""
     degree = np.asarray(A.sum(axis=1)).ravel()
     inv = sp.diags(1.0 / np.maximum(degree, 1.0))
     return inv @ A - sp.diags((degree > 0).astype(np.float64))
 
 
-def vertex_normals(V, F):
+def vertex_normals(V: Points, F: Triangles) -> Points:
     """(n, 3) unit vertex normals, the area-weighted mean of the incident face normals."""
     fn = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
     N = np.zeros_like(V)
@@ -79,7 +82,8 @@ def vertex_normals(V, F):
     return N / np.where(length > 0.0, length, 1.0)
 
 
-def mean_curvature(V, L, M, N):
+def mean_curvature(V: Points, L: sp.spmatrix, M: sp.dia_matrix,
+                   N: Points) -> NDArray[np.float64]:
     """(n,) signed mean curvature H = -(M^-1 L V) . N / 2 (positive on a sphere, outward N)."""
     kappa = (L @ V) / M.diagonal()[:, None]
     return -0.5 * np.sum(kappa * N, axis=1)

@@ -2,13 +2,15 @@
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import ArrayLike
 from scipy.sparse.linalg import splu
 
+from palooza.dent.arrays import Mask, Operators, Points, Triangles
 from palooza.dent.operators import cotangent_laplacian, mass_matrix
 from palooza.errors import PaloozaError
 
 
-def fill_operators(V, F):
+def fill_operators(V: Points, F: Triangles) -> Operators:
     """(L, M^-1): the cotangent Laplacian and the inverse mixed Voronoi mass of V, F (as
     libigl's ``igl.harmonic``: the fill of a region and a few rings is the whole mesh's)."""
     return (cotangent_laplacian(V, F).tocsr(),
@@ -27,7 +29,8 @@ class PolyharmonicFill:
     diagonal pivots; where it is singular the fill is undetermined, a PaloozaError.
     """
 
-    def __init__(self, V, F, free, order, operators=None):
+    def __init__(self, V: Points, F: Triangles, free: Mask, order: int,
+                 operators: Operators | None = None) -> None:
         L, inv_mass = operators or fill_operators(V, F)
         Q = L
         for _ in range(order - 1):
@@ -42,7 +45,7 @@ class PolyharmonicFill:
             raise PaloozaError("the region leaves too little fixed around it to pull "
                                "from: the fill is undetermined") from None
 
-    def __call__(self, V):
+    def __call__(self, V: ArrayLike) -> Points:
         """(n, 3) positions with the free vertices filled from the others in ``V``."""
         X = np.array(V, dtype=np.float64)
         X[self.free] = self.lu.solve(-(self.coupling @ X[self.fixed]))

@@ -6,9 +6,13 @@ each frame then runs the method there and blends by the region weights. ``pull``
 Puller used on one frame.
 """
 
+from typing import Any
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 from scipy.sparse.csgraph import connected_components
 
+from palooza.dent.arrays import Faces, Points
 from palooza.dent.baselines import (
     DeltaMush,
     biharmonic_fill,
@@ -48,7 +52,9 @@ DEFAULT = "fair"
 _MARGIN = 11
 
 
-def pull(V, F, region, method=DEFAULT, iterations=None, rest=None, **options):
+def pull(V: ArrayLike, F: Faces, region: ArrayLike, method: str = DEFAULT,
+         iterations: int | None = None, rest: ArrayLike | None = None,
+         **options: Any) -> Points:
     """Pull the dents out of ``region`` of the mesh V, F; returns the new (n, 3) positions.
 
     V: (n, 3) vertex positions. F: faces, an (m, k) index array or a sequence of index
@@ -83,7 +89,9 @@ class Puller:
     :class:`DentPatch` worked on.
     """
 
-    def __init__(self, V, F, region, method=DEFAULT, iterations=None, rest=None, **options):
+    def __init__(self, V: ArrayLike, F: Faces, region: ArrayLike, method: str = DEFAULT,
+                 iterations: int | None = None, rest: ArrayLike | None = None,
+                 **options: Any) -> None:
         if method not in METHODS:
             raise PaloozaError(f"unknown dent method {method!r}; choose from {', '.join(METHODS)}")
         self.patch = patch = DentPatch(V, F, region)
@@ -103,7 +111,7 @@ class Puller:
         self._faces = F
         self._fanned = not (isinstance(F, np.ndarray) and F.ndim == 2 and F.shape[1] == 3)
 
-    def __call__(self, V):
+    def __call__(self, V: ArrayLike) -> Points:
         """(n, 3) positions of the frame ``V`` (same mesh) with its dents pulled."""
         V = np.asarray(V, dtype=np.float64)
         patch = self.patch
@@ -144,7 +152,7 @@ class DentPatch:
     the vertices that may move and their ``weights``.
     """
 
-    def __init__(self, V, F, region):
+    def __init__(self, V: ArrayLike, F: Faces, region: ArrayLike) -> None:
         self.V = np.asarray(V, dtype=np.float64)
         self.triangles = triangulate(F, self.V)
         validate_triangles(self.V, self.triangles)
@@ -169,7 +177,7 @@ class DentPatch:
                                "nothing around it to pull it from")
         self.weights = np.where(self.free, weights[self.vertices], 0.0)
 
-    def check_frame(self, V, triangles=True, tol=1e-12):
+    def check_frame(self, V: Points, triangles: bool = True, tol: float = 1e-12) -> None:
         """Raise :class:`PaloozaError` unless ``V`` is a finite frame of this mesh and,
         with ``triangles``, its patch triangles are not degenerate
         (:func:`palooza.polymesh.check_degenerate`, for the patch alone)."""
@@ -183,7 +191,7 @@ class DentPatch:
             return
         check_degenerate(V[self.vertices], self.faces, tol)
 
-    def blend(self, V, moved):
+    def blend(self, V: ArrayLike, moved: Points) -> Points:
         """Full (n, 3) positions: ``V`` with the patch moved toward ``moved`` by the weights."""
         out = np.array(V, dtype=np.float64)
         base = out[self.vertices]
@@ -191,7 +199,7 @@ class DentPatch:
         return out
 
 
-def region_weights(region, n):
+def region_weights(region: ArrayLike, n: int) -> NDArray[np.float64]:
     """(n,) weights in [0, 1] from vertex indices, a boolean mask or per-vertex weights."""
     region = np.asarray(region)
     if region.dtype == bool:

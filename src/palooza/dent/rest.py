@@ -7,7 +7,9 @@ where the pose is, is filled across the part by a k-harmonic fill on the rest su
 """
 
 import numpy as np
+from numpy.typing import ArrayLike
 
+from palooza.dent.arrays import Mask, Points, Triangles
 from palooza.dent.fairing import region_parts
 from palooza.dent.polyharmonic import PolyharmonicFill
 from palooza.polymesh import adjacency, rings
@@ -40,7 +42,8 @@ class RestFill:
     candidate.
     """
 
-    def __init__(self, rest, F, free, V, band=3, degree=2):
+    def __init__(self, rest: ArrayLike, F: Triangles, free: Mask, V: Points, band: int = 3,
+                 degree: int = 2) -> None:
         rest = np.asarray(rest, dtype=np.float64)
         A = adjacency(F, len(rest))
         self.parts = []
@@ -61,7 +64,7 @@ class RestFill:
             scores[k] = np.sqrt(np.mean(np.sum((X - remainder)[ring] ** 2, axis=1)))
         return 3 if np.isfinite(scores[3]) and scores[3] < _MARGIN * scores[2] else 2
 
-    def __call__(self, V):
+    def __call__(self, V: ArrayLike) -> Points:
         """(n, 3) positions with every region part pulled, each over the others."""
         X = np.array(V, dtype=np.float64)
         for part, ring, terms, fill in self.parts:
