@@ -51,6 +51,33 @@ def client():
         yield c
 
 
+@pytest.fixture
+def farm(tmp_path):
+    """A client of a cluster in processes of its own, as a farm's is: ``dask scheduler``
+    and ``dask worker`` (two processes, one thread each) met through a scheduler file.
+    (A LocalCluster's scheduler runs in this process, where a shipped package would
+    replace the palooza the other tests import.)"""
+    dask = str(Path(sys.executable).with_name("dask"))
+    file = str(tmp_path / "scheduler.json")
+    quiet = dict(stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    processes = [subprocess.Popen([dask, "scheduler", "--scheduler-file", file, "--port", "0",
+                                   "--no-dashboard"], **quiet)]
+    try:
+        deadline = time.monotonic() + 60
+        while not os.path.exists(file) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        processes.append(subprocess.Popen([dask, "worker", "--scheduler-file", file,
+                                           "--nworkers", "2", "--nthreads", "1",
+                                           "--no-dashboard"], **quiet))
+        with distributed.Client(scheduler_file=file) as c:
+            c.wait_for_workers(2, timeout=60)
+            yield c
+    finally:
+        for process in processes[::-1]:
+            process.terminate()
+            process.wait(timeout=30)
+
+
 def write_plan(folder, steps=STEPS, shots='["shots/*.usda"]',
                output='"out/{stem}.{step}.usda"'):
     plan = Path(folder) / "plan.toml"
@@ -280,12 +307,11 @@ def test_the_batch_command_line_refuses_a_bad_plan_with_status_2(tmp_path):
 
 
 def test_on_a_running_cluster_a_failing_shot_is_isolated_and_the_batch_exits_non_zero(
-        tmp_path, client):
-    # Last of the tests on the shared cluster: it ships this palooza to its workers.
+        tmp_path, farm):
     write_shots(tmp_path, n=2, frames=(20, 20))
     (tmp_path / "shots" / "broken.usda").write_text("#usda 1.0\n(\n upAxis = \"Y\"\n)\n")
     plan = write_plan(tmp_path, STEPS.split("[[step]]\nrun = \"contact\"")[0])
-    proc = run_cli("batch", plan, "--scheduler", client.scheduler.address)
+    proc = run_cli("batch", plan, "--scheduler", farm.scheduler.address)
     assert proc.returncode == 1
     assert "broken.usda roll: error: no prim at /World/Ball" in proc.stdout
     assert "1 of 3 shots failed: broken.usda" in proc.stderr
@@ -295,7 +321,7 @@ def test_on_a_running_cluster_a_failing_shot_is_isolated_and_the_batch_exits_non
                       "s1.usda": ["ok", "ok"]}
     page = (tmp_path / "batch-report.html").read_text()
     assert "broken.usda" in page and "no prim at /World/Ball" in page
-    shipped = client.run(lambda: __import__("palooza").__file__)
+    shipped = farm.run(lambda: __import__("palooza").__file__)
     assert all(".zip" in f for f in shipped.values()), shipped
 
 

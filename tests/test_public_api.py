@@ -18,7 +18,6 @@ SOURCE = Path(palooza.__file__).parent
 
 # Modules left out of the walk, each with the reason; keep this list short.
 EXCLUDED = {
-    "palooza.dent": "annotated in the dent work",
     "palooza.apps.cli": "command-line internals: click commands, no Python API",
     "palooza.apps.blender": "imports bpy (runs inside Blender only); Blender calls it, not users",
 }
@@ -37,9 +36,7 @@ def public_modules():
             and not any(name == e or name.startswith(e + ".") for e in EXCLUDED)]
 
 
-# Imported once, at collection: a later test (the batch run with --scheduler, whose
-# in-process scheduler imports the shipped zip of palooza, now deleted) reloads palooza
-# from elsewhere, after which a submodule not yet imported cannot be found.
+# Imported once, at collection.
 MODULES = {name: importlib.import_module(name) for name in public_modules()}
 
 
@@ -96,9 +93,9 @@ def unannotated(function):
 def test_the_walk_reaches_every_layer_of_the_package():
     modules = list(MODULES)
     for name in ("palooza.io.atomic", "palooza.usd.layer", "palooza.apps.viewer.server",
-                 "palooza.apps.batch.run", "palooza.subdiv.basis"):
+                 "palooza.apps.batch.run", "palooza.subdiv.basis", "palooza.dent.fairing"):
         assert name in modules
-    assert not [m for m in modules if m.startswith(("palooza.dent", "palooza.apps.cli"))]
+    assert not [m for m in modules if m.startswith("palooza.apps.cli")]
 
 
 @pytest.mark.parametrize("module_name", list(MODULES))

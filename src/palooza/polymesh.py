@@ -26,7 +26,7 @@ Ints = NDArray[np.int64]
 Floats = NDArray[np.float64]
 Mask = NDArray[np.bool_]
 # Faces as an (m, k) integer array or a sequence of index sequences (mixed sizes).
-Faces = NDArray[np.integer[Any]] | Sequence[Sequence[int]]
+Faces = NDArray[np.integer[Any]] | Sequence[Sequence[int]] | Sequence[NDArray[np.integer[Any]]]
 
 __all__ = [
     "adjacency",

@@ -5,22 +5,29 @@ from a base fitted to the rim (a cubic height field; for a band around a limb, a
 generalized cylinder); rim validation picks it per connected region.
 """
 
+from __future__ import annotations
+
+from collections.abc import Sequence
+
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.sparse.csgraph import connected_components
 
+from palooza.dent.arrays import Candidate, Mask, Operators, Points, Triangles
 from palooza.dent.loft import LoftBase
 from palooza.dent.operators import vertex_normals
 from palooza.dent.polyharmonic import PolyharmonicFill, fill_operators
 from palooza.errors import PaloozaError
-from palooza.polymesh import adjacency, rings
+from palooza.polymesh import adjacency, border_vertices, rings
 
 # How much better than the safe biharmonic fill another candidate must validate to win.
-MARGIN = 0.25
+MARGIN = 0.35
 # The default's candidates, (base or None, order); the first is the safe one.
-CANDIDATES = ((None, 2), ("cubic", 2), ("cubic", 3), ("loft", 2))
+CANDIDATES: tuple[Candidate, ...] = ((None, 2), ("cubic", 2), ("cubic", 3), ("loft", 2))
 
 
-def polyharmonic_fill(V, F, free, order=None, iterations=1):
+def polyharmonic_fill(V: Points, F: Triangles, free: Mask, order: int | None = None,
+                      iterations: int = 1) -> Points:
     """Replace the free vertices by the solution of (L M^-1)^(k-1) L X = 0, k = ``order``.
 
     The discrete k-harmonic surface over fixed surroundings (Botsch & Kobbelt 2004, "An
@@ -42,13 +49,15 @@ def polyharmonic_fill(V, F, free, order=None, iterations=1):
     return X
 
 
-def fill_operator(V, F, free, order=None):
+def fill_operator(V: Points, F: Triangles, free: Mask,
+                  order: int | None = None) -> ValidatedFill | PolyharmonicFill:
     """The fill of :func:`polyharmonic_fill` factored on V, F for any positions of the mesh:
     a :class:`ValidatedFill` (order None) or a :class:`PolyharmonicFill` of that order."""
     return ValidatedFill(V, F, free) if order is None else PolyharmonicFill(V, F, free, order)
 
 
-def validated_fill(V, F, free, bands=(2, 3, 4), margin=MARGIN):
+def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (2, 3, 4),
+                   margin: float = MARGIN) -> Candidate:
     """The fill, (base or None, order), that best predicts the region's undented rim.
 
     Candidates (:data:`CANDIDATES`): the biharmonic fill of the positions (Botsch &
@@ -77,7 +86,7 @@ def validated_fill(V, F, free, bands=(2, 3, 4), margin=MARGIN):
     predict its error.)
     """
     operators = fill_operators(V, F)
-    ratios = {}
+    ratios: dict[Candidate, list[float]] = {}
     for band in bands:
         scores = validation_scores(V, F, free, band, operators)
         if (None, 2) not in scores:
@@ -89,10 +98,11 @@ def validated_fill(V, F, free, bands=(2, 3, 4), margin=MARGIN):
     winners = {c: r[-1] for c, r in ratios.items()
                if len(r) >= (2 if c[0] and BASES[c[0]].needs_room else len(bands))
                and max(r) < margin}
-    return min(winners, key=winners.get) if winners else (None, 2)
+    return min(winners, key=winners.__getitem__) if winners else (None, 2)
 
 
-def validation_scores(V, F, free, band=3, operators=None):
+def validation_scores(V: Points, F: Triangles, free: Mask, band: int = 3,
+                      operators: Operators | None = None) -> dict[Candidate, float]:
     """{candidate: RMS on the left-out rings} for the :data:`CANDIDATES` that apply.
 
     The region and the ``band`` rings around it are filled from what lies beyond (a
@@ -105,16 +115,17 @@ def validation_scores(V, F, free, band=3, operators=None):
     the rings' size, so candidates that all restore the rings exactly (a plane) tie and
     the first (the safe one) is kept.
     """
-    ring = np.any(rings(adjacency(F, len(V)), free, band), axis=0)
+    # The left-out rings stop at the mesh's open border, which a pull never moves.
+    ring = np.any(rings(adjacency(F, len(V)), free, band), axis=0) & ~border_vertices(F, len(V))
     test = free | ring
     floor = 1e-12 * float(np.ptp(V[ring], axis=0).max())
-    offsets = {None: np.zeros_like(V)}
-    for name, Base in BASES.items():
+    offsets: dict[str | None, Points] = {None: np.zeros_like(V)}
+    for base_name, Base in BASES.items():
         base = Base(V, F, test, band)
         if base.applies and Base(V, F, free, band, fit=False).applies:
-            offsets[name] = V - base(V)
-    scores = {}
-    fills = {}
+            offsets[base_name] = V - base(V)
+    scores: dict[Candidate, float] = {}
+    fills: dict[int, PolyharmonicFill] = {}
     operators = operators or fill_operators(V, F)
     for name, k in CANDIDATES:
         if name not in offsets:
@@ -132,7 +143,7 @@ def validation_scores(V, F, free, band=3, operators=None):
     return scores
 
 
-def region_parts(F, free):
+def region_parts(F: Triangles, free: Mask) -> list[Mask]:
     """Boolean masks of the connected parts of the region ``free`` (largest first)."""
     idx = np.flatnonzero(free)
     A = adjacency(F, len(free))[idx][:, idx]
@@ -154,8 +165,8 @@ class ValidatedFill:
     over the others as they are after their own fill.
     """
 
-    def __init__(self, V, F, free, band=3):
-        self.parts = []
+    def __init__(self, V: Points, F: Triangles, free: Mask, band: int = 3) -> None:
+        self.parts: list[tuple[Mask, CubicBase | LoftBase | None, PolyharmonicFill]] = []
         operators = fill_operators(V, F)
         for part in region_parts(F, free):
             name, order = validated_fill(V, F, part)
@@ -165,7 +176,7 @@ class ValidatedFill:
                 base, fill = None, PolyharmonicFill(V, F, part, 2, operators)
             self.parts.append((part, base, fill))
 
-    def __call__(self, V):
+    def __call__(self, V: ArrayLike) -> Points:
         """(n, 3) positions with every region part filled from the others in ``V``."""
         X = np.array(V, dtype=np.float64)
         for part, base, fill in self.parts:
@@ -194,7 +205,7 @@ class CubicBase:
     # Whether applies can fail for want of rings around the region (see validated_fill).
     needs_room = False
 
-    def __init__(self, V, F, free, band, fit=True):
+    def __init__(self, V: Points, F: Triangles, free: Mask, band: int, fit: bool = True) -> None:
         self.ring = np.any(rings(adjacency(F, len(V)), free, band), axis=0)
         # A cubic has 10 coefficients: fewer ring vertices cannot fit one.
         self.applies = int(self.ring.sum()) >= 10
@@ -209,7 +220,7 @@ class CubicBase:
         up = vertex_normals(V, F)[self.ring] @ self.frame[2]
         self.applies = bool(np.all(up > 0.0) or np.all(up < 0.0))
 
-    def __call__(self, V):
+    def __call__(self, V: ArrayLike) -> Points:
         """(n, 3): ``V`` moved along the frame's z onto the cubic fitted to its rings."""
         Q = (np.asarray(V, dtype=np.float64) - self.origin) @ self.frame.T
         coefficients = np.linalg.lstsq(_cubic_terms(Q[self.ring]), Q[self.ring, 2],
@@ -218,10 +229,16 @@ class CubicBase:
         return Q @ self.frame + self.origin
 
 
-def _cubic_terms(Q):
+def _cubic_terms(Q: Points) -> Points:
+    """(n, 10) monomials x^i y^j, i + j <= 3, of the frame coordinates Q (powers by
+    products: a float power per term was most of a frame's refit)."""
     x, y = Q[:, 0], Q[:, 1]
-    return np.stack([x ** i * y ** (d - i) for d in range(4) for i in range(d + 1)], axis=1)
+    xs, ys = [np.ones_like(x), x], [np.ones_like(y), y]
+    for _ in range(2):
+        xs.append(xs[-1] * x)
+        ys.append(ys[-1] * y)
+    return np.stack([xs[i] * ys[d - i] for d in range(4) for i in range(d + 1)], axis=1)
 
 
 # The bases a validated fill may fill the offset from, by name (see validated_fill).
-BASES = {"cubic": CubicBase, "loft": LoftBase}
+BASES: dict[str, type[CubicBase] | type[LoftBase]] = {"cubic": CubicBase, "loft": LoftBase}

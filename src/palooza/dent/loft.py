@@ -11,8 +11,10 @@ cross-section from the undented rings just outside each rim, which skinning flat
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import ArrayLike
 from scipy.sparse.csgraph import connected_components
 
+from palooza.dent.arrays import Mask, Points, Triangles
 from palooza.dent.polyharmonic import PolyharmonicFill
 from palooza.polymesh import adjacency, rings
 
@@ -28,7 +30,7 @@ _QUADRATURE = np.array([[4.0, 1.0, 1.0], [1.0, 4.0, 1.0], [1.0, 1.0, 4.0]]) / 6.
 _REACH = 2
 
 
-def annulus_sides(F, free):
+def annulus_sides(F: Triangles, free: Mask) -> Mask | None:
     """The two sides of a band ``free``: masks of the two components of what is fixed.
 
     Returns None unless the vertices outside ``free`` next to it fall into exactly two
@@ -76,10 +78,10 @@ class LoftBase:
     # applies is False around a band too close to the patch's edge for the fit's rings.
     needs_room = True
 
-    def __init__(self, V, F, free, band, fit=True):
+    def __init__(self, V: Points, F: Triangles, free: Mask, band: int, fit: bool = True) -> None:
         sides = annulus_sides(F, free)
         self.applies = sides is not None
-        if not self.applies:
+        if sides is None:
             return
         layers = rings(adjacency(F, len(V)), free, band + _REACH)
         self.domain = free | np.any(layers, axis=0)
@@ -98,17 +100,24 @@ class LoftBase:
         # centroids (vertex areas would pull them to the stretched outside of a bend).
         length = np.repeat(_level_set_length(V[self.domain], faces, s), len(_QUADRATURE))
         width = _BANDWIDTH * np.ptp(s[faces], axis=1).mean()
-        self.knots = np.linspace(s.min(), s.max(), int(np.ceil(2.0 * np.ptp(s) / width)) + 1)
+        knots = 2.0 * np.ptp(s) / width if width > 0.0 else np.inf
+        # A coordinate s that barely changes across faces is no coordinate along a limb
+        # (more knots than vertices): the band is no tube the loft can follow.
+        self.applies = bool(np.isfinite(knots) and knots < len(s))
+        if not self.applies:
+            return
+        self.knots = np.linspace(s.min(), s.max(), int(np.ceil(knots)) + 1)
         self.weights, self.moments, self.fit = _local_quadratic(
             self.samples @ s, length, self.knots, width)
         self.blend = np.clip((s - s[self.rims[0]].mean())
                              / (s[self.rims[1]].mean() - s[self.rims[0]].mean()), 0.0, 1.0)
 
-    def __call__(self, V):
+    def __call__(self, V: ArrayLike) -> Points:
         """(n, 3): ``V`` with the band and its rings moved onto the lofted surface."""
         X = np.array(V, dtype=np.float64)
         P = X[self.domain]
-        c, n, e1 = _frames(self.knots, *self._centreline(P), self.s)
+        centre, normal = self._centreline(P)
+        c, n, e1 = _frames(self.knots, centre, normal, self.s)
         radial = P - c
         height = np.sum(radial * n, axis=1, keepdims=True)
         radial -= height * n
