@@ -57,7 +57,7 @@ def fill_operator(V: Points, F: Triangles, free: Mask,
 
 
 def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (2, 3, 4),
-                   margin: float = MARGIN) -> Candidate:
+                   margin: float = MARGIN, operators: Operators | None = None) -> Candidate:
     """The fill, (base or None, order), that best predicts the region's undented rim.
 
     Candidates (:data:`CANDIDATES`): the biharmonic fill of the positions (Botsch &
@@ -83,9 +83,9 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     two b only; the best at the largest b then wins. Where
     validation cannot tell, the result is the biharmonic fill's. (The triharmonic fill
     of the positions is no candidate: on the benchmark family its scores did not
-    predict its error.)
+    predict its error.) operators: :func:`fill_operators` of V, F, if already built.
     """
-    operators = fill_operators(V, F)
+    operators = operators or fill_operators(V, F)
     ratios: dict[Candidate, list[float]] = {}
     for band in bands:
         scores = validation_scores(V, F, free, band, operators)
@@ -169,7 +169,7 @@ class ValidatedFill:
         self.parts: list[tuple[Mask, CubicBase | LoftBase | None, PolyharmonicFill]] = []
         operators = fill_operators(V, F)
         for part in region_parts(F, free):
-            name, order = validated_fill(V, F, part)
+            name, order = validated_fill(V, F, part, operators=operators)
             base = BASES[name](V, F, part, band) if name else None
             fill = PolyharmonicFill(V, F, part, order, operators)
             if base is not None and not np.isfinite(base(V)[part]).all():
