@@ -110,13 +110,16 @@ def validation_scores(V: Points, F: Triangles, free: Mask, band: int = 3,
     ``applies`` to both the region and the region with its rings: the cubic where the
     rings of both its fits are a height field over the fit's frame (not on a band
     around a limb, nor across most of a tube's girth), the loft where both are bands.
-    A candidate whose fill is not finite is left out, and nothing is scored where the
-    hole leaves too little fixed to fill it. Scores are floored at 1e-12 of
+    The left-out rings stop at the mesh's open border. A candidate whose fill is not
+    finite is left out, and nothing is scored where the hole leaves too little fixed
+    to fill it or no left-out vertex off the border. Scores are floored at 1e-12 of
     the rings' size, so candidates that all restore the rings exactly (a plane) tie and
     the first (the safe one) is kept.
     """
     # The left-out rings stop at the mesh's open border, which a pull never moves.
     ring = np.any(rings(adjacency(F, len(V)), free, band), axis=0) & ~border_vertices(F, len(V))
+    if not ring.any():
+        return {}  # every left-out vertex is on the border: nothing to score on
     test = free | ring
     floor = 1e-12 * float(np.ptp(V[ring], axis=0).max())
     offsets: dict[str | None, Points] = {None: np.zeros_like(V)}
