@@ -2,9 +2,6 @@
 run through the real command line on real USD shots."""
 
 import json
-import signal
-import subprocess
-import sys
 import urllib.request
 
 import numpy as np
@@ -238,27 +235,18 @@ def test_the_recorded_hash_reads_the_same_from_a_layer_header_as_through_sdf(tmp
 
 def test_view_reports_the_scene_and_address_once_serving_and_again_when_stopped(tmp_path,
                                                                                shot):
-    from viewer_support import BUNDLE
+    from viewer_support import BUNDLE, viewing
 
     if not BUNDLE.exists():
         pytest.skip("the viewer bundle is not built: run `make viewer`")
     report = tmp_path / "view.json"
-    proc = subprocess.Popen([sys.executable, "-m", "palooza", "view", str(shot),
-                             "--no-browser", "--report", str(report)],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    try:
-        line = proc.stdout.readline()
+    with viewing(shot, "--report", report) as (proc, line):
         serving = json.loads(report.read_text())  # written before the address is printed
         served = serving["figures"]["served"]
         assert served["serving"] is True and served["url"] in line
         with urllib.request.urlopen(served["url"] + "scene/scene.json", timeout=30) as r:
             assert json.loads(r.read())["ground"]["path"] == "/World/Ground"
-        proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=60)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-    assert proc.returncode == 0, out
+    assert proc.returncode == 0, proc.output
     doc = json.loads(report.read_text())
     assert doc["schema"] == "palooza.report/1" and doc["command"] == "view"
     assert doc["status"] == "ok" and doc["read"] == [str(shot)] and doc["written"] == []

@@ -10,7 +10,7 @@ import subprocess
 import sys
 
 import pytest
-from viewer_support import grid_mesh, rolling_hills, write_shot
+from viewer_support import grid_mesh, rolling_hills, viewing, write_shot
 
 from palooza.apps.viewer.server import ViewerServer, bundle_files
 from palooza.errors import PaloozaError
@@ -150,14 +150,7 @@ def test_view_prints_its_url_serves_the_shot_and_stops_on_ctrl_c(tmp_path):
     points, counts, indices = grid_mesh(6, height=rolling_hills)
     shot = write_shot(tmp_path / "s.usda", points, counts, indices)
     before = shot.read_bytes()
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "palooza", "view", str(shot), "--no-browser"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
-    try:
-        line = proc.stdout.readline()
+    with viewing(shot, timeout=20) as (proc, line):
         url = re.search(r"http://127\.0\.0\.1:(\d+)/", line)
         assert url, line
         port = int(url.group(1))
@@ -165,13 +158,8 @@ def test_view_prints_its_url_serves_the_shot_and_stops_on_ctrl_c(tmp_path):
         assert status == 200 and b"<canvas" in body
         status, body = get(port, "/scene/scene.json")
         assert status == 200 and json.loads(body)["ground"]["path"] == "/World/Ground"
-        proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=20)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-    assert proc.returncode == 0, out
-    assert "stopped" in out and "Traceback" not in out
+    assert proc.returncode == 0, proc.output
+    assert "stopped" in proc.output and "Traceback" not in proc.output
     assert shot.read_bytes() == before
 
 

@@ -1,6 +1,9 @@
 """Shared set-up for the viewer tests: small USD shots and a headless Chromium page
 (Debian's /usr/bin/chromium driven by playwright, WebGL2 on SwiftShader)."""
 
+import signal
+import subprocess
+import sys
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -80,6 +83,25 @@ def require_browser():
     return pytest.importorskip(
         "playwright.sync_api", reason="the playwright package is not installed"
     )
+
+
+@contextmanager
+def viewing(*args, timeout=60):
+    """``palooza view ARGS --no-browser`` in a process of its own: yields the process and
+    the first line it printed (its address). Leaving the block presses Ctrl-C and keeps
+    the rest of what it printed in ``proc.output``; a process still running then (or
+    after a failure inside the block) is killed."""
+    proc = subprocess.Popen([sys.executable, "-m", "palooza", "view", *map(str, args),
+                             "--no-browser"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        line = proc.stdout.readline()
+        yield proc, line
+        proc.send_signal(signal.SIGINT)
+        proc.output, _ = proc.communicate(timeout=timeout)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
 
 
 @contextmanager
