@@ -403,7 +403,8 @@ def _grid_blocks(table: PatchTable, patch: NDArray[np.intp], face: NDArray[np.in
     if block_len < 4 or n % block_len:
         return None
     shape = (n // block_len, block_len)
-    fb, ub, vb, pb = (a.reshape(shape) for a in (face, u, v, patch))
+    fb, pb = face.reshape(shape), patch.reshape(shape)
+    ub, vb = u.reshape(shape), v.reshape(shape)
     if not ((fb == fb[:, :1]).all() and (ub == ub[0]).all() and (vb == vb[0]).all()):
         return None
     whole = (table.size[pb[:, 0]] == 1.0) & (pb == pb[:, :1]).all(axis=1)

@@ -73,7 +73,8 @@ class FrameRange:
     def times(self) -> NDArray[np.float64]:
         """(n,) the range's time codes."""
         n = math.floor((self.end - self.start) / self.step + 1e-9) + 1
-        return np.round(self.start + self.step * np.arange(n), _DIGITS)
+        steps: NDArray[np.float64] = self.start + self.step * np.arange(n, dtype=np.float64)
+        return np.round(steps, _DIGITS)
 
     def within(self, natural: Times, what: str) -> NDArray[np.float64]:
         """The range's times, checked to lie in the ``natural`` frames' span."""
