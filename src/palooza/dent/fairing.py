@@ -2,7 +2,8 @@
 
 The region is filled with a bi- or triharmonic surface, either directly or as an offset
 from a base fitted to the rim (a cubic height field; for a band around a limb, a lofted
-generalized cylinder); rim validation picks it per connected region.
+generalized cylinder), or filled to the surroundings' mean curvature; rim validation
+picks it per connected region.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from numpy.typing import ArrayLike
 from scipy.sparse.csgraph import connected_components
 
 from palooza.dent.arrays import Candidate, Mask, Operators, Points, Triangles
+from palooza.dent.curvature import CurvatureBase
 from palooza.dent.loft import LoftBase
 from palooza.dent.operators import vertex_normals
 from palooza.dent.polyharmonic import PolyharmonicFill, fill_operators
@@ -22,8 +24,14 @@ from palooza.polymesh import adjacency, border_vertices, rings
 
 # How much better than the safe biharmonic fill another candidate must validate to win.
 MARGIN = 0.35
+# The curvature fill's own margin: on the benchmark family its leave-out scores of 0.4
+# to 0.7 came with errors of 0.1 to 0.5 of the safe fill's (its hole is larger there, so
+# the curvature it carries across is extrapolated farther), and its base applies only
+# where the surroundings' curvature is smooth (see CurvatureBase).
+MARGINS = {"curvature": 0.7}
 # The default's candidates, (base or None, order); the first is the safe one.
-CANDIDATES: tuple[Candidate, ...] = ((None, 2), ("cubic", 2), ("cubic", 3), ("loft", 2))
+CANDIDATES: tuple[Candidate, ...] = ((None, 2), ("cubic", 2), ("cubic", 3), ("loft", 2),
+                                    ("curvature", 2))
 
 
 def polyharmonic_fill(V: Points, F: Triangles, free: Mask, order: int | None = None,
@@ -75,12 +83,17 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     beyond, and each candidate is scored by how far its fill lands from those rings'
     actual positions.
 
+    and ``"curvature"``, the region filled to the surroundings' mean curvature
+    (:class:`palooza.dent.curvature.CurvatureBase`, after Schneider & Kobbelt 2001),
+    which keeps spheres, cylinders and tori round where the fills flatten them.
+
     The plain biharmonic fill (None, 2) is the safe candidate, the one a selection
-    falls back to: another wins only where it scores below ``margin`` times the safe
-    one at every b in ``bands`` (left-out holes of several sizes must agree; a cubic
-    that is no height field any more around a larger hole is near its limit), except
-    that a loft, whose fit needs rings beyond the hole the patch may not hold, needs
-    two b only; the best at the largest b then wins. Where
+    falls back to: another wins only where it scores below ``margin`` (or its base's
+    own, :data:`MARGINS`) times the safe one at every b in ``bands`` (left-out holes
+    of several sizes must agree; a cubic that is no height field any more around a
+    larger hole is near its limit), except that a base whose fit needs rings beyond
+    the hole the patch may not hold (the loft, the curvature fill) needs two b only;
+    the best at the largest b then wins. Where
     validation cannot tell, the result is the biharmonic fill's. (The triharmonic fill
     of the positions is no candidate: on the benchmark family its scores did not
     predict its error.) operators: :func:`fill_operators` of V, F, if already built.
@@ -97,7 +110,7 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     # (at two at least for a base whose fit needs room the patch may not have).
     winners = {c: r[-1] for c, r in ratios.items()
                if len(r) >= (2 if c[0] and BASES[c[0]].needs_room else len(bands))
-               and max(r) < margin}
+               and max(r) < (MARGINS.get(c[0], margin) if c[0] else margin)}
     return min(winners, key=winners.__getitem__) if winners else (None, 2)
 
 
@@ -110,7 +123,12 @@ def validation_scores(V: Points, F: Triangles, free: Mask, band: int = 3,
     ``applies`` to both the region and the region with its rings: the cubic where the
     rings of both its fits are a height field over the fit's frame (not on a band
     around a limb, nor across most of a tube's girth), the loft where both are bands.
-    The left-out rings stop at the mesh's open border. A candidate whose fill is not
+    The left-out rings stop at the mesh's open border. The score is the RMS distance
+    of the fill from the rings' positions, except for a base that ``slides`` vertices
+    along the surface (the curvature fill, on operators of its own): its offsets along
+    the rings' vertex normals are compared with the safe fill's, and the score is the
+    safe one's times that ratio (a slide costs nothing in distance to the surface, and
+    counting it would hide the gain). A candidate whose fill is not
     finite is left out, and nothing is scored where the hole leaves too little fixed
     to fill it or no left-out vertex off the border. Scores are floored at 1e-12 of
     the rings' size, so candidates that all restore the rings exactly (a plane) tie and
@@ -128,6 +146,8 @@ def validation_scores(V: Points, F: Triangles, free: Mask, band: int = 3,
         if base.applies and Base(V, F, free, band, fit=False).applies:
             offsets[base_name] = V - base(V)
     scores: dict[Candidate, float] = {}
+    normals = vertex_normals(V, F)[ring]
+    safe_along = 0.0  # the safe fill's RMS offset along the normals (the first candidate)
     fills: dict[int, PolyharmonicFill] = {}
     operators = operators or fill_operators(V, F)
     for name, k in CANDIDATES:
@@ -140,9 +160,15 @@ def validation_scores(V: Points, F: Triangles, free: Mask, band: int = 3,
                 return {}
         offset = offsets[name]
         X = (V - offset) + fills[k](offset) if name else fills[k](V)
-        error = np.sqrt(np.mean(np.sum((X - V)[ring] ** 2, axis=1)))
+        D = (X - V)[ring]
+        error = float(np.sqrt(np.mean(np.sum(D * D, axis=1))))
+        along = float(np.sqrt(np.mean(np.sum(D * normals, axis=1) ** 2)))
+        if name is None:
+            safe_along = max(along, floor)
+        elif BASES[name].slides and (None, 2) in scores:
+            error = scores[None, 2] * along / safe_along
         if np.isfinite(error) and np.isfinite(X[test]).all():
-            scores[name, k] = max(float(error), floor)
+            scores[name, k] = max(error, floor)
     return scores
 
 
@@ -169,7 +195,8 @@ class ValidatedFill:
     """
 
     def __init__(self, V: Points, F: Triangles, free: Mask, band: int = 3) -> None:
-        self.parts: list[tuple[Mask, CubicBase | LoftBase | None, PolyharmonicFill]] = []
+        self.parts: list[tuple[Mask, CubicBase | LoftBase | CurvatureBase | None,
+                              PolyharmonicFill]] = []
         operators = fill_operators(V, F)
         for part in region_parts(F, free):
             name, order = validated_fill(V, F, part, operators=operators)
@@ -207,6 +234,8 @@ class CubicBase:
 
     # Whether applies can fail for want of rings around the region (see validated_fill).
     needs_room = False
+    # Whether it moves vertices along the surface as well as onto it (validation_scores).
+    slides = False
 
     def __init__(self, V: Points, F: Triangles, free: Mask, band: int, fit: bool = True) -> None:
         self.ring = np.any(rings(adjacency(F, len(V)), free, band), axis=0)
@@ -244,4 +273,5 @@ def _cubic_terms(Q: Points) -> Points:
 
 
 # The bases a validated fill may fill the offset from, by name (see validated_fill).
-BASES: dict[str, type[CubicBase] | type[LoftBase]] = {"cubic": CubicBase, "loft": LoftBase}
+BASES: dict[str, type[CubicBase] | type[LoftBase] | type[CurvatureBase]] = {
+    "cubic": CubicBase, "loft": LoftBase, "curvature": CurvatureBase}

@@ -77,6 +77,8 @@ class LoftBase:
 
     # applies is False around a band too close to the patch's edge for the fit's rings.
     needs_room = True
+    # Whether it moves vertices along the surface as well as onto it (validation_scores).
+    slides = False
 
     def __init__(self, V: Points, F: Triangles, free: Mask, band: int, fit: bool = True) -> None:
         sides = annulus_sides(F, free)

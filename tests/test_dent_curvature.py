@@ -1,0 +1,96 @@
+"""The curvature fill (Schneider & Kobbelt 2001): exact where the mean curvature is constant."""
+
+import numpy as np
+import pytest
+from dent_cases import grid_faces
+
+from palooza.dent import pull
+from palooza.dent.curvature import CurvatureBase
+from palooza.dent.fairing import validated_fill
+from palooza.dent.polyharmonic import PolyharmonicFill
+
+
+def dented_sphere_patch(n=41, depth=0.08):
+    """A 1-radius sphere patch over 100 x 100 degrees, a Gaussian pit pressed in at its
+    middle along the normals; (truth, dented, faces, region)."""
+    lon, lat = np.meshgrid(np.linspace(-0.87, 0.87, n), np.linspace(-0.87, 0.87, n))
+    truth = np.stack((np.cos(lat) * np.sin(lon), np.sin(lat), np.cos(lat) * np.cos(lon)),
+                     axis=-1).reshape(-1, 3)
+    r2 = (lon ** 2 + lat ** 2).ravel() / 0.2 ** 2
+    dented = truth * (1.0 - depth * np.exp(-r2))[:, None]
+    return truth, dented, grid_faces(n, n), r2 < 6.0
+
+
+def radial_error(X, free):
+    return np.sqrt(np.mean((np.linalg.norm(X[free], axis=1) - 1.0) ** 2))
+
+
+def test_a_pit_in_a_sphere_is_filled_round_where_the_biharmonic_fill_flattens_it():
+    truth, dented, F, free = dented_sphere_patch()
+    base = CurvatureBase(dented, F, free, 3)
+    assert base.applies
+    curvature = radial_error(base(dented), free)
+    biharmonic = radial_error(PolyharmonicFill(dented, F, free, 2)(dented), free)
+    dent = radial_error(dented, free)
+    assert curvature < 0.25 * biharmonic < 0.05 * dent, (curvature, biharmonic, dent)
+
+
+def test_only_the_region_moves():
+    truth, dented, F, free = dented_sphere_patch()
+    X = CurvatureBase(dented, F, free, 3)(dented)
+    np.testing.assert_array_equal(X[~free], dented[~free])
+    assert np.abs(X[free] - dented[free]).max() > 0.01
+
+
+def test_a_plane_stays_exactly_flat():
+    truth, dented, F, free = dented_sphere_patch()
+    flat = dented * [1.0, 1.0, 0.0]
+    flat[free, 2] = -0.05 * np.exp(-np.sum(flat[free, :2] ** 2, axis=1) / 0.01)
+    X = CurvatureBase(flat, F, free, 3)(flat)
+    assert np.abs(X[:, 2]).max() < 1e-12
+
+
+def test_the_fill_set_up_on_one_frame_follows_the_surface_moved_rigidly():
+    truth, dented, F, free = dented_sphere_patch()
+    base = CurvatureBase(dented, F, free, 3)
+    angle = np.radians(35.0)
+    R = np.array([[np.cos(angle), 0.0, np.sin(angle)], [0.0, 1.0, 0.0],
+                  [-np.sin(angle), 0.0, np.cos(angle)]])
+    shift = np.array([0.3, -1.2, 2.0])
+    np.testing.assert_allclose(base(dented @ R.T + shift), base(dented) @ R.T + shift,
+                               rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("band", [1, 2])
+def test_too_few_rings_to_fit_the_curvature_on_is_no_candidate(band):
+    truth, dented, F, _ = dented_sphere_patch(n=9)
+    free = np.zeros(len(dented), dtype=bool)
+    free[np.flatnonzero(np.linalg.norm(dented[:, :2], axis=1) < 0.9)] = True
+    assert not CurvatureBase(dented, F, free, band).applies
+
+
+def test_no_candidate_where_the_curvature_read_around_the_region_is_noise():
+    # Jittered vertices: the cotangent Laplacian's pointwise mean curvature is noise.
+    truth, dented, F, free = dented_sphere_patch()
+    rng = np.random.default_rng(3)
+    step = 1.74 / 40
+    jitter = rng.uniform(-0.3 * step, 0.3 * step, (len(truth), 3))
+    moved = dented + jitter - np.sum(jitter * truth, axis=1, keepdims=True) * truth
+    assert CurvatureBase(dented, F, free, 3).applies
+    assert not CurvatureBase(moved, F, free, 3).applies
+
+
+def test_the_default_keeps_a_dented_cylinder_round_where_the_biharmonic_fill_flattens_it():
+    n = 41
+    angle, z = np.meshgrid(np.linspace(-1.3, 1.3, n), np.linspace(-1.3, 1.3, n))
+    truth = np.stack((np.sin(angle), z, np.cos(angle)), axis=-1).reshape(-1, 3)
+    r2 = (angle ** 2 + z ** 2).ravel() / 0.25 ** 2
+    outward = truth * [1.0, 0.0, 1.0]
+    dented, F, free = truth - 0.08 * np.exp(-r2)[:, None] * outward, grid_faces(n, n), r2 < 6.0
+
+    def error(X):
+        return np.sqrt(np.mean((np.hypot(X[free, 0], X[free, 2]) - 1.0) ** 2))
+
+    assert validated_fill(dented, F, free) == ("curvature", 2)
+    default, biharmonic = pull(dented, F, free), pull(dented, F, free, method="biharmonic")
+    assert error(default) < 0.3 * error(biharmonic) < 0.05 * error(dented)
