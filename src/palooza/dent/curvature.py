@@ -20,9 +20,9 @@ from palooza.polymesh import adjacency, rings
 
 # Normal-direction updates per frame: each re-solves with the fill's latest normals.
 _STEPS = 3
-# A quadratic in three coordinates has 10 coefficients.
-_TERMS = 10
-# The most the quadratic may leave unexplained of the curvature read around the region
+# Coefficients of a polynomial in three coordinates of degree 0, 1 and 2.
+_TERMS = (1, 4, 10)
+# The most the polynomial may leave unexplained of the curvature read around the region
 # (RMS residual over RMS value) for the fill to apply: on irregular tessellations the
 # cotangent Laplacian's pointwise mean curvature is noise (it does not converge
 # pointwise; Hildebrandt et al. 2006, "On the convergence of metric and geometric
@@ -40,15 +40,18 @@ class CurvatureBase:
     input's would carry the dent's own curvature into the fill; K is the region and
     the ring next to it (the vertices whose Laplacian the region moves) and S the
     ``band`` rings beyond K, where the scalar h = n . M^-1 L X is read. Calling it with
-    positions (any frame of the same mesh) fits h on S by a mass-weighted quadratic in
+    positions (any frame of the same mesh) fits h on S by a mass-weighted polynomial in
     the 3-D coordinates, evaluates it on K, and minimizes the biharmonic fill's energy
     sum_K |L X - M h n|^2 / M over the region, n the fill's normals, updated
     :data:`_STEPS` times (h clipped to the range read on S). The result equals V off
     the region, so it fits the interface of :data:`palooza.dent.fairing.BASES` with a
-    zero offset there. ``applies``: whether S holds enough vertices to fit the
-    quadratic and, with ``fit``, whether the fit explains the curvature read on V to
-    :data:`SMOOTHNESS`; without ``fit`` only the count is checked (a base asked
-    whether it could apply to a region).
+    zero offset there. The polynomial's degree (0, 1 or 2) is the one that, fitted on
+    the outer rings of S in V, best predicts h on its ring nearest the region: a
+    constant where the curvature is (a sphere's, a cylinder's), which a quadratic
+    would fit to noise and extrapolate. ``applies``: whether S holds enough vertices
+    to fit a quadratic and, with ``fit``, whether the fit explains the curvature read
+    on V to :data:`SMOOTHNESS`; without ``fit`` only the count is checked (a base
+    asked whether it could apply to a region).
     """
 
     # Whether applies can fail for want of rings around the region (see validated_fill).
@@ -61,7 +64,7 @@ class CurvatureBase:
         around = rings(A, free, 1 + band)
         self.K = free | around[0]
         self.S = np.any(around[1:], axis=0)
-        self.applies = int(self.S.sum()) >= 2 * _TERMS
+        self.applies = int(around[1].sum()) >= 1 and int(self.S.sum()) >= 2 * _TERMS[-1]
         if not (self.applies and fit):
             return
         self.F, self.free = F, free
@@ -74,22 +77,37 @@ class CurvatureBase:
         self.weights = np.sqrt(1.0 / self.rows[1])
         self.origin = X[self.S].mean(axis=0)
         self.scale = float(np.ptp(X[self.S], axis=0).max()) or 1.0
+        self.terms = self._degree(V, around[1][self.S])
         h, coefficients = self._fit(V)
         residual = self.weights * (self._terms(V[self.S]) @ coefficients - h)
         size = float(np.linalg.norm(self.weights * h))
         self.applies = size > 0.0 and float(np.linalg.norm(residual)) < SMOOTHNESS * size
 
     def _terms(self, P: Points) -> NDArray[np.float64]:
-        return _quadratic_terms((P - self.origin) / self.scale)
+        return _quadratic_terms((P - self.origin) / self.scale)[:, :self.terms]
+
+    def _read(self, V: Points) -> NDArray[np.float64]:
+        """h = n . M^-1 L V on S."""
+        rows, inv_mass = self.rows
+        return np.sum((rows @ V) * inv_mass[:, None] * vertex_normals(V, self.F)[self.S], axis=1)
 
     def _fit(self, V: Points) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """h on S read from V, and the coefficients of the quadratic fitted to it."""
-        rows, inv_mass = self.rows
-        N = vertex_normals(V, self.F)[self.S]
-        h = np.sum((rows @ V) * inv_mass[:, None] * N, axis=1)
+        """h on S read from V, and the coefficients of the polynomial fitted to it."""
+        h = self._read(V)
         coefficients = np.linalg.lstsq(self._terms(V[self.S]) * self.weights[:, None],
                                        h * self.weights, rcond=None)[0]
         return h, coefficients
+
+    def _degree(self, V: Points, inner: Mask) -> int:
+        """The number of terms whose fit on S less its ``inner`` ring best predicts h there."""
+        h, w = self._read(V), self.weights
+        P = _quadratic_terms((V[self.S] - self.origin) / self.scale)
+        errors = []
+        for count in _TERMS:
+            c = np.linalg.lstsq(P[~inner, :count] * w[~inner, None], h[~inner] * w[~inner],
+                                rcond=None)[0]
+            errors.append(float(np.linalg.norm(w[inner] * (P[inner, :count] @ c - h[inner]))))
+        return _TERMS[int(np.argmin(errors))]
 
     def __call__(self, V: ArrayLike) -> Points:
         """(n, 3): ``V`` with the region filled to the surroundings' mean curvature."""
@@ -98,7 +116,7 @@ class CurvatureBase:
         X = self.fill(V)
         plain = X[self.free]
         for _ in range(_STEPS):
-            # Clipped to the range read: a quadratic is fitted, not trusted to extrapolate.
+            # Clipped to the range read: the polynomial is fitted, not trusted to extrapolate.
             hK = np.clip(self._terms(X[self.K]) @ coefficients, h.min(), h.max())
             target = hK[:, None] * vertex_normals(X, self.F)[self.K]
             X[self.free] = plain + self.fill.lu.solve(self.source @ target)
