@@ -96,6 +96,19 @@ def _handler(routes: Mapping[str, tuple[bytes, str]], allowed_host: Callable[[st
         # ends the connection (BaseHTTPRequestHandler closes it quietly).
         timeout = connection_timeout
 
+        def parse_request(self) -> bool:
+            """The base class's parse, refusing HTTP/0.x: its replies would be bare
+            bodies with no status line (the fuzzer's "GET / HTTP/0.9" with a broken
+            Host header got the 403 page that way)."""
+            if not super().parse_request():
+                return False
+            if self.request_version.startswith("HTTP/0."):
+                self.request_version = "HTTP/1.0"
+                self.close_connection = True
+                self.send_error(HTTPStatus.HTTP_VERSION_NOT_SUPPORTED)
+                return False
+            return True
+
         def _send(self, body: bool) -> None:
             path = urlsplit(self.path).path
             if not allowed_host(self.headers.get("Host")):
