@@ -86,11 +86,14 @@ def test_the_default_keeps_a_dented_cylinder_round_where_the_biharmonic_fill_fla
     truth = np.stack((np.sin(angle), z, np.cos(angle)), axis=-1).reshape(-1, 3)
     r2 = (angle ** 2 + z ** 2).ravel() / 0.25 ** 2
     outward = truth * [1.0, 0.0, 1.0]
-    dented, F, free = truth - 0.08 * np.exp(-r2)[:, None] * outward, grid_faces(n, n), r2 < 6.0
+    pit = np.clip(1.0 - r2 / 4.0, 0.0, None) ** 3  # compact: nothing of it outside the region
+    dented, F, free = truth - 0.08 * pit[:, None] * outward, grid_faces(n, n), r2 < 6.0
 
     def error(X):
         return np.sqrt(np.mean((np.hypot(X[free, 0], X[free, 2]) - 1.0) ** 2))
 
+    # The curvature around the region is constant: so is the fit, with no terms to spare.
+    assert CurvatureBase(dented, F, free, 3).terms == 1
     assert validated_fill(dented, F, free) == ("curvature", 2)
     default, biharmonic = pull(dented, F, free), pull(dented, F, free, method="biharmonic")
     assert error(default) < 0.3 * error(biharmonic) < 0.05 * error(dented)

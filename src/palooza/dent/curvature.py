@@ -107,7 +107,9 @@ class CurvatureBase:
             c = np.linalg.lstsq(P[~inner, :count] * w[~inner, None], h[~inner] * w[~inner],
                                 rcond=None)[0]
             errors.append(float(np.linalg.norm(w[inner] * (P[inner, :count] @ c - h[inner]))))
-        return _TERMS[int(np.argmin(errors))]
+        # The fewest terms that predict as well up to rounding (a cylinder's constant).
+        tie = min(errors) * (1.0 + 1e-6) + 1e-12 * float(np.linalg.norm(w[inner] * h[inner]))
+        return next(count for count, error in zip(_TERMS, errors, strict=True) if error <= tie)
 
     def __call__(self, V: ArrayLike) -> Points:
         """(n, 3): ``V`` with the region filled to the surroundings' mean curvature."""
