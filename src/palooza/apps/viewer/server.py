@@ -96,18 +96,15 @@ def _handler(routes: Mapping[str, tuple[bytes, str]], allowed_host: Callable[[st
         # ends the connection (BaseHTTPRequestHandler closes it quietly).
         timeout = connection_timeout
 
-        def parse_request(self) -> bool:
-            """The base class's parse, refusing HTTP/0.x: its replies would be bare
-            bodies with no status line (the fuzzer's "GET / HTTP/0.9" with a broken
-            Host header got the 403 page that way)."""
-            if not super().parse_request():
-                return False
+        def send_response_only(self, code: int, message: str | None = None) -> None:
+            """The base class's status line, for HTTP/0.x requests too: it leaves the
+            status line and headers out of a reply to one, so an error the parse found
+            after reading such a version (the fuzzer's "GET / HET / HTTP/0.9") or a 403
+            went out as a bare body."""
             if self.request_version.startswith("HTTP/0."):
                 self.request_version = "HTTP/1.0"
                 self.close_connection = True
-                self.send_error(HTTPStatus.HTTP_VERSION_NOT_SUPPORTED)
-                return False
-            return True
+            super().send_response_only(code, message)
 
         def _send(self, body: bool) -> None:
             path = urlsplit(self.path).path
