@@ -153,10 +153,12 @@ def test_the_safe_fill_is_kept_where_a_candidate_validates_better_but_not_by_the
     V = patch.V[patch.vertices]
     for part in region_parts(patch.faces, patch.free):
         scores = [validation_scores(V, patch.faces, part, b) for b in (2, 3, 4)]
+        best = [min(s.values()) / s[None, 2] for s in scores]
+        # Better than the safe fill at every left-out hole size, not by the margin at all.
+        assert MARGIN < max(best) < 1.0
+        # And no candidate below its own margin at every size.
         ratios = {c: [s[c] / s[None, 2] for s in scores if c in s]
                   for c in CANDIDATES if c != (None, 2)}
-        # Better than the safe fill at some left-out hole size, by its margin not at all.
-        assert min(min(r, default=1.0) for r in ratios.values()) < 1.0
         assert all(max(r) >= MARGINS.get(c[0], MARGIN) for c, r in ratios.items() if r)
         assert validated_fill(V, patch.faces, part) == (None, 2)
     # Its three parts are filled one after another, the biharmonic method's all at once.

@@ -75,17 +75,16 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     in Cazals & Pouget 2003, "Estimating differential quantities using polynomial
     fitting of osculating jets"), which takes the surface's varying curvature across the
     region (an ellipsoid's) from the whole rim rather than from the k rings a fill sees;
-    and ``"loft"``, for a band around a limb, the generalized cylinder swept along the
+    ``"loft"``, for a band around a limb, the generalized cylinder swept along the
     band's own centreline with the rims' cross-section
     (:class:`palooza.dent.loft.LoftBase`), which keeps the limb round where a fill
-    shrinks it like a soap film. Leave-out validation (:func:`validation_scores`): the
-    region and b rings around it (which are not dented) are filled from what lies
-    beyond, and each candidate is scored by how far its fill lands from those rings'
-    actual positions.
-
-    and ``"curvature"``, the region filled to the surroundings' mean curvature
-    (:class:`palooza.dent.curvature.CurvatureBase`, after Schneider & Kobbelt 2001),
-    which keeps spheres, cylinders and tori round where the fills flatten them.
+    shrinks it like a soap film; and ``"curvature"``, the region filled to the
+    surroundings' mean curvature (:class:`palooza.dent.curvature.CurvatureBase`, after
+    Schneider & Kobbelt 2001), which keeps spheres, cylinders and tubes round where the
+    fills flatten them (its offset from the fill is zero, so the fill adds nothing).
+    Leave-out validation (:func:`validation_scores`): the region and b rings around it
+    (which are not dented) are filled from what lies beyond, and each candidate is
+    scored by how far its fill lands from those rings' actual positions.
 
     The plain biharmonic fill (None, 2) is the safe candidate, the one a selection
     falls back to: another wins only where it scores below ``margin`` (or its base's
