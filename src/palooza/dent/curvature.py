@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 from palooza.dent.arrays import Mask, Points, Triangles
 from palooza.dent.operators import vertex_normals
 from palooza.dent.polyharmonic import PolyharmonicFill, fill_operators
+from palooza.errors import PaloozaError
 from palooza.polymesh import adjacency, rings
 
 # Normal-direction updates per frame: each re-solves with the fill's latest normals.
@@ -50,8 +51,9 @@ class CurvatureBase:
     constant where the curvature is (a sphere's, a cylinder's), which a quadratic
     would fit to noise and extrapolate. ``applies``: whether S holds enough vertices
     to fit a quadratic and, with ``fit``, whether the fit explains the curvature read
-    on V to :data:`SMOOTHNESS`; without ``fit`` only the count is checked (a base
-    asked whether it could apply to a region).
+    on V to :data:`SMOOTHNESS` (and the region leaves enough fixed to fill it at all);
+    without ``fit`` only the count is checked (a base asked whether it could apply to
+    a region).
     """
 
     # Whether applies can fail for want of rings around the region (see validated_fill).
@@ -68,9 +70,13 @@ class CurvatureBase:
         if not (self.applies and fit):
             return
         self.F, self.free = F, free
-        X = PolyharmonicFill(V, F, free, 2)(V)
-        L, inv_mass = fill_operators(X, F)
-        self.fill = PolyharmonicFill(V, F, free, 2, (L, inv_mass))
+        try:
+            X = PolyharmonicFill(V, F, free, 2)(V)
+            L, inv_mass = fill_operators(X, F)
+            self.fill = PolyharmonicFill(V, F, free, 2, (L, inv_mass))
+        except PaloozaError:  # too little is fixed around the region to fill it
+            self.applies = False
+            return
         self.source = L[free][:, self.K]
         # h on S reads the Laplacian's rows of S, which reach one ring beyond it.
         self.rows = (L[self.S], inv_mass.diagonal()[self.S])
