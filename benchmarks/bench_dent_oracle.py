@@ -27,15 +27,15 @@ EXTRA = ((None, 3), ("cubic", 4))
 
 def candidate(V, F, free, base, order, operators):
     """The positions of the patch V, F with ``free`` filled by one candidate, or None."""
-    fill = PolyharmonicFill(V, F, free, order, operators)
     if base is None:
-        return fill(V)
+        return PolyharmonicFill(V, F, free, order, operators)(V)
     fitted = BASES[base](V, F, free, 3)
     if not fitted.applies:
         return None
     B = fitted(V)
     X = V.copy()
-    X[free] = (B + fill(V - B))[free]
+    # Order 0: the base alone (it fills the region itself).
+    X[free] = (B + PolyharmonicFill(V, F, free, order, operators)(V - B) if order else B)[free]
     return X
 
 

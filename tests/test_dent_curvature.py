@@ -94,6 +94,6 @@ def test_the_default_keeps_a_dented_cylinder_round_where_the_biharmonic_fill_fla
 
     # The curvature around the region is constant: so is the fit, with no terms to spare.
     assert CurvatureBase(dented, F, free, 3).terms == 1
-    assert validated_fill(dented, F, free) == ("curvature", 2)
+    assert validated_fill(dented, F, free) == ("curvature", 0)
     default, biharmonic = pull(dented, F, free), pull(dented, F, free, method="biharmonic")
     assert error(default) < 0.3 * error(biharmonic) < 0.05 * error(dented)

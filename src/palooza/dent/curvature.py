@@ -45,8 +45,9 @@ class CurvatureBase:
     the 3-D coordinates, evaluates it on K, and minimizes the biharmonic fill's energy
     sum_K |L X - M h n|^2 / M over the region, n the fill's normals, updated
     :data:`_STEPS` times (h clipped to the range read on S). The result equals V off
-    the region, so it fits the interface of :data:`palooza.dent.fairing.BASES` with a
-    zero offset there. The polynomial's degree (0, 1 or 2) is the one that, fitted on
+    the region, so it fits the interface of :data:`palooza.dent.fairing.BASES` as a
+    base that fills the region itself (a candidate of order 0, with no fill of its
+    offset). The polynomial's degree (0, 1 or 2) is the one that, fitted on
     the outer rings of S in V, best predicts h on its ring nearest the region: a
     constant where the curvature is (a sphere's, a cylinder's), which a quadratic
     would fit to noise and extrapolate. ``applies``: whether S holds enough vertices

@@ -29,9 +29,10 @@ MARGIN = 0.35
 # the curvature it carries across is extrapolated farther), and its base applies only
 # where the surroundings' curvature is smooth (see CurvatureBase).
 MARGINS = {"curvature": 0.7}
-# The default's candidates, (base or None, order); the first is the safe one.
+# The default's candidates, (base or None, order); the first is the safe one. Order 0:
+# the base alone, for a base that fills the region itself (its offset around it is 0).
 CANDIDATES: tuple[Candidate, ...] = ((None, 2), ("cubic", 2), ("cubic", 3), ("loft", 2),
-                                    ("curvature", 2))
+                                    ("curvature", 0))
 
 
 def polyharmonic_fill(V: Points, F: Triangles, free: Mask, order: int | None = None,
@@ -81,7 +82,8 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     shrinks it like a soap film; and ``"curvature"``, the region filled to the
     surroundings' mean curvature (:class:`palooza.dent.curvature.CurvatureBase`, after
     Schneider & Kobbelt 2001), which keeps spheres, cylinders and tubes round where the
-    fills flatten them (its offset from the fill is zero, so the fill adds nothing).
+    fills flatten them (its candidate has order 0: the base alone, as it fills the
+    region itself).
     Leave-out validation (:func:`validation_scores`): the region and b rings around it
     (which are not dented) are filled from what lies beyond, and each candidate is
     scored by how far its fill lands from those rings' actual positions.
@@ -152,13 +154,16 @@ def validation_scores(V: Points, F: Triangles, free: Mask, band: int = 3,
     for name, k in CANDIDATES:
         if name not in offsets:
             continue
-        if k not in fills:
+        if k and k not in fills:
             try:
                 fills[k] = PolyharmonicFill(V, F, test, k, operators)
             except PaloozaError:  # too little is fixed around this hole
                 return {}
         offset = offsets[name]
-        X = (V - offset) + fills[k](offset) if name else fills[k](V)
+        if name is None:
+            X = fills[k](V)
+        else:
+            X = (V - offset) + fills[k](offset) if k else V - offset
         D = (X - V)[ring]
         error = float(np.sqrt(np.mean(np.sum(D * D, axis=1))))
         along = float(np.sqrt(np.mean(np.sum(D * normals, axis=1) ** 2)))
@@ -195,12 +200,12 @@ class ValidatedFill:
 
     def __init__(self, V: Points, F: Triangles, free: Mask, band: int = 3) -> None:
         self.parts: list[tuple[Mask, CubicBase | LoftBase | CurvatureBase | None,
-                              PolyharmonicFill]] = []
+                              PolyharmonicFill | None]] = []
         operators = fill_operators(V, F)
         for part in region_parts(F, free):
             name, order = validated_fill(V, F, part, operators=operators)
             base = BASES[name](V, F, part, band) if name else None
-            fill = PolyharmonicFill(V, F, part, order, operators)
+            fill = PolyharmonicFill(V, F, part, order, operators) if order else None
             if base is not None and not np.isfinite(base(V)[part]).all():
                 base, fill = None, PolyharmonicFill(V, F, part, 2, operators)
             self.parts.append((part, base, fill))
@@ -210,10 +215,10 @@ class ValidatedFill:
         X = np.array(V, dtype=np.float64)
         for part, base, fill in self.parts:
             if base is None:
-                X = fill(X)
+                X = fill(X) if fill else X  # the safe fill: never of order 0
             else:
                 B = base(X)
-                X[part] = (B + fill(X - B))[part]
+                X[part] = (B + fill(X - B) if fill else B)[part]
         return X
 
 
