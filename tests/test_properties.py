@@ -4,7 +4,7 @@ likewise, dent pulling moves only the region, limit points lie on the limit surf
 and invalid input raises PaloozaError, never another exception."""
 
 import numpy as np
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
@@ -171,6 +171,8 @@ def test_limit_points_lie_on_the_limit_surface(face, u, v):
                     elements=st.floats(allow_nan=True, allow_infinity=True)),
        x=st.floats(allow_nan=True, allow_infinity=True),
        tool=st.sampled_from(["aim", "cycle_frames", "retime"]))
+# A subnormal stride: 8 / stride overflowed to inf and the frames came back NaN.
+@example(p=np.zeros((1, 3)), x=2.225073858507203e-309, tool="cycle_frames")
 def test_path_tools_reject_bad_input_with_palooza_error_only(p, x, tool):
     call = {"aim": lambda: orient.aim(p, smoothing=abs(x)),
             "cycle_frames": lambda: cycle.cycle_frames(p, x, 8.0, start=x),

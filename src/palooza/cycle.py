@@ -58,7 +58,11 @@ def cycle_frames(positions: ArrayLike, stride: float, cycle_length: float,
         distance = np.where(np.einsum("ij,ij->i", t, f) < 0.0, -distance, distance)
     if not np.isfinite(start):
         raise PaloozaError(f"start must be a finite cycle frame (got {start!r})")
-    phase = float(start) + np.cumsum(distance) * (cycle_length / stride)
+    rate = cycle_length / stride
+    if not np.isfinite(rate):
+        raise PaloozaError(f"stride {stride!r} is too small for a cycle of {cycle_length:g} "
+                           "frames (the cycle frames per unit of distance overflow)")
+    phase = float(start) + np.cumsum(distance) * rate
     return np.mod(phase, cycle_length) if wrap else phase
 
 
