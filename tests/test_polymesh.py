@@ -16,6 +16,7 @@ from palooza.polymesh import (
     fan_faces,
     fan_triangles,
     half_edges,
+    orient,
     rings,
     triangulate,
     twins,
@@ -192,3 +193,43 @@ def test_border_vertices_adjacency_and_rings_of_a_grid():
     assert np.flatnonzero(two).tolist() == [2, 5, 8]
     tris = triangulate(quads, points)
     np.testing.assert_array_equal(border_vertices(tris, len(points)), border)
+
+
+def opposite_everywhere(triangles, n):
+    """Whether every interior edge's two triangles run it opposite ways."""
+    half = half_edges(np.full(len(triangles), 3), triangles.ravel())
+    _, edge, count = edge_table(half, n)
+    twin = twins(edge, count)
+    inner = twin >= 0
+    return bool(np.all(half[inner, 0] == half[twin[inner], 1]))
+
+
+@pytest.mark.parametrize("closed", [False, True])
+def test_orient_reverses_the_fewest_triangles_for_one_winding_per_piece(closed):
+    points, counts, indices = square_grid(6)
+    tris = triangulate(indices.reshape(-1, 4))
+    if closed:  # a second piece, a closed octahedron, wound the other way round
+        octahedron = np.array([[0, 2, 4], [2, 1, 4], [1, 3, 4], [3, 0, 4],
+                               [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5]]) + len(points)
+        tris = np.concatenate((tris, octahedron[:, ::-1]))
+    n = int(tris.max()) + 1
+    assert opposite_everywhere(tris, n)
+    scrambled = tris.copy()
+    flip = np.random.default_rng(2).random(len(tris)) < 0.3
+    scrambled[flip] = scrambled[flip][:, ::-1]
+    assert not opposite_everywhere(scrambled, n)
+    fixed = orient(scrambled, n)
+    assert opposite_everywhere(fixed, n)
+    # The winding most triangles of each piece had, the input's here, comes back.
+    np.testing.assert_array_equal(fixed, tris)
+
+
+def test_orient_leaves_a_moebius_strip_as_it_is():
+    k = 8  # quads around a loop, joined with a half twist
+    top, bottom = np.arange(k), np.arange(k) + k
+    nxt_top = np.r_[top[1:], bottom[0]]
+    nxt_bottom = np.r_[bottom[1:], top[0]]
+    quads = np.stack((top, nxt_top, nxt_bottom, bottom), axis=1)
+    tris = triangulate(quads)
+    assert not opposite_everywhere(tris, 2 * k)  # no winding of it is
+    np.testing.assert_array_equal(orient(tris, 2 * k), tris)

@@ -44,6 +44,7 @@ __all__ = [
     "fan_faces",
     "fan_triangles",
     "half_edges",
+    "orient",
     "rings",
     "triangulate",
     "twins",
@@ -301,6 +302,37 @@ def triangulate(faces: Faces, points: ArrayLike | None = None) -> Ints:
     position = np.arange(len(face)) - face_offsets(counts - 2)[face]
     order = np.lexsort((face, position, counts[face]))
     return fan_triangles(counts, indices, start)[order]
+
+
+def orient(triangles: Ints, n: int) -> Ints:
+    """(t, 3) the triangles, some reversed, so that every edge's two faces run it opposite
+    ways: one orientation per connected orientable piece, the one most of its triangles
+    already have (a piece that cannot be oriented, a Moebius strip, is left as it is).
+
+    Each triangle is a node twice over, kept and reversed; an edge run the same way by
+    its two faces joins each one's kept node to the other's reversed node, an edge run
+    opposite ways joins like to like. On this double cover an orientable piece falls
+    into two components, each a consistent orientation of the whole piece (connected
+    components instead of a walk over the faces).
+    """
+    t = len(triangles)
+    half = half_edges(np.full(t, 3), triangles.ravel())
+    _, edge, count = edge_table(half, n)
+    twin = twins(edge, count)
+    h = np.flatnonzero(twin > np.arange(len(twin)))
+    a, b = h // 3, twin[h] // 3
+    same = half[h, 0] == half[twin[h], 0]
+    rows = np.concatenate((a, a + t))
+    cols = np.concatenate((np.where(same, b + t, b), np.where(same, b, b + t)))
+    graph = sp.coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(2 * t, 2 * t))
+    components, label = connected_components(graph, directed=False)
+    kept, reversed_ = label[:t], label[t:]
+    votes = np.bincount(kept, minlength=components)
+    flip = (kept != reversed_) & ((votes[reversed_] > votes[kept])
+                                  | ((votes[reversed_] == votes[kept]) & (reversed_ < kept)))
+    out = np.array(triangles, dtype=np.int64)
+    out[flip] = out[flip][:, ::-1]
+    return out
 
 
 def adjacency(faces: Faces, n: int) -> Any:

@@ -30,6 +30,7 @@ from palooza.polymesh import (
     adjacency,
     border_vertices,
     check_degenerate,
+    orient,
     rings,
     triangulate,
     validate_triangles,
@@ -149,7 +150,8 @@ class DentPatch:
 
     Validates V, F (see :func:`palooza.polymesh.validate_triangles`) and the region; holds
     the mesh's triangles, the (n,) ``region`` weights, the patch's global vertex indices
-    ``vertices``, its triangles ``faces`` in local indices, the local mask ``free`` of
+    ``vertices``, its triangles ``faces`` in local indices (oriented alike, see
+    :func:`palooza.polymesh.orient`: the input's winding may vary), the local mask ``free`` of
     the vertices that may move and their ``weights``.
     """
 
@@ -169,7 +171,8 @@ class DentPatch:
         self.vertices = np.unique(faces)
         local = np.full(n, -1)
         local[self.vertices] = np.arange(len(self.vertices))
-        self.faces = local[faces]
+        # Normals (the bases' fits, the rest pose's frames) need one orientation.
+        self.faces = orient(local[faces], len(self.vertices))
         self.free = free[self.vertices]
         count, label = connected_components(adjacency(self.faces, len(self.vertices)),
                                             directed=False)
