@@ -1,5 +1,5 @@
 """Shared fixtures: real USD shots written to temporary folders, the real CLI, and a
-squeezed limb for the dent tools."""
+squeezed limb and a dented sphere for the dent tools."""
 
 import os
 import subprocess
@@ -87,3 +87,30 @@ def squeezed_limb(nu=40, nv=60, seed=0):
     turn = np.linalg.qr(rng.normal(size=(3, 3)))[0]
     return (rest @ turn.T + [0.5, -1.0, 2.0], dented @ turn.T + [0.5, -1.0, 2.0],
             grid_faces(nu, nv, periodic_u=True), np.abs(Z) < 0.45)
+
+
+def dented_sphere_patch(n=41, depth=0.08, jitter=0.0, seed=3, compact=False):
+    """A 1-radius sphere patch over 100 x 100 degrees, a Gaussian pit pressed in at its
+    middle along the normals; (truth, dented, faces, region). ``jitter``: each vertex
+    moved along the sphere by up to that share of the grid step (an irregular mesh);
+    ``compact``: a pit of compact support instead, 0 from halfway to the region's edge."""
+    lon, lat = np.meshgrid(np.linspace(-0.87, 0.87, n), np.linspace(-0.87, 0.87, n))
+    step = 1.74 / (n - 1)
+    move = np.random.default_rng(seed).uniform(-jitter * step, jitter * step, (2, n, n))
+    lon, lat = lon + move[0], lat + move[1]
+    truth = np.stack((np.cos(lat) * np.sin(lon), np.sin(lat), np.cos(lat) * np.cos(lon)),
+                     axis=-1).reshape(-1, 3)
+    r2 = (lon ** 2 + lat ** 2).ravel() / 0.2 ** 2
+    pit = np.clip(1.0 - r2 / 1.5, 0.0, None) ** 3 if compact else np.exp(-r2)
+    dented = truth * (1.0 - depth * pit)[:, None]
+    return truth, dented, grid_faces(n, n), r2 < 6.0
+
+
+def assert_follows_rigid_motion(base, V, atol=1e-9):
+    """A dent base set up on V gives, on V turned and moved, its result on V turned and
+    moved (to ``atol``)."""
+    angle = np.radians(35.0)
+    R = np.array([[np.cos(angle), 0.0, np.sin(angle)], [0.0, 1.0, 0.0],
+                  [-np.sin(angle), 0.0, np.cos(angle)]])
+    shift = np.array([0.3, -1.2, 2.0])
+    np.testing.assert_allclose(base(V @ R.T + shift), base(V) @ R.T + shift, rtol=0, atol=atol)

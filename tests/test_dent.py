@@ -148,7 +148,7 @@ def test_default_beats_the_smoothing_baselines_tenfold_on_a_dented_belly():
 
 
 def test_the_safe_fill_is_kept_where_a_candidate_validates_better_but_not_by_the_margin():
-    case = belly(scale=0.5)
+    case = neck("across", scale=0.6)
     patch = DentPatch(case.dented, case.F, case.region)
     V = patch.V[patch.vertices]
     for part in region_parts(patch.faces, patch.free):
@@ -161,7 +161,6 @@ def test_the_safe_fill_is_kept_where_a_candidate_validates_better_but_not_by_the
                   for c in CANDIDATES if c != (None, 2)}
         assert all(max(r) >= MARGINS.get(c[0], MARGIN) for c, r in ratios.items() if r)
         assert validated_fill(V, patch.faces, part) == (None, 2)
-    # Its three parts are filled one after another, the biharmonic method's all at once.
     np.testing.assert_allclose(pull(case.dented, case.F, case.region),
                                pull(case.dented, case.F, case.region, method="biharmonic"),
                                rtol=0, atol=1e-13)

@@ -2,23 +2,13 @@
 
 import numpy as np
 import pytest
+from conftest import assert_follows_rigid_motion, dented_sphere_patch
 from dent_cases import grid_faces
 
 from palooza.dent import pull
 from palooza.dent.curvature import CurvatureBase
 from palooza.dent.fairing import validated_fill
 from palooza.dent.polyharmonic import PolyharmonicFill
-
-
-def dented_sphere_patch(n=41, depth=0.08):
-    """A 1-radius sphere patch over 100 x 100 degrees, a Gaussian pit pressed in at its
-    middle along the normals; (truth, dented, faces, region)."""
-    lon, lat = np.meshgrid(np.linspace(-0.87, 0.87, n), np.linspace(-0.87, 0.87, n))
-    truth = np.stack((np.cos(lat) * np.sin(lon), np.sin(lat), np.cos(lat) * np.cos(lon)),
-                     axis=-1).reshape(-1, 3)
-    r2 = (lon ** 2 + lat ** 2).ravel() / 0.2 ** 2
-    dented = truth * (1.0 - depth * np.exp(-r2))[:, None]
-    return truth, dented, grid_faces(n, n), r2 < 6.0
 
 
 def radial_error(X, free):
@@ -53,12 +43,7 @@ def test_a_plane_stays_exactly_flat():
 def test_the_fill_set_up_on_one_frame_follows_the_surface_moved_rigidly():
     truth, dented, F, free = dented_sphere_patch()
     base = CurvatureBase(dented, F, free, 3)
-    angle = np.radians(35.0)
-    R = np.array([[np.cos(angle), 0.0, np.sin(angle)], [0.0, 1.0, 0.0],
-                  [-np.sin(angle), 0.0, np.cos(angle)]])
-    shift = np.array([0.3, -1.2, 2.0])
-    np.testing.assert_allclose(base(dented @ R.T + shift), base(dented) @ R.T + shift,
-                               rtol=0, atol=1e-9)
+    assert_follows_rigid_motion(base, dented)
 
 
 @pytest.mark.parametrize("band", [1, 2])
@@ -80,7 +65,7 @@ def test_no_candidate_where_the_curvature_read_around_the_region_is_noise():
     assert not CurvatureBase(moved, F, free, 3).applies
 
 
-def test_the_default_keeps_a_dented_cylinder_round_where_the_biharmonic_fill_flattens_it():
+def test_a_dented_cylinder_is_filled_round_where_the_biharmonic_fill_flattens_it():
     n = 41
     angle, z = np.meshgrid(np.linspace(-1.3, 1.3, n), np.linspace(-1.3, 1.3, n))
     truth = np.stack((np.sin(angle), z, np.cos(angle)), axis=-1).reshape(-1, 3)
@@ -93,7 +78,10 @@ def test_the_default_keeps_a_dented_cylinder_round_where_the_biharmonic_fill_fla
         return np.sqrt(np.mean((np.hypot(X[free, 0], X[free, 2]) - 1.0) ** 2))
 
     # The curvature around the region is constant: so is the fit, with no terms to spare.
-    assert CurvatureBase(dented, F, free, 3).terms == 1
-    assert validated_fill(dented, F, free) == ("curvature", 0)
-    default, biharmonic = pull(dented, F, free), pull(dented, F, free, method="biharmonic")
-    assert error(default) < 0.3 * error(biharmonic) < 0.05 * error(dented)
+    base = CurvatureBase(dented, F, free, 3)
+    assert base.terms == 1
+    curvature, biharmonic = error(base(dented)), error(pull(dented, F, free, method="biharmonic"))
+    assert curvature < 0.1 * biharmonic < 0.05 * error(dented)
+    # A cylinder is a quadric, which the quadric base fits exactly: the default picks it.
+    assert validated_fill(dented, F, free)[0] == "quadric"
+    assert error(pull(dented, F, free)) < 0.5 * curvature

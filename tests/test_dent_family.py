@@ -14,6 +14,7 @@ from palooza.dent.fairing import region_parts, validated_fill
 from palooza.dent.loft import LoftBase, annulus_sides
 from palooza.dent.operators import mass_matrix
 from palooza.dent.pull import DentPatch
+from palooza.dent.quadric import QuadricBase
 
 AXES = np.array([1.0, 0.75, 1.25])
 
@@ -130,3 +131,27 @@ def test_fixed_surroundings_in_two_pieces_that_are_no_limb_are_no_loft():
     V, F, free = patch.V[patch.vertices], patch.faces, patch.free
     assert annulus_sides(F, free) is not None
     assert not LoftBase(V, F, free, 3).applies
+
+
+def test_a_pit_at_the_tip_of_an_ellipsoid_comes_back_onto_it():
+    # The biharmonic fill ends farther off the ellipsoid than the dent (it flattens the
+    # tip); an ellipsoid is a quadric, which the quadric base fits whatever its mesh.
+    V, F, normals = closed_ellipsoid()
+    dented, region = two_dents(V, normals, [[0.0, 0.0, 1.0]])
+    X = QuadricBase(dented, F, region, 3)(dented)
+    moved = np.abs(X - dented).max(axis=1) > 0
+    assert region.sum() < moved.sum() < len(V)
+    biharmonic = off_ellipsoid(pull(dented, F, region, method="biharmonic"), region)
+    assert biharmonic > off_ellipsoid(dented, region)
+    assert validated_fill(dented, F, region)[0] == "quadric"
+    assert off_ellipsoid(pull(dented, F, region), region) < 0.1 * biharmonic
+
+
+def test_the_pull_does_not_depend_on_the_faces_winding():
+    V, F, normals = closed_ellipsoid()
+    dented, region = two_dents(V, normals, [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
+    scrambled = F.copy()
+    flip = np.random.default_rng(5).random(len(F)) < 0.5
+    scrambled[flip] = scrambled[flip][:, ::-1]
+    np.testing.assert_allclose(pull(dented, scrambled, region), pull(dented, F, region),
+                               rtol=0, atol=1e-9)

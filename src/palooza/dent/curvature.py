@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike, NDArray
 from palooza.dent.arrays import Mask, Points, Triangles
 from palooza.dent.operators import vertex_normals
 from palooza.dent.polyharmonic import PolyharmonicFill, fill_operators
+from palooza.dent.quadric import quadratic_terms
 from palooza.errors import PaloozaError
 from palooza.polymesh import adjacency, rings
 
@@ -54,7 +55,8 @@ class CurvatureBase:
     to fit a quadratic and, with ``fit``, whether the fit explains the curvature read
     on V to :data:`SMOOTHNESS` (and the region leaves enough fixed to fill it at all);
     without ``fit`` only the count is checked (a base asked whether it could apply to
-    a region).
+    a region). ``fill``: the biharmonic fill of ``free`` on V, if one is factored
+    already.
     """
 
     # Whether applies can fail for want of rings around the region (see validated_fill).
@@ -62,7 +64,8 @@ class CurvatureBase:
     # Whether it moves vertices along the surface as well as onto it (validation_scores).
     slides = True
 
-    def __init__(self, V: Points, F: Triangles, free: Mask, band: int, fit: bool = True) -> None:
+    def __init__(self, V: Points, F: Triangles, free: Mask, band: int, fit: bool = True,
+                 fill: PolyharmonicFill | None = None) -> None:
         A = adjacency(F, len(V))
         around = rings(A, free, 1 + band)
         self.K = free | around[0]
@@ -72,7 +75,7 @@ class CurvatureBase:
             return
         self.F, self.free = F, free
         try:
-            X = PolyharmonicFill(V, F, free, 2)(V)
+            X = (fill or PolyharmonicFill(V, F, free, 2))(V)
             L, inv_mass = fill_operators(X, F)
             self.fill = PolyharmonicFill(V, F, free, 2, (L, inv_mass))
         except PaloozaError:  # too little is fixed around the region to fill it
@@ -91,7 +94,7 @@ class CurvatureBase:
         self.applies = size > 0.0 and float(np.linalg.norm(residual)) < SMOOTHNESS * size
 
     def _terms(self, P: Points) -> NDArray[np.float64]:
-        return _quadratic_terms((P - self.origin) / self.scale)[:, :self.terms]
+        return quadratic_terms((P - self.origin) / self.scale)[:, :self.terms]
 
     def _read(self, V: Points) -> NDArray[np.float64]:
         """h = n . M^-1 L V on S."""
@@ -108,7 +111,7 @@ class CurvatureBase:
     def _degree(self, V: Points, inner: Mask) -> int:
         """The number of terms whose fit on S less its ``inner`` ring best predicts h there."""
         h, w = self._read(V), self.weights
-        P = _quadratic_terms((V[self.S] - self.origin) / self.scale)
+        P = quadratic_terms((V[self.S] - self.origin) / self.scale)
         errors = []
         for count in _TERMS:
             c = np.linalg.lstsq(P[~inner, :count] * w[~inner, None], h[~inner] * w[~inner],
@@ -130,9 +133,3 @@ class CurvatureBase:
             target = hK[:, None] * vertex_normals(X, self.F)[self.K]
             X[self.free] = plain + self.fill.lu.solve(self.source @ target)
         return X
-
-
-def _quadratic_terms(P: Points) -> NDArray[np.float64]:
-    """(n, 10) monomials of degree at most 2 in the coordinates of P."""
-    x, y, z = P.T
-    return np.stack((np.ones_like(x), x, y, z, x * x, y * y, z * z, x * y, y * z, z * x), axis=1)

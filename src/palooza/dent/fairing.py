@@ -1,14 +1,15 @@
 """Polyharmonic fairing of a dent region over fixed surroundings: palooza's default pull.
 
 The region is filled with a bi- or triharmonic surface, either directly or as an offset
-from a base fitted to the rim (a cubic height field; for a band around a limb, a lofted
-generalized cylinder), or filled to the surroundings' mean curvature; rim validation
-picks it per connected region.
+from a base fitted to the rim (a cubic height field, an implicit quadric; for a band
+around a limb, a lofted generalized cylinder), or filled to the surroundings' mean
+curvature; rim validation picks it per connected region.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TypeAlias
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -19,6 +20,7 @@ from palooza.dent.curvature import CurvatureBase
 from palooza.dent.loft import LoftBase
 from palooza.dent.operators import vertex_normals
 from palooza.dent.polyharmonic import PolyharmonicFill, fill_operators
+from palooza.dent.quadric import QuadricBase
 from palooza.errors import PaloozaError
 from palooza.polymesh import adjacency, border_vertices, rings
 
@@ -32,7 +34,7 @@ MARGINS = {"curvature": 0.7}
 # The default's candidates, (base or None, order); the first is the safe one. Order 0:
 # the base alone, for a base that fills the region itself (its offset around it is 0).
 CANDIDATES: tuple[Candidate, ...] = ((None, 2), ("cubic", 2), ("cubic", 3), ("loft", 2),
-                                    ("curvature", 0))
+                                    ("curvature", 0), ("quadric", 2), ("quadric", 3))
 
 
 def polyharmonic_fill(V: Points, F: Triangles, free: Mask, order: int | None = None,
@@ -83,7 +85,10 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     surroundings' mean curvature (:class:`palooza.dent.curvature.CurvatureBase`, after
     Schneider & Kobbelt 2001), which keeps spheres, cylinders and tubes round where the
     fills flatten them (its candidate has order 0: the base alone, as it fills the
-    region itself).
+    region itself); and ``"quadric"``, the implicit quadric fitted to the surroundings'
+    points and normals (:class:`palooza.dent.quadric.QuadricBase`), exact on planes,
+    spheres, cylinders, ellipsoids and saddles whatever their tessellation, where the
+    curvature fill reads noise.
     Leave-out validation (:func:`validation_scores`): the region and b rings around it
     (which are not dented) are filled from what lies beyond, and each candidate is
     scored by how far its fill lands from those rings' actual positions.
@@ -94,8 +99,10 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     of several sizes must agree; a cubic that is no height field any more around a
     larger hole is near its limit), except that a base whose fit needs rings beyond
     the hole the patch may not hold (the loft, the curvature fill) needs two b only;
-    the best at the largest b then wins. Where
-    validation cannot tell, the result is the biharmonic fill's. (The triharmonic fill
+    the best at the largest b then wins, except that a winning loft is taken over the
+    others (the left-out rings are not dented, so no score sees where along the
+    surface a base puts a dented vertex; on a band the loft's move is skinning's own).
+    Where validation cannot tell, the result is the biharmonic fill's. (The triharmonic fill
     of the positions is no candidate: on the benchmark family its scores did not
     predict its error.) operators: :func:`fill_operators` of V, F, if already built.
     """
@@ -112,7 +119,11 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     winners = {c: r[-1] for c, r in ratios.items()
                if len(r) >= (2 if c[0] and BASES[c[0]].needs_room else len(bands))
                and max(r) < (MARGINS.get(c[0], margin) if c[0] else margin)}
-    return min(winners, key=winners.__getitem__) if winners else (None, 2)
+    # The left-out rings are not dented, so their scores cannot tell where along the
+    # surface a base puts a dented vertex. On a band the loft moves it toward the limb's
+    # axis, as skinning collapsed it (the quadric's normals differ on an elliptic limb).
+    lofts = [c for c in winners if c[0] == "loft"]
+    return lofts[0] if lofts else min(winners, key=winners.__getitem__, default=(None, 2))
 
 
 def validation_scores(V: Points, F: Triangles, free: Mask, band: int = 3,
@@ -141,16 +152,20 @@ def validation_scores(V: Points, F: Triangles, free: Mask, band: int = 3,
         return {}  # every left-out vertex is on the border: nothing to score on
     test = free | ring
     floor = 1e-12 * float(np.ptp(V[ring], axis=0).max())
+    operators = operators or fill_operators(V, F)
+    fills: dict[int, PolyharmonicFill] = {}
+    try:
+        fills[2] = PolyharmonicFill(V, F, test, 2, operators)
+    except PaloozaError:  # too little is fixed around this hole
+        return {}
     offsets: dict[str | None, Points] = {None: np.zeros_like(V)}
     for base_name, Base in BASES.items():
-        base = Base(V, F, test, band)
+        base = Base(V, F, test, band, fill=fills[2])
         if base.applies and Base(V, F, free, band, fit=False).applies:
             offsets[base_name] = V - base(V)
     scores: dict[Candidate, float] = {}
     normals = vertex_normals(V, F)[ring]
     safe_along = 0.0  # the safe fill's RMS offset along the normals (the first candidate)
-    fills: dict[int, PolyharmonicFill] = {}
-    operators = operators or fill_operators(V, F)
     for name, k in CANDIDATES:
         if name not in offsets:
             continue
@@ -199,13 +214,13 @@ class ValidatedFill:
     """
 
     def __init__(self, V: Points, F: Triangles, free: Mask, band: int = 3) -> None:
-        self.parts: list[tuple[Mask, CubicBase | LoftBase | CurvatureBase | None,
-                              PolyharmonicFill | None]] = []
+        self.parts: list[tuple[Mask, Base | None, PolyharmonicFill | None]] = []
         operators = fill_operators(V, F)
         for part in region_parts(F, free):
             name, order = validated_fill(V, F, part, operators=operators)
-            base = BASES[name](V, F, part, band) if name else None
             fill = PolyharmonicFill(V, F, part, order, operators) if order else None
+            base = BASES[name](V, F, part, band, fill=fill if order == 2 else None) \
+                if name else None
             if base is not None and not np.isfinite(base(V)[part]).all():
                 base, fill = None, PolyharmonicFill(V, F, part, 2, operators)
             self.parts.append((part, base, fill))
@@ -231,9 +246,10 @@ class CubicBase:
     the frame's z onto it, so V - base(V) is the height off the fit (0 on the rings
     wherever the surroundings are such a height field, e.g. a plane). ``applies``
     says whether the rings are a height field over the frame at all: every ring
-    vertex normal on the same side of the frame's plane. ``fit`` is there for the
-    interface of :data:`BASES` (a base asked only whether it applies): the frame is
-    all this base sets up.
+    vertex normal on the same side of the frame's plane. ``fit`` and ``fill`` are there
+    for the interface of :data:`BASES` (a base asked only whether it applies; the
+    region's biharmonic fill, which bases that start from it reuse): the frame is all
+    this base sets up.
     """
 
     # Whether applies can fail for want of rings around the region (see validated_fill).
@@ -241,7 +257,8 @@ class CubicBase:
     # Whether it moves vertices along the surface as well as onto it (validation_scores).
     slides = False
 
-    def __init__(self, V: Points, F: Triangles, free: Mask, band: int, fit: bool = True) -> None:
+    def __init__(self, V: Points, F: Triangles, free: Mask, band: int, fit: bool = True,
+                 fill: PolyharmonicFill | None = None) -> None:
         self.ring = np.any(rings(adjacency(F, len(V)), free, band), axis=0)
         # A cubic has 10 coefficients: fewer ring vertices cannot fit one.
         self.applies = int(self.ring.sum()) >= 10
@@ -277,5 +294,6 @@ def _cubic_terms(Q: Points) -> Points:
 
 
 # The bases a validated fill may fill the offset from, by name (see validated_fill).
-BASES: dict[str, type[CubicBase] | type[LoftBase] | type[CurvatureBase]] = {
-    "cubic": CubicBase, "loft": LoftBase, "curvature": CurvatureBase}
+Base: TypeAlias = CubicBase | LoftBase | CurvatureBase | QuadricBase
+BASES: dict[str, type[Base]] = {
+    "cubic": CubicBase, "loft": LoftBase, "curvature": CurvatureBase, "quadric": QuadricBase}

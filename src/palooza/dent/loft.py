@@ -73,6 +73,8 @@ class LoftBase:
     round again, centred where it was; the rims move only by the Fourier fit's residual.
     ``applies`` says whether ``free`` is a band at all (see :func:`annulus_sides`) with
     room around it for the fit's rings; with ``fit`` False only that is worked out.
+    ``fill`` is there for the interface of :data:`palooza.dent.fairing.BASES` (the
+    loft's own fill is harmonic, of the coordinate s).
     """
 
     # applies is False around a band too close to the patch's edge for the fit's rings.
@@ -80,7 +82,8 @@ class LoftBase:
     # Whether it moves vertices along the surface as well as onto it (validation_scores).
     slides = False
 
-    def __init__(self, V: Points, F: Triangles, free: Mask, band: int, fit: bool = True) -> None:
+    def __init__(self, V: Points, F: Triangles, free: Mask, band: int, fit: bool = True,
+                 fill: PolyharmonicFill | None = None) -> None:
         sides = annulus_sides(F, free)
         self.applies = sides is not None
         if sides is None:
