@@ -75,9 +75,10 @@ def uniform_laplacian(A: sp.spmatrix) -> sp.spmatrix:
 def vertex_normals(V: Points, F: Triangles) -> Points:
     """(n, 3) unit vertex normals, the area-weighted mean of the incident face normals."""
     fn = np.cross(V[F[:, 1]] - V[F[:, 0]], V[F[:, 2]] - V[F[:, 0]])
-    N = np.zeros_like(V)
-    for k in range(3):
-        np.add.at(N, F[:, k], fn)
+    # Per coordinate, a bincount of the corners (half the time of np.add.at).
+    corners, weights = F.ravel(), np.repeat(fn, 3, axis=0)
+    N = np.stack([np.bincount(corners, weights[:, k], minlength=len(V)) for k in range(3)],
+                 axis=1)
     length = np.linalg.norm(N, axis=1, keepdims=True)
     return N / np.where(length > 0.0, length, 1.0)
 

@@ -14,10 +14,10 @@ distance to first order).
 """
 
 import numpy as np
-import scipy.sparse as sp
 from numpy.typing import ArrayLike, NDArray
 
 from palooza.dent.arrays import Mask, Points, Triangles
+from palooza.dent.operators import vertex_normals
 from palooza.dent.polyharmonic import PolyharmonicFill
 from palooza.errors import PaloozaError
 from palooza.polymesh import adjacency, rings
@@ -64,14 +64,8 @@ class QuadricBase:
         around = rings(adjacency(F, len(V)), free, max(band, _REACH))
         self.ring = np.any(around[:band], axis=0)
         self.moved = free | np.any(around[:_REACH], axis=0)
-        # The rings' vertex normals: the sum of their faces' area-weighted normals.
+        # The faces the rings' vertex normals come from.
         self.faces = F[np.any(self.ring[F], axis=1)]
-        local = np.cumsum(self.ring) - 1
-        corner = self.ring[self.faces].ravel()
-        self.incidence = sp.csr_matrix(
-            (np.ones(int(corner.sum())), (local[self.faces.ravel()[corner]],
-                                          np.repeat(np.arange(len(self.faces)), 3)[corner])),
-            shape=(int(self.ring.sum()), len(self.faces)))
         self.applies = int(self.ring.sum()) >= 10
         if not (self.applies and fit):
             return
@@ -91,9 +85,7 @@ class QuadricBase:
         # The rings' principal axes, so the fit does not depend on how the mesh is turned.
         axes = np.linalg.svd(P - origin, full_matrices=False)[2]
         scale = float(np.sqrt(np.mean(np.sum((P - origin) ** 2, axis=1)))) or 1.0
-        E1, E2 = (X[self.faces[:, k]] - X[self.faces[:, 0]] for k in (1, 2))
-        N = self.incidence @ np.cross(E1, E2)
-        N /= np.sqrt(_rows(N, N))[:, None]
+        N = vertex_normals(X, self.faces)[self.ring]
         A, b, c = _form(_fit((P - origin) @ axes.T / scale, N @ axes.T))
         Q0, Q = ((Y[self.moved] - origin) @ axes.T / scale for Y in (V, X))
         with np.errstate(divide="ignore", invalid="ignore"):
