@@ -3,16 +3,23 @@ region of a closed surface, a band beside a patch, and the biharmonic yardstick.
 
 import numpy as np
 import pytest
-from conftest import squeezed_limb
-from dent_cases import belly
+from conftest import dented_sphere_patch, squeezed_limb
+from dent_cases import belly, grid_faces
 from dent_family import biharmonic_reference
 from scipy.spatial import ConvexHull
 
 from palooza import PaloozaError
 from palooza.dent import pull
-from palooza.dent.fairing import region_parts, validated_fill
+from palooza.dent.fairing import (
+    MARGIN,
+    flat_surroundings,
+    region_parts,
+    validated_fill,
+    validation_scores,
+)
 from palooza.dent.loft import LoftBase, annulus_sides
 from palooza.dent.operators import mass_matrix
+from palooza.dent.polyharmonic import PolyharmonicFill
 from palooza.dent.pull import DentPatch
 from palooza.dent.quadric import QuadricBase
 
@@ -155,3 +162,52 @@ def test_the_pull_does_not_depend_on_the_faces_winding():
     scrambled[flip] = scrambled[flip][:, ::-1]
     np.testing.assert_allclose(pull(dented, scrambled, region), pull(dented, F, region),
                                rtol=0, atol=1e-9)
+
+
+def grid_plane(n=41):
+    """A flat n-by-n grid over [-1, 1]^2: (positions, faces, x, y)."""
+    x, y = (c.ravel() for c in np.meshgrid(np.linspace(-1, 1, n), np.linspace(-1, 1, n)))
+    return np.c_[x, y, 0 * x], grid_faces(n, n), x, y
+
+
+def test_a_plane_creased_into_its_rings_keeps_the_biharmonic_fill():
+    # The crease runs past the region's ends, so the rings are dented there, and a base
+    # fitted to them validated below the margin at every hole size; on the family such
+    # a base ended worse than the biharmonic fill, which restores a plane exactly.
+    truth, F, x, y = grid_plane()
+    crease = 0.5 * np.exp(-(x / 0.08) ** 2) * np.clip(1 - (y / 0.65) ** 2, 0, None) ** 2
+    dented, region = truth - np.c_[0 * x, 0 * x, crease], (np.abs(x) < 0.4) & (np.abs(y) < 0.6)
+    for band in (2, 3, 4):
+        scores = validation_scores(dented, F, region, band)
+        assert min(v for c, v in scores.items() if c[0]) < MARGIN * scores[None, 2]
+    assert flat_surroundings(dented, F, region)
+    assert validated_fill(dented, F, region) == (None, 2)
+    np.testing.assert_allclose(pull(dented, F, region),
+                               pull(dented, F, region, method="biharmonic"), rtol=0, atol=1e-13)
+
+
+def test_a_curved_surface_is_not_taken_for_flat():
+    truth, dented, F, region = dented_sphere_patch()
+    assert not flat_surroundings(dented, F, region)
+    assert validated_fill(dented, F, region)[0] is not None
+
+
+def test_parts_left_to_the_safe_fill_are_filled_in_one_solve():
+    # Two pits whose regions lie one ring apart: filled one after the other, each sees
+    # the other's dent within its two rings and stays off the plane; filled together
+    # they are the whole region's biharmonic fill, the plane.
+    truth, F, x, y = grid_plane()
+    r = np.hypot(np.abs(x) - 0.23, y)
+    pits = 0.1 * np.clip(1 - (r / 0.2) ** 2, 0, None) ** 3
+    dented, region = truth - np.c_[0 * x, 0 * x, pits], r < 0.2
+    parts = region_parts(F, region)
+    assert len(parts) == 2
+    assert all(validated_fill(dented, F, part) == (None, 2) for part in parts)
+    in_turn = dented
+    for part in parts:
+        in_turn = PolyharmonicFill(in_turn, F, part, 2)(in_turn)
+    assert np.abs(in_turn[:, 2]).max() > 1e-5
+    X = pull(dented, F, region)
+    assert np.abs(X[:, 2]).max() < 1e-12
+    whole = PolyharmonicFill(dented, F, region, 2)(dented)
+    np.testing.assert_allclose(X, whole, rtol=0, atol=1e-13)

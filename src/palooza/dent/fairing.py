@@ -31,6 +31,11 @@ MARGIN = 0.35
 # the curvature it carries across is extrapolated farther), and its base applies only
 # where the surroundings' curvature is smooth (see CurvatureBase).
 MARGINS = {"curvature": 0.7}
+# Surroundings whose RMS distance off their own plane is at most this share of the
+# safe fill's RMS move in the region count as flat (see flat_surroundings). On the
+# benchmark family's planes the share was 0 to 0.018 (a dent running into the rings);
+# on every curved or bumpy surface 0.13 at least (bumpy planes).
+FLAT = 0.05
 # The default's candidates, (base or None, order); the first is the safe one. Order 0:
 # the base alone, for a base that fills the region itself (its offset around it is 0).
 CANDIDATES: tuple[Candidate, ...] = ((None, 2), ("cubic", 2), ("cubic", 3), ("loft", 2),
@@ -68,7 +73,8 @@ def fill_operator(V: Points, F: Triangles, free: Mask,
 
 
 def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (2, 3, 4),
-                   margin: float = MARGIN, operators: Operators | None = None) -> Candidate:
+                   margin: float = MARGIN, operators: Operators | None = None,
+                   fill: PolyharmonicFill | None = None) -> Candidate:
     """The fill, (base or None, order), that best predicts the region's undented rim.
 
     Candidates (:data:`CANDIDATES`): the biharmonic fill of the positions (Botsch &
@@ -102,11 +108,17 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     the best at the largest b then wins, except that a winning loft is taken over the
     others (the left-out rings are not dented, so no score sees where along the
     surface a base puts a dented vertex; on a band the loft's move is skinning's own).
-    Where validation cannot tell, the result is the biharmonic fill's. (The triharmonic fill
-    of the positions is no candidate: on the benchmark family its scores did not
-    predict its error.) operators: :func:`fill_operators` of V, F, if already built.
+    Where validation cannot tell, the result is the biharmonic fill's, and so it is
+    where the surroundings are flat (:func:`flat_surroundings`): the biharmonic fill
+    restores a plane exactly, so no base can do better there, and a base fitted to
+    rings that are flat but for the dent's own reach into them bends with it. (The
+    triharmonic fill of the positions is no candidate: on the benchmark family its
+    scores did not predict its error.) operators: :func:`fill_operators` of V, F, and
+    fill: the region's biharmonic fill, if already built.
     """
     operators = operators or fill_operators(V, F)
+    if flat_surroundings(V, F, free, operators=operators, fill=fill):
+        return None, 2
     ratios: dict[Candidate, list[float]] = {}
     for band in bands:
         scores = validation_scores(V, F, free, band, operators)
@@ -124,6 +136,31 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     # axis, as skinning collapsed it (the quadric's normals differ on an elliptic limb).
     lofts = [c for c in winners if c[0] == "loft"]
     return lofts[0] if lofts else min(winners, key=winners.__getitem__, default=(None, 2))
+
+
+def flat_surroundings(V: Points, F: Triangles, free: Mask, band: int = 3,
+                      operators: Operators | None = None,
+                      fill: PolyharmonicFill | None = None) -> bool:
+    """Whether the ``band`` rings around ``free`` lie in a plane, next to the dent.
+
+    The discrete biharmonic fill reproduces a plane exactly (the cotangent Laplacian's
+    linear precision), so where the rings are flat it is the answer. Flat here means
+    that the rings' RMS distance from their least-squares plane (PCA) is at most
+    :data:`FLAT` times the RMS distance the region's biharmonic fill (``fill``, built
+    here if not given) moves its vertices: the dent's size, as the rings alone cannot
+    tell a plane from a gently curved surface at any absolute scale.
+    """
+    ring = np.any(rings(adjacency(F, len(V)), free, band), axis=0)
+    if ring.sum() < 3:
+        return False
+    try:
+        fill = fill or PolyharmonicFill(V, F, free, 2, operators)
+    except PaloozaError:  # too little is fixed around the region: validation decides
+        return False
+    P = V[ring] - V[ring].mean(axis=0)
+    normal = np.linalg.svd(P, full_matrices=False)[2][-1]
+    move = np.sqrt(np.mean(np.sum((fill(V) - V)[free] ** 2, axis=1)))
+    return bool(np.sqrt(np.mean((P @ normal) ** 2)) <= FLAT * move)
 
 
 def validation_scores(V: Points, F: Triangles, free: Mask, band: int = 3,
@@ -209,32 +246,38 @@ class ValidatedFill:
 
     Built once from the surface V, F and the mask ``free`` (validation, base frames and
     factorizations); calling it with positions of the same mesh (an animated frame)
-    refits the bases and back-substitutes. Parts are filled one after another, each
-    over the others as they are after their own fill.
+    refits the bases and back-substitutes. The parts that fill from a base go first,
+    one after another, each over the others as they are; then every part left to the
+    safe fill is filled in one solve over them all, so that where validation cannot
+    tell anywhere the result is the whole region's biharmonic fill (parts two rings
+    apart or less are coupled by it, and filling them in turn would differ).
     """
 
     def __init__(self, V: Points, F: Triangles, free: Mask, band: int = 3) -> None:
-        self.parts: list[tuple[Mask, Base | None, PolyharmonicFill | None]] = []
+        self.parts: list[tuple[Mask, Base, PolyharmonicFill | None]] = []
         operators = fill_operators(V, F)
+        safe: list[PolyharmonicFill] = []
         for part in region_parts(F, free):
-            name, order = validated_fill(V, F, part, operators=operators)
-            fill = PolyharmonicFill(V, F, part, order, operators) if order else None
-            base = BASES[name](V, F, part, band, fill=fill if order == 2 else None) \
-                if name else None
-            if base is not None and not np.isfinite(base(V)[part]).all():
-                base, fill = None, PolyharmonicFill(V, F, part, 2, operators)
+            biharmonic = PolyharmonicFill(V, F, part, 2, operators)
+            name, order = validated_fill(V, F, part, operators=operators, fill=biharmonic)
+            base = BASES[name](V, F, part, band, fill=biharmonic) if name else None
+            if base is None or not np.isfinite(base(V)[part]).all():
+                safe.append(biharmonic)
+                continue
+            fill = biharmonic if order == 2 else \
+                PolyharmonicFill(V, F, part, order, operators) if order else None
             self.parts.append((part, base, fill))
+        # One safe part's own fill is the fill over them all.
+        self.safe = safe[0] if len(safe) == 1 else PolyharmonicFill(
+            V, F, np.any([f.free for f in safe], axis=0), 2, operators) if safe else None
 
     def __call__(self, V: ArrayLike) -> Points:
         """(n, 3) positions with every region part filled from the others in ``V``."""
         X = np.array(V, dtype=np.float64)
         for part, base, fill in self.parts:
-            if base is None:
-                X = fill(X) if fill else X  # the safe fill: never of order 0
-            else:
-                B = base(X)
-                X[part] = (B + fill(X - B) if fill else B)[part]
-        return X
+            B = base(X)
+            X[part] = (B + fill(X - B) if fill else B)[part]
+        return self.safe(X) if self.safe else X
 
 
 class CubicBase:
