@@ -214,6 +214,23 @@ def test_default_beats_every_baseline_on_a_skinned_elbow_without_widening_it():
     assert width(case, X) < 1.0
 
 
+def test_a_fine_elbow_takes_the_loft_though_its_fit_on_two_rings_misses_the_margin():
+    # At 8,208 vertices two rings are a thin sliver of the limb, and the loft fitted on
+    # them (the smallest left-out hole) validates above the margin; the pull's own fit,
+    # on three rings, is the one validated at the larger holes.
+    case = elbow(scale=1.5, degrees=60.0, seed=2)
+    patch = DentPatch(case.dented, case.F, case.region)
+    V, (part,) = patch.V[patch.vertices], region_parts(patch.faces, patch.free)
+    ratios = [s["loft", 2] / s[None, 2]
+              for s in (validation_scores(V, patch.faces, part, b) for b in (2, 3, 4))]
+    assert ratios[0] > MARGIN > max(ratios[1:])
+    assert validated_fill(V, patch.faces, part) == ("loft", 2)
+    X = pull(case.dented, case.F, case.region)
+    assert rms(case, X) < 0.1 * rms(case, pull(case.dented, case.F, case.region,
+                                                method="biharmonic"))
+    assert width(case, X) < 1.0
+
+
 def test_a_band_squeezed_around_a_limb_is_made_round_again():
     truth, dented, F, region = squeezed_limb()
     depth = np.linalg.norm(dented - truth, axis=1).max()

@@ -104,8 +104,9 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     own, :data:`MARGINS`) times the safe one at every b in ``bands`` (left-out holes
     of several sizes must agree; a cubic that is no height field any more around a
     larger hole is near its limit), except that a base whose fit needs rings beyond
-    the hole the patch may not hold (the loft, the curvature fill) needs two b only;
-    the best at the largest b then wins, except that a winning loft is taken over the
+    the hole the patch may not hold (the loft, the curvature fill) needs two b only,
+    and the loft two b below the margin (:func:`_wins`); the best at the largest b
+    then wins, except that a winning loft is taken over the
     others (the left-out rings are not dented, so no score sees where along the
     surface a base puts a dented vertex; on a band the loft's move is skinning's own).
     Where validation cannot tell, the result is the biharmonic fill's, and so it is
@@ -126,16 +127,26 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
             continue  # this hole leaves nothing to fill it from: no candidate scores
         for candidate, score in scores.items():
             ratios.setdefault(candidate, []).append(score / scores[None, 2])
-    # Below the margin at every hole size where it was scored, and scored at every size
-    # (at two at least for a base whose fit needs room the patch may not have).
-    winners = {c: r[-1] for c, r in ratios.items()
-               if len(r) >= (2 if c[0] and BASES[c[0]].needs_room else len(bands))
-               and max(r) < (MARGINS.get(c[0], margin) if c[0] else margin)}
+    winners = {c: r[-1] for c, r in ratios.items() if _wins(c, r, margin, len(bands))}
     # The left-out rings are not dented, so their scores cannot tell where along the
     # surface a base puts a dented vertex. On a band the loft moves it toward the limb's
     # axis, as skinning collapsed it (the quadric's normals differ on an elliptic limb).
     lofts = [c for c in winners if c[0] == "loft"]
     return lofts[0] if lofts else min(winners, key=winners.__getitem__, default=(None, 2))
+
+
+def _wins(candidate: Candidate, ratios: list[float], margin: float, sizes: int) -> bool:
+    """Whether a candidate's scores over the safe one's, at the hole sizes where it was
+    scored, beat its margin: at every one of the ``sizes``; for a base whose fit needs
+    room the patch may not have, at every size scored, two at least; for the loft, at
+    two sizes at least, as its fit on the fewest rings (b = 2, against the pull's 3)
+    can miss a limb's centreline that the pull's own fit finds."""
+    name = candidate[0]
+    limit = MARGINS.get(name, margin) if name else margin
+    if name == "loft":
+        return sum(r < limit for r in ratios) >= 2
+    needed = 2 if name and BASES[name].needs_room else sizes
+    return len(ratios) >= needed and max(ratios) < limit
 
 
 def flat_surroundings(V: Points, F: Triangles, free: Mask, band: int = 3,
