@@ -156,10 +156,13 @@ def test_the_safe_fill_is_kept_where_a_candidate_validates_better_but_not_by_the
         best = [min(s.values()) / s[None, 2] for s in scores]
         # Better than the safe fill at every left-out hole size, not by the margin at all.
         assert MARGIN < max(best) < 1.0
-        # And no candidate below its own margin at every size.
+        # And no candidate below its own margin at every size (a base whose fit needs
+        # room: at two sizes).
         ratios = {c: [s[c] / s[None, 2] for s in scores if c in s]
                   for c in CANDIDATES if c != (None, 2)}
-        assert all(max(r) >= MARGINS.get(c[0], MARGIN) for c, r in ratios.items() if r)
+        for (name, _), r in ratios.items():
+            below = sum(x < MARGINS.get(name, MARGIN) for x in r)
+            assert below < (2 if BASES[name].needs_room else 3), (name, r)
         assert validated_fill(V, patch.faces, part) == (None, 2)
     np.testing.assert_allclose(pull(case.dented, case.F, case.region),
                                pull(case.dented, case.F, case.region, method="biharmonic"),

@@ -59,7 +59,8 @@ class CurvatureBase:
     already.
     """
 
-    # Whether applies can fail for want of rings around the region (see validated_fill).
+    # Whether its fit needs rings beyond the region: applies can fail for want of them,
+    # and validation asks it to win at two hole sizes only (see fairing._wins).
     needs_room = True
     # Whether it moves vertices along the surface as well as onto it (validation_scores).
     slides = True

@@ -104,11 +104,11 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     own, :data:`MARGINS`) times the safe one at every b in ``bands`` (left-out holes
     of several sizes must agree; a cubic that is no height field any more around a
     larger hole is near its limit), except that a base whose fit needs rings beyond
-    the hole the patch may not hold (the loft, the curvature fill) needs two b only,
-    and the loft two b below the margin (:func:`_wins`); the best at the largest b
-    then wins, except that a winning loft is taken over the
-    others (the left-out rings are not dented, so no score sees where along the
-    surface a base puts a dented vertex; on a band the loft's move is skinning's own).
+    the hole (the loft, the curvature fill) needs to be below it at two b only
+    (:func:`_wins`); the best at the largest b then wins, except that a winning loft
+    is taken over the others (the left-out rings are not dented, so no score sees
+    where along the surface a base puts a dented vertex; on a band the loft's move is
+    skinning's own).
     Where validation cannot tell, the result is the biharmonic fill's, and so it is
     where the surroundings are flat (:func:`flat_surroundings`): the biharmonic fill
     restores a plane exactly, so no base can do better there, and a base fitted to
@@ -137,16 +137,18 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
 
 def _wins(candidate: Candidate, ratios: list[float], margin: float, sizes: int) -> bool:
     """Whether a candidate's scores over the safe one's, at the hole sizes where it was
-    scored, beat its margin: at every one of the ``sizes``; for a base whose fit needs
-    room the patch may not have, at every size scored, two at least; for the loft, at
-    two sizes at least, as its fit on the fewest rings (b = 2, against the pull's 3)
-    can miss a limb's centreline that the pull's own fit finds."""
+    scored, beat its margin: at every one of the ``sizes``, or, for a base whose fit
+    needs rings beyond the hole (the loft, the curvature fill), at two sizes at least.
+    Such a base is the one whose score depends most on the hole's size: the loft's fit
+    on the smallest hole's two rings (the pull's fit has three) can miss a fine limb's
+    centreline, and the curvature fill carries the rings' curvature across a larger
+    hole farther than across the region (on tori: 0.5 to 0.65 of the safe fill at
+    b = 2 and 3, 0.7 to 1.2 at b = 4, for errors of 0.15 to 0.32 of its)."""
     name = candidate[0]
     limit = MARGINS.get(name, margin) if name else margin
-    if name == "loft":
+    if name and BASES[name].needs_room:
         return sum(r < limit for r in ratios) >= 2
-    needed = 2 if name and BASES[name].needs_room else sizes
-    return len(ratios) >= needed and max(ratios) < limit
+    return len(ratios) >= sizes and max(ratios) < limit
 
 
 def flat_surroundings(V: Points, F: Triangles, free: Mask, band: int = 3,
@@ -306,7 +308,7 @@ class CubicBase:
     this base sets up.
     """
 
-    # Whether applies can fail for want of rings around the region (see validated_fill).
+    # Whether its fit needs rings beyond the region (see fairing._wins).
     needs_room = False
     # Whether it moves vertices along the surface as well as onto it (validation_scores).
     slides = False

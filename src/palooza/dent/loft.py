@@ -77,7 +77,9 @@ class LoftBase:
     loft's own fill is harmonic, of the coordinate s).
     """
 
-    # applies is False around a band too close to the patch's edge for the fit's rings.
+    # Its fit needs rings beyond the band: applies is False around a band too close to
+    # the patch's edge for them, and validation asks it to win at two hole sizes only
+    # (see fairing._wins).
     needs_room = True
     # Whether it moves vertices along the surface as well as onto it (validation_scores).
     slides = False

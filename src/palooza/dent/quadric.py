@@ -54,7 +54,7 @@ class QuadricBase:
     be filled and the projection lands at finite positions.
     """
 
-    # Whether applies can fail for want of rings around the region (see validated_fill).
+    # Whether its fit needs rings beyond the region (see fairing._wins).
     needs_room = False
     # Whether it moves vertices along the surface as well as onto it (validation_scores).
     slides = False
