@@ -211,3 +211,25 @@ def test_parts_left_to_the_safe_fill_are_filled_in_one_solve():
     assert np.abs(X[:, 2]).max() < 1e-12
     whole = PolyharmonicFill(dented, F, region, 2)(dented)
     np.testing.assert_allclose(X, whole, rtol=0, atol=1e-13)
+
+
+def test_dents_whose_rings_meet_are_validated_and_filled_as_one_part():
+    # Two pits on a sphere a few rings apart: each part's rings hold the other's dent,
+    # so apart no base validated and both fell back to the biharmonic fill.
+    n = 41
+    lon, lat = (c.ravel() for c in np.meshgrid(np.linspace(-0.87, 0.87, n),
+                                               np.linspace(-0.87, 0.87, n)))
+    truth = np.c_[np.cos(lat) * np.sin(lon), np.sin(lat), np.cos(lat) * np.cos(lon)]
+    F = grid_faces(n, n)
+    r = np.hypot(np.abs(lon) - 0.2, lat)
+    pits = 0.08 * np.clip(1 - (r / 0.18) ** 2, 0, None) ** 3
+    dented, region = truth * (1 - pits)[:, None], r < 0.18
+    assert len(region_parts(F, region)) == 2
+    (part,) = region_parts(F, region, reach=3)
+    np.testing.assert_array_equal(part, region)
+    assert validated_fill(dented, F, part)[0] == "quadric"
+
+    def off_sphere(X):
+        return np.sqrt(np.mean((np.linalg.norm(X[region], axis=1) - 1) ** 2))
+    fill = pull(dented, F, region, method="biharmonic")
+    assert off_sphere(pull(dented, F, region)) < 0.01 * off_sphere(fill)

@@ -241,11 +241,18 @@ def validation_scores(V: Points, F: Triangles, free: Mask, band: int = 3,
     return scores
 
 
-def region_parts(F: Triangles, free: Mask) -> list[Mask]:
-    """Boolean masks of the connected parts of the region ``free`` (largest first)."""
-    idx = np.flatnonzero(free)
-    A = adjacency(F, len(free))[idx][:, idx]
-    count, label = connected_components(A, directed=False)
+def region_parts(F: Triangles, free: Mask, reach: int = 0) -> list[Mask]:
+    """Boolean masks of the connected parts of the region ``free`` (largest first).
+
+    With ``reach``, parts whose ``reach`` rings around them meet are one part: a base
+    fitted to the rings around one part, and its validation, would otherwise read the
+    other's dented vertices as surroundings.
+    """
+    A = adjacency(F, len(free))
+    near = free | np.any(rings(A, free, reach), axis=0) if reach else free
+    idx = np.flatnonzero(near)
+    count, label = connected_components(A[idx][:, idx], directed=False)
+    idx, label = idx[free[idx]], label[free[idx]]
     parts = []
     for k in np.argsort(-np.bincount(label, minlength=count), kind="stable"):
         mask = np.zeros(len(free), dtype=bool)
@@ -259,7 +266,8 @@ class ValidatedFill:
 
     Built once from the surface V, F and the mask ``free`` (validation, base frames and
     factorizations); calling it with positions of the same mesh (an animated frame)
-    refits the bases and back-substitutes. The parts that fill from a base go first,
+    refits the bases and back-substitutes. Parts whose ``band`` rings meet are validated
+    and filled as one (:func:`region_parts`). The parts that fill from a base go first,
     one after another, each over the others as they are; then every part left to the
     safe fill is filled in one solve over them all, so that where validation cannot
     tell anywhere the result is the whole region's biharmonic fill (parts two rings
@@ -270,7 +278,7 @@ class ValidatedFill:
         self.parts: list[tuple[Mask, Base, PolyharmonicFill | None]] = []
         operators = fill_operators(V, F)
         safe: list[PolyharmonicFill] = []
-        for part in region_parts(F, free):
+        for part in region_parts(F, free, band):
             biharmonic = PolyharmonicFill(V, F, part, 2, operators)
             name, order = validated_fill(V, F, part, operators=operators, fill=biharmonic)
             base = BASES[name](V, F, part, band, fill=biharmonic) if name else None
