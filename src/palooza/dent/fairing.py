@@ -143,7 +143,7 @@ def _wins(candidate: Candidate, ratios: list[float], margin: float, sizes: int) 
     on the smallest hole's two rings (the pull's fit has three) can miss a fine limb's
     centreline, and the curvature fill carries the rings' curvature across a larger
     hole farther than across the region (on tori: 0.5 to 0.65 of the safe fill at
-    b = 2 and 3, 0.7 to 1.2 at b = 4, for errors of 0.15 to 0.32 of its)."""
+    b = 2 and 3, 0.7 to 1.2 at b = 4, for errors of 0.15 to 0.32 of the safe fill's)."""
     name = candidate[0]
     limit = MARGINS.get(name, margin) if name else margin
     if name and BASES[name].needs_room:
