@@ -22,6 +22,7 @@ from palooza.dent.operators import mass_matrix
 from palooza.dent.polyharmonic import PolyharmonicFill
 from palooza.dent.pull import DentPatch
 from palooza.dent.quadric import QuadricBase
+from palooza.polymesh import adjacency, border_vertices, rings
 
 AXES = np.array([1.0, 0.75, 1.25])
 
@@ -233,3 +234,42 @@ def test_dents_whose_rings_meet_are_validated_and_filled_as_one_part():
         return np.sqrt(np.mean((np.linalg.norm(X[region], axis=1) - 1) ** 2))
     fill = pull(dented, F, region, method="biharmonic")
     assert off_sphere(pull(dented, F, region)) < 0.01 * off_sphere(fill)
+
+
+def saddle_distance(P, a=0.35):
+    """Distance of the points P to the saddle z = a (x^2 - y^2) (closest points by Newton's
+    method on the squared distance, from the points' own x, y)."""
+    u, v = P[:, 0].copy(), P[:, 1].copy()
+    for _ in range(20):
+        f = a * (u * u - v * v) - P[:, 2]
+        fu, fv = 2 * a * u, -2 * a * v
+        gu, gv = u - P[:, 0] + f * fu, v - P[:, 1] + f * fv
+        huu, hvv, huv = 1 + fu * fu + 2 * a * f, 1 + fv * fv - 2 * a * f, fu * fv
+        det = huu * hvv - huv * huv
+        u, v = u - (hvv * gu - huv * gv) / det, v - (huu * gv - huv * gu) / det
+    return np.linalg.norm(P - np.c_[u, v, a * (u * u - v * v)], axis=1)
+
+
+def test_a_region_two_rings_from_the_border_is_validated_as_near_it():
+    # Left-out rings that ran up to the border left the safe fill one fixed ring there
+    # (the region's fill has two), so it validated far worse than the bases, and the
+    # triharmonic fill over the cubic that won ended 3 to 8 times the biharmonic error.
+    nx, ny, a = 39, 38, 0.35
+    x, y = (c.ravel() for c in np.meshgrid(np.linspace(-1, 1, nx), np.linspace(-1, 1, ny)))
+    truth, F = np.c_[x, y, a * (x * x - y * y)], grid_faces(nx, ny)
+    normals = np.c_[-2 * a * x, 2 * a * y, np.ones_like(x)]
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    pits = 0.2 * np.clip(1 - (np.hypot(x + 0.42, y + 0.46) / 0.2) ** 2, 0, None) ** 3 \
+        + 0.12 * np.clip(1 - (np.hypot(x + 0.2, y + 0.5) / 0.15) ** 2, 0, None) ** 3
+    dented = truth - pits[:, None] * normals
+    # A disc in the corner, cut two rings short of both borders.
+    region = (np.hypot(x + 0.35, y + 0.4) < 0.62) & (x > -1 + 1.5 * 2 / 38) \
+        & (y > -1 + 1.5 * 2 / 37)
+    first, second = rings(adjacency(F, len(x)), region, 2)
+    border = border_vertices(F, len(x))
+    assert not border[first].any() and border[second].any()
+
+    def off(X):
+        return np.sqrt(np.mean(saddle_distance(X[region]) ** 2))
+    assert off(pull(dented, F, region)) < 0.5 * off(pull(dented, F, region, method="biharmonic"))
+

@@ -13,6 +13,7 @@ from typing import TypeAlias
 
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
 from palooza.dent.arrays import Candidate, Mask, Operators, Points, Triangles
@@ -185,19 +186,22 @@ def validation_scores(V: Points, F: Triangles, free: Mask, band: int = 3,
     ``applies`` to both the region and the region with its rings: the cubic where the
     rings of both its fits are a height field over the fit's frame (not on a band
     around a limb, nor across most of a tube's girth), the loft where both are bands.
-    The left-out rings stop at the mesh's open border. The score is the RMS distance
-    of the fill from the rings' positions, except for a base that ``slides`` vertices
-    along the surface (the curvature fill, on operators of its own): its offsets along
-    the rings' vertex normals are compared with the safe fill's, and the score is the
-    safe one's times that ratio (a slide costs nothing in distance to the surface, and
-    counting it would hide the gain). A candidate whose fill is not
-    finite is left out, and nothing is scored where the hole leaves too little fixed
-    to fill it or no left-out vertex off the border. Scores are floored at 1e-12 of
-    the rings' size, so candidates that all restore the rings exactly (a plane) tie and
-    the first (the safe one) is kept.
+    The left-out rings stop at the mesh's open border, and short of it they keep the
+    region's own distance from it, up to the three rings the triharmonic fill reads
+    (:func:`_nearer_border`): a hole nearer the border than the region leaves its fills
+    fewer fixed rings there than the region's have, and each candidate is then scored on
+    a fill it will not make. The score is the RMS distance of the fill from the rings'
+    positions, except for a base that ``slides`` vertices along the surface (the
+    curvature fill, on operators of its own): its offsets along the rings' vertex
+    normals are compared with the safe fill's, and the score is the safe one's times
+    that ratio (a slide costs nothing in distance to the surface, and counting it would
+    hide the gain). A candidate whose fill is not finite is left out, and nothing is
+    scored where the hole leaves too little fixed to fill it or no left-out vertex off
+    the border. Scores are floored at 1e-12 of the rings' size, so candidates that all
+    restore the rings exactly (a plane) tie and the first (the safe one) is kept.
     """
-    # The left-out rings stop at the mesh's open border, which a pull never moves.
-    ring = np.any(rings(adjacency(F, len(V)), free, band), axis=0) & ~border_vertices(F, len(V))
+    A = adjacency(F, len(V))
+    ring = np.any(rings(A, free, band), axis=0) & ~_nearer_border(A, F, free)
     if not ring.any():
         return {}  # every left-out vertex is on the border: nothing to score on
     test = free | ring
@@ -239,6 +243,24 @@ def validation_scores(V: Points, F: Triangles, free: Mask, band: int = 3,
         if np.isfinite(error) and np.isfinite(X[test]).all():
             scores[name, k] = max(error, floor)
     return scores
+
+
+def _nearer_border(A: csr_matrix, F: Triangles, free: Mask, reach: int = 3) -> Mask:
+    """The vertices on the mesh's open border (which a pull never moves) and those
+    nearer it than the region ``free`` is, up to ``reach`` - 1 rings from it.
+
+    On a saddle whose region lay two rings from the border, left-out rings that ran up
+    to the border left the safe fill a single fixed ring there, where the region's fill
+    has two; it validated 150 to 1000 times worse than the bases, and the triharmonic
+    fill over the cubic that won ended 2.4 times its error.
+    """
+    near = border_vertices(F, len(free))
+    for _ in range(reach - 1):
+        grown = near | (A @ near.astype(np.float64) > 0)
+        if (grown & free).any():
+            break
+        near = grown
+    return near
 
 
 def region_parts(F: Triangles, free: Mask, reach: int = 0) -> list[Mask]:
