@@ -273,3 +273,22 @@ def test_a_region_two_rings_from_the_border_is_validated_as_near_it():
         return np.sqrt(np.mean(saddle_distance(X[region]) ** 2))
     assert off(pull(dented, F, region)) < 0.5 * off(pull(dented, F, region, method="biharmonic"))
 
+
+def test_the_quadric_fitted_at_the_border_is_as_close_as_in_the_middle():
+    # A border vertex's normal sees the faces on one side only; fitted with the rings'
+    # other normals it tilted the quadric, 1.1 times farther from the ellipsoid than
+    # the same pit's fit in the middle of the patch.
+    n = 41
+    lon, lat = np.meshgrid(np.linspace(-1.2, 1.2, n), np.linspace(-0.9, 0.9, n))
+    S = np.stack((np.cos(lat) * np.sin(lon), np.sin(lat), np.cos(lat) * np.cos(lon)),
+                 axis=-1).reshape(-1, 3)
+    V, F = S * AXES, grid_faces(n, n)
+    normals = V / AXES ** 2
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+
+    def base_off(centre):
+        r2 = ((lon - centre) ** 2 + lat ** 2).ravel() / 0.15 ** 2
+        dented, region = V - (0.05 * np.exp(-r2))[:, None] * normals, r2 < 4
+        return off_ellipsoid(QuadricBase(dented, F, region, 3)(dented), region)
+    # The pit at 0.9 lies one ring from the border at 1.2.
+    assert base_off(0.9) < base_off(0.0)

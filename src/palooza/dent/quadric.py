@@ -20,7 +20,7 @@ from palooza.dent.arrays import Mask, Points, Triangles
 from palooza.dent.operators import vertex_normals
 from palooza.dent.polyharmonic import PolyharmonicFill
 from palooza.errors import PaloozaError
-from palooza.polymesh import adjacency, rings
+from palooza.polymesh import adjacency, border_vertices, rings
 
 # Weight of the normal part of the gradient: small, so it sets the scale of f (which the
 # points and tangents leave free) and picks f = z over z(1 + b z) on a plane, but gives
@@ -49,9 +49,10 @@ class QuadricBase:
     the normals comes back to where it was pressed from, and no vertex lands on another
     sheet of the quadric (a plane's fit may be z (1 + b z) = 0, its second sheet a
     dent's depth away). A line that misses the quadric leaves its vertex at the fill,
-    off the quadric by the fill's error. ``applies``: whether the rings hold enough
-    vertices for the fit's ten coefficients; with ``fit``, also whether the region can
-    be filled and the projection lands at finite positions.
+    off the quadric by the fill's error. The rings' vertices on the mesh's open border
+    are left out of the fit (their normals are one-sided). ``applies``: whether the
+    rings hold enough vertices for the fit's ten coefficients; with ``fit``, also
+    whether the region can be filled and the projection lands at finite positions.
     """
 
     # Whether its fit needs rings beyond the region (see fairing._wins).
@@ -62,7 +63,9 @@ class QuadricBase:
     def __init__(self, V: Points, F: Triangles, free: Mask, band: int, fit: bool = True,
                  fill: PolyharmonicFill | None = None) -> None:
         around = rings(adjacency(F, len(V)), free, max(band, _REACH))
-        self.ring = np.any(around[:band], axis=0)
+        # Vertices on an open border are left out of the fit: their normals see the
+        # faces on one side only.
+        self.ring = np.any(around[:band], axis=0) & ~border_vertices(F, len(V))
         self.moved = free | np.any(around[:_REACH], axis=0)
         # The faces the rings' vertex normals come from.
         self.faces = F[np.any(self.ring[F], axis=1)]
