@@ -11,6 +11,7 @@ from scipy.spatial import ConvexHull
 from palooza import PaloozaError
 from palooza.dent import pull
 from palooza.dent.fairing import (
+    FLAT,
     MARGIN,
     flat_surroundings,
     region_parts,
@@ -186,6 +187,24 @@ def test_a_plane_creased_into_its_rings_keeps_the_biharmonic_fill():
     np.testing.assert_allclose(pull(dented, F, region),
                                pull(dented, F, region, method="biharmonic"), rtol=0, atol=1e-13)
 
+
+def test_a_trough_running_far_into_the_rings_leaves_them_flat():
+    # On the family such troughs bent the rings' least-squares plane (their RMS distance
+    # from it up to 0.36 of the dent's move, here 0.57), a base fitted to the bent rings
+    # won and ended up to 1.08 times the biharmonic error. The plane fitted to the half
+    # of the rings nearest it leaves the trough out.
+    truth, F, x, y = grid_plane()
+    trough = 0.3 * np.exp(-(y / 0.1) ** 2) * np.clip(1 - (x / 0.9) ** 2, 0, None) ** 2
+    dented, region = truth - np.c_[0 * x, 0 * x, trough], (np.abs(x) < 0.45) & (np.abs(y) < 0.3)
+    ring = np.any(rings(adjacency(F, len(x)), region, 3), axis=0)
+    P = dented[ring] - dented[ring].mean(axis=0)
+    least_squares = np.sqrt(np.mean((P @ np.linalg.svd(P, full_matrices=False)[2][-1]) ** 2))
+    move = np.sqrt(np.mean(np.sum((pull(dented, F, region, method="biharmonic")
+                                   - dented)[region] ** 2, axis=1)))
+    assert least_squares > 10 * FLAT * move
+    assert flat_surroundings(dented, F, region)
+    np.testing.assert_allclose(pull(dented, F, region),
+                               pull(dented, F, region, method="biharmonic"), rtol=0, atol=1e-13)
 
 def test_a_curved_surface_is_not_taken_for_flat():
     truth, dented, F, region = dented_sphere_patch()

@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from typing import TypeAlias
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
@@ -32,10 +32,10 @@ MARGIN = 0.35
 # the curvature it carries across is extrapolated farther), and its base applies only
 # where the surroundings' curvature is smooth (see CurvatureBase).
 MARGINS = {"curvature": 0.7}
-# Surroundings whose RMS distance off their own plane is at most this share of the
-# safe fill's RMS move in the region count as flat (see flat_surroundings). On the
-# benchmark family's planes the share was 0 to 0.018 (a dent running into the rings);
-# on every curved or bumpy surface 0.13 at least (bumpy planes).
+# Surroundings whose median distance off their own (trimmed) plane is at most this share
+# of the safe fill's RMS move in the region count as flat (see flat_surroundings). On
+# the benchmark family's planes the share was 0 to 0.002 (a dent running into the
+# rings); on bumpy planes 0.087 at least, on every curved surface 0.38 at least.
 FLAT = 0.05
 # The default's candidates, (base or None, order); the first is the safe one. Order 0:
 # the base alone, for a base that fills the region itself (its offset around it is 0).
@@ -159,10 +159,12 @@ def flat_surroundings(V: Points, F: Triangles, free: Mask, band: int = 3,
 
     The discrete biharmonic fill reproduces a plane exactly (the cotangent Laplacian's
     linear precision), so where the rings are flat it is the answer. Flat here means
-    that the rings' RMS distance from their least-squares plane (PCA) is at most
-    :data:`FLAT` times the RMS distance the region's biharmonic fill (``fill``, built
-    here if not given) moves its vertices: the dent's size, as the rings alone cannot
-    tell a plane from a gently curved surface at any absolute scale.
+    that the rings' median distance from their plane (:func:`_trimmed_plane_distances`)
+    is at most :data:`FLAT` times the RMS distance the region's biharmonic fill
+    (``fill``, built here if not given) moves its vertices: the dent's size, as the
+    rings alone cannot tell a plane from a gently curved surface at any absolute scale.
+    The plane is fitted to the half of the rings nearest it, so a dent that runs into
+    the rings on a plane does not count as curvature.
     """
     ring = np.any(rings(adjacency(F, len(V)), free, band), axis=0)
     if ring.sum() < 3:
@@ -171,10 +173,28 @@ def flat_surroundings(V: Points, F: Triangles, free: Mask, band: int = 3,
         fill = fill or PolyharmonicFill(V, F, free, 2, operators)
     except PaloozaError:  # too little is fixed around the region: validation decides
         return False
-    P = V[ring] - V[ring].mean(axis=0)
-    normal = np.linalg.svd(P, full_matrices=False)[2][-1]
     move = np.sqrt(np.mean(np.sum((fill(V) - V)[free] ** 2, axis=1)))
-    return bool(np.sqrt(np.mean((P @ normal) ** 2)) <= FLAT * move)
+    return bool(np.median(_trimmed_plane_distances(V[ring])) <= FLAT * move)
+
+
+def _trimmed_plane_distances(P: Points, refits: int = 3) -> NDArray[np.float64]:
+    """(n,) distances of the points P from the plane fitted (PCA) to the half of them
+    nearest it: a least-trimmed-squares fit (Rousseeuw 1984), refitted ``refits``
+    times from the least-squares plane of all of them.
+
+    On the family's planes whose dent runs into the rings, the rings' RMS distance
+    from their least-squares plane was up to 0.36 of the dent's move (a curved
+    surface's lowest: 0.53), and a base fitted to the bent rings won and ended up to
+    1.08 times the biharmonic error; the median distance from the trimmed plane is at
+    most 0.002 of it there, and 0.38 or more on every curved surface.
+    """
+    keep = np.ones(len(P), dtype=bool)
+    for _ in range(refits + 1):
+        centre = P[keep].mean(axis=0)
+        normal = np.linalg.svd(P[keep] - centre, full_matrices=False)[2][-1]
+        distance = np.abs((P - centre) @ normal)
+        keep = distance <= np.median(distance)
+    return distance
 
 
 def validation_scores(V: Points, F: Triangles, free: Mask, band: int = 3,
