@@ -13,6 +13,7 @@ from palooza.dent import pull
 from palooza.dent.fairing import (
     FLAT,
     MARGIN,
+    dented_border,
     flat_surroundings,
     region_parts,
     validated_fill,
@@ -293,21 +294,46 @@ def test_a_region_two_rings_from_the_border_is_validated_as_near_it():
     assert off(pull(dented, F, region)) < 0.5 * off(pull(dented, F, region, method="biharmonic"))
 
 
+def ellipsoid_patch_pit(centre, n=41):
+    """An ellipsoid patch over 2.4 by 1.8 radians of longitude and latitude (its open
+    border at longitude +-1.2) with a Gaussian pit pressed in along the normals at
+    longitude ``centre``: (dented, faces, r2), r2 the squared distance from the pit's
+    centre in pit widths."""
+    lon, lat = (c.ravel() for c in np.meshgrid(np.linspace(-1.2, 1.2, n),
+                                                np.linspace(-0.9, 0.9, n)))
+    V = np.c_[np.cos(lat) * np.sin(lon), np.sin(lat), np.cos(lat) * np.cos(lon)] * AXES
+    normals = V / AXES ** 2
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    r2 = ((lon - centre) ** 2 + lat ** 2) / 0.15 ** 2
+    return V - (0.05 * np.exp(-r2))[:, None] * normals, grid_faces(n, n), r2
+
+
 def test_the_quadric_fitted_at_the_border_is_as_close_as_in_the_middle():
     # A border vertex's normal sees the faces on one side only; fitted with the rings'
     # other normals it tilted the quadric, 1.1 times farther from the ellipsoid than
     # the same pit's fit in the middle of the patch.
-    n = 41
-    lon, lat = np.meshgrid(np.linspace(-1.2, 1.2, n), np.linspace(-0.9, 0.9, n))
-    S = np.stack((np.cos(lat) * np.sin(lon), np.sin(lat), np.cos(lat) * np.cos(lon)),
-                 axis=-1).reshape(-1, 3)
-    V, F = S * AXES, grid_faces(n, n)
-    normals = V / AXES ** 2
-    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-
     def base_off(centre):
-        r2 = ((lon - centre) ** 2 + lat ** 2).ravel() / 0.15 ** 2
-        dented, region = V - (0.05 * np.exp(-r2))[:, None] * normals, r2 < 4
-        return off_ellipsoid(QuadricBase(dented, F, region, 3)(dented), region)
+        dented, F, r2 = ellipsoid_patch_pit(centre)
+        return off_ellipsoid(QuadricBase(dented, F, r2 < 4, 3)(dented), r2 < 4)
     # The pit at 0.9 lies one ring from the border at 1.2.
     assert base_off(0.9) < base_off(0.0)
+
+
+def test_a_dent_reaching_the_open_border_falls_back_to_the_safe_fill():
+    # No left-out ring lies beyond the open border, so no score sees a dent that reaches
+    # it. On the family such parts (sliver spheres and ellipsoids) validated a quadric
+    # at 0.03 to 0.2 of the safe fill and ended up to 1.37 times its error; here the
+    # cubic and the quadric validate below the margin, and both are off the border.
+    dented, F, r2 = ellipsoid_patch_pit(1.2)
+    region = (r2 < 4) & ~border_vertices(F, len(r2))
+    scores = validation_scores(dented, F, region)
+    for name in ("cubic", "quadric"):
+        assert scores[name, 2] < MARGIN * scores[None, 2]
+        assert dented_border(dented, F, region, name)
+    assert validated_fill(dented, F, region) == (None, 2)
+    np.testing.assert_allclose(pull(dented, F, region),
+                               pull(dented, F, region, method="biharmonic"), rtol=0, atol=1e-13)
+    # One ring in from the border, the border is not dented and the quadric wins.
+    dented, F, r2 = ellipsoid_patch_pit(0.9)
+    assert not dented_border(dented, F, r2 < 4, "quadric")
+    assert validated_fill(dented, F, r2 < 4)[0] == "quadric"

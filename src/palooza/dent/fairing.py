@@ -37,6 +37,11 @@ MARGINS = {"curvature": 0.7}
 # the benchmark family's planes the share was 0 to 0.002 (a dent running into the
 # rings); on bumpy planes 0.087 at least, on every curved surface 0.38 at least.
 FLAT = 0.05
+# A winning base's RMS offset on the open border next to the region, as a share of the
+# safe fill's RMS move, from which the border counts as dented (see dented_border). On
+# the benchmark family the three parts at 0.71 to 1.25 ended 1.02 to 1.37 times the
+# safe fill's error, and those at 0.43 or less 0.97 times it or below.
+DENTED_BORDER = 0.5
 # The default's candidates, (base or None, order); the first is the safe one. Order 0:
 # the base alone, for a base that fills the region itself (its offset around it is 0).
 CANDIDATES: tuple[Candidate, ...] = ((None, 2), ("cubic", 2), ("cubic", 3), ("loft", 2),
@@ -113,7 +118,9 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     Where validation cannot tell, the result is the biharmonic fill's, and so it is
     where the surroundings are flat (:func:`flat_surroundings`): the biharmonic fill
     restores a plane exactly, so no base can do better there, and a base fitted to
-    rings that are flat but for the dent's own reach into them bends with it. (The
+    rings that are flat but for the dent's own reach into them bends with it; and so
+    it is where the open border next to the region is off the winning base
+    (:func:`dented_border`): no score sees a dent that reaches the border. (The
     triharmonic fill of the positions is no candidate: on the benchmark family its
     scores did not predict its error.) operators: :func:`fill_operators` of V, F, and
     fill: the region's biharmonic fill, if already built.
@@ -133,7 +140,11 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     # surface a base puts a dented vertex. On a band the loft moves it toward the limb's
     # axis, as skinning collapsed it (the quadric's normals differ on an elliptic limb).
     lofts = [c for c in winners if c[0] == "loft"]
-    return lofts[0] if lofts else min(winners, key=winners.__getitem__, default=(None, 2))
+    name, order = lofts[0] if lofts else min(winners, key=winners.__getitem__,
+                                              default=(None, 2))
+    if name and dented_border(V, F, free, name, operators=operators, fill=fill):
+        return None, 2
+    return name, order
 
 
 def _wins(candidate: Candidate, ratios: list[float], margin: float, sizes: int) -> bool:
@@ -169,12 +180,42 @@ def flat_surroundings(V: Points, F: Triangles, free: Mask, band: int = 3,
     ring = np.any(rings(adjacency(F, len(V)), free, band), axis=0)
     if ring.sum() < 3:
         return False
+    move = _safe_move(V, F, free, operators, fill)
+    return move is not None and bool(np.median(_trimmed_plane_distances(V[ring]))
+                                     <= FLAT * move)
+
+
+def dented_border(V: Points, F: Triangles, free: Mask, name: str, band: int = 3,
+                  operators: Operators | None = None,
+                  fill: PolyharmonicFill | None = None) -> bool:
+    """Whether the open border next to ``free`` (the border vertices of its first ring)
+    lies off the base ``name`` fitted on ``band`` rings, by an RMS of at least
+    :data:`DENTED_BORDER` times the safe fill's RMS move in the region.
+
+    The pull never moves the open border, and no left-out ring lies beyond it, so a
+    dent that reaches it is seen by no validation score; the offset fill over the base
+    and the safe fill both carry it into the region, and which carries it better is
+    not known. On the family, parts of sliver spheres and ellipsoids next to a dented
+    border validated a quadric at 0.03 to 0.2 of the safe fill and ended 1.02 to 1.37
+    times its error there.
+    """
+    first = rings(adjacency(F, len(V)), free, 1)[0] & border_vertices(F, len(V))
+    move = _safe_move(V, F, free, operators, fill) if first.any() else None
+    if move is None:
+        return False
+    offset = np.linalg.norm(V - BASES[name](V, F, free, band, fill=fill)(V), axis=1)[first]
+    return bool(np.sqrt(np.mean(offset ** 2)) >= DENTED_BORDER * move)
+
+
+def _safe_move(V: Points, F: Triangles, free: Mask, operators: Operators | None,
+               fill: PolyharmonicFill | None) -> float | None:
+    """The RMS distance the region's biharmonic fill (``fill``, built here if not given)
+    moves its vertices: the dent's size; None where too little is fixed around it."""
     try:
         fill = fill or PolyharmonicFill(V, F, free, 2, operators)
-    except PaloozaError:  # too little is fixed around the region: validation decides
-        return False
-    move = np.sqrt(np.mean(np.sum((fill(V) - V)[free] ** 2, axis=1)))
-    return bool(np.median(_trimmed_plane_distances(V[ring])) <= FLAT * move)
+    except PaloozaError:
+        return None
+    return float(np.sqrt(np.mean(np.sum((fill(V) - V)[free] ** 2, axis=1))))
 
 
 def _trimmed_plane_distances(P: Points, refits: int = 3) -> NDArray[np.float64]:
