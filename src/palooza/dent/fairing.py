@@ -38,10 +38,11 @@ MARGINS = {"curvature": 0.7}
 # rings); on bumpy planes 0.087 at least, on every curved surface 0.38 at least.
 FLAT = 0.05
 # A winning base's RMS offset on the open border next to the region, as a share of the
-# safe fill's RMS move, from which the border counts as dented (see dented_border). On
-# the benchmark family the three parts at 0.71 to 1.25 ended 1.02 to 1.37 times the
-# safe fill's error, and those at 0.43 or less 0.97 times it or below.
-DENTED_BORDER = 0.5
+# safe fill's RMS move, from which the border counts as dented (see dented_border): a
+# tenth of the dent, as in the benchmark's width. On the family, parts at 0.33 to 1.25
+# ended 1.02 to 1.37 times the safe fill's error, parts at 0.13 to 0.43 0.48 to 0.97
+# times it, and parts under 0.1 0.80 times it or less.
+DENTED_BORDER = 0.1
 # The default's candidates, (base or None, order); the first is the safe one. Order 0:
 # the base alone, for a base that fills the region itself (its offset around it is 0).
 CANDIDATES: tuple[Candidate, ...] = ((None, 2), ("cubic", 2), ("cubic", 3), ("loft", 2),
@@ -197,7 +198,8 @@ def dented_border(V: Points, F: Triangles, free: Mask, name: str, band: int = 3,
     and the safe fill both carry it into the region, and which carries it better is
     not known. On the family, parts of sliver spheres and ellipsoids next to a dented
     border validated a quadric at 0.03 to 0.2 of the safe fill and ended 1.02 to 1.37
-    times its error there.
+    times its error there (the base alone was 15 times closer to the surface than
+    either next to the border).
     """
     first = rings(adjacency(F, len(V)), free, 1)[0] & border_vertices(F, len(V))
     move = _safe_move(V, F, free, operators, fill) if first.any() else None
