@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from conftest import dented_sphere_patch, squeezed_limb
 from dent_cases import belly, grid_faces
-from dent_family import biharmonic_reference
+from dent_family import biharmonic_reference, make_case
 from scipy.spatial import ConvexHull
 
 from palooza import PaloozaError
@@ -337,3 +337,50 @@ def test_a_dent_reaching_the_open_border_falls_back_to_the_safe_fill():
     dented, F, r2 = ellipsoid_patch_pit(0.9)
     assert not dented_border(dented, F, r2 < 4, "quadric")
     assert validated_fill(dented, F, r2 < 4)[0] == "quadric"
+
+
+def test_the_regions_own_border_vertices_move_onto_the_winning_base():
+    # The same pit on the border, with the region taking the border's vertices: they are
+    # dented with it. No fill can move them (nothing lies beyond them), but a base can:
+    # where the fill with them held falls back, the selection is made again with no
+    # base fitted on them, and the winner moves them onto it (the offset fill takes
+    # them at offset 0). Held, they kept the dent there, the fill carried it inward,
+    # and the default was the biharmonic fill.
+    dented, F, r2 = ellipsoid_patch_pit(1.2)
+    region = r2 < 4
+    edge = region & border_vertices(F, len(r2))
+    fair, safe = pull(dented, F, region), pull(dented, F, region, method="biharmonic")
+    assert off_ellipsoid(fair, edge) < 0.25 * off_ellipsoid(dented, edge)
+    assert off_ellipsoid(fair, region) < 0.3 * off_ellipsoid(safe, region)
+    np.testing.assert_array_equal(safe[edge], dented[edge])
+    np.testing.assert_array_equal(fair[~region], dented[~region])
+    # Soft weights move them part of the way, as every other vertex.
+    half = pull(dented, F, np.where(region, 0.5, 0.0))
+    np.testing.assert_allclose(half[edge], 0.5 * (dented[edge] + fair[edge]), atol=1e-12)
+    # Where the border is not dented (the pit one ring in), they keep their positions,
+    # which are right, rather than take the base's, which is extrapolated.
+    dented, F, r2 = ellipsoid_patch_pit(0.9)
+    region = r2 < 5
+    edge = region & border_vertices(F, len(r2))
+    assert edge.any() and validated_fill(dented, F, region & ~edge)[0] == "quadric"
+    np.testing.assert_array_equal(pull(dented, F, region)[edge], dented[edge])
+
+
+def test_a_loft_with_a_knot_short_of_samples_is_no_candidate():
+    # Seed 18's "038 bumpy plane, slivers, crease" of the family (drawn from the state
+    # its generator had there): fitted around the region and its border vertices, the
+    # loft's local quadratic fit had a knot whose samples lie at fewer than three
+    # values of the coordinate along the band, and inverting its moments raised
+    # numpy's LinAlgError out of pull. Such a loft does not apply.
+    rng = np.random.default_rng()
+    rng.bit_generator.state = {
+        "bit_generator": "PCG64", "has_uint32": 1, "uinteger": 2492848791,
+        "state": {"state": 45299872174999482075922049718480961471,
+                  "inc": 61103650459218955061752147258824541677}}
+    case = make_case(38, rng)
+    assert case.name == "038 bumpy plane, slivers, crease"
+
+    def off(X):
+        return np.sqrt(np.mean(case.distance(X)[case.region] ** 2))
+    fair = pull(case.dented, case.faces, case.region)
+    assert off(fair) <= off(pull(case.dented, case.faces, case.region, method="biharmonic"))

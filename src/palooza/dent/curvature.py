@@ -64,6 +64,8 @@ class CurvatureBase:
     needs_room = True
     # Whether it moves vertices along the surface as well as onto it (validation_scores).
     slides = True
+    # Whether it fills the region itself, so that its offset around it is 0.
+    fills_region = True
 
     def __init__(self, V: Points, F: Triangles, free: Mask, band: int, fit: bool = True,
                  fill: PolyharmonicFill | None = None) -> None:

@@ -50,7 +50,7 @@ CANDIDATES: tuple[Candidate, ...] = ((None, 2), ("cubic", 2), ("cubic", 3), ("lo
 
 
 def polyharmonic_fill(V: Points, F: Triangles, free: Mask, order: int | None = None,
-                      iterations: int = 1) -> Points:
+                      iterations: int = 1, edge: Mask | None = None) -> Points:
     """Replace the free vertices by the solution of (L M^-1)^(k-1) L X = 0, k = ``order``.
 
     The discrete k-harmonic surface over fixed surroundings (Botsch & Kobbelt 2004, "An
@@ -65,23 +65,28 @@ def polyharmonic_fill(V: Points, F: Triangles, free: Mask, order: int | None = N
     picks the order and the base per connected region by rim validation.
     iterations: how many times L (cotangent) and M (mass) are built and the fill
     solved, each time from the previous result; 1 uses the dented input's operators.
+    edge: the region's vertices on the mesh's open border, which only the default moves,
+    next to a part it fills from a base, onto that base (see :class:`ValidatedFill`).
     """
     X = V.copy()
     for _ in range(iterations):
-        X = fill_operator(X, F, free, order)(X)
+        X = fill_operator(X, F, free, order, edge)(X)
     return X
 
 
-def fill_operator(V: Points, F: Triangles, free: Mask,
-                  order: int | None = None) -> ValidatedFill | PolyharmonicFill:
+def fill_operator(V: Points, F: Triangles, free: Mask, order: int | None = None,
+                  edge: Mask | None = None) -> ValidatedFill | PolyharmonicFill:
     """The fill of :func:`polyharmonic_fill` factored on V, F for any positions of the mesh:
     a :class:`ValidatedFill` (order None) or a :class:`PolyharmonicFill` of that order."""
-    return ValidatedFill(V, F, free) if order is None else PolyharmonicFill(V, F, free, order)
+    if order is None:
+        return ValidatedFill(V, F, free, edge=edge)
+    return PolyharmonicFill(V, F, free, order)
 
 
 def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (2, 3, 4),
                    margin: float = MARGIN, operators: Operators | None = None,
-                   fill: PolyharmonicFill | None = None) -> Candidate:
+                   fill: PolyharmonicFill | None = None,
+                   edge: Mask | None = None) -> Candidate:
     """The fill, (base or None, order), that best predicts the region's undented rim.
 
     Candidates (:data:`CANDIDATES`): the biharmonic fill of the positions (Botsch &
@@ -124,14 +129,17 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     (:func:`dented_border`): no score sees a dent that reaches the border. (The
     triharmonic fill of the positions is no candidate: on the benchmark family its
     scores did not predict its error.) operators: :func:`fill_operators` of V, F, and
-    fill: the region's biharmonic fill, if already built.
+    fill: the region's biharmonic fill, if already built. edge: the region's own
+    open-border vertices next to it, which the selection takes as moved onto the
+    winning base (see :func:`border_fill`): the bases are fitted without them, their
+    fills take them at offset 0, and they are not part of the dented border.
     """
     operators = operators or fill_operators(V, F)
     if flat_surroundings(V, F, free, operators=operators, fill=fill):
         return None, 2
     ratios: dict[Candidate, list[float]] = {}
     for band in bands:
-        scores = validation_scores(V, F, free, band, operators)
+        scores = validation_scores(V, F, free, band, operators, edge)
         if (None, 2) not in scores:
             continue  # this hole leaves nothing to fill it from: no candidate scores
         for candidate, score in scores.items():
@@ -143,7 +151,7 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     lofts = [c for c in winners if c[0] == "loft"]
     name, order = lofts[0] if lofts else min(winners, key=winners.__getitem__,
                                               default=(None, 2))
-    if name and dented_border(V, F, free, name, operators=operators, fill=fill):
+    if name and dented_border(V, F, free, name, operators=operators, fill=fill, moved=edge):
         return None, 2
     return name, order
 
@@ -181,19 +189,21 @@ def flat_surroundings(V: Points, F: Triangles, free: Mask, band: int = 3,
     ring = np.any(rings(adjacency(F, len(V)), free, band), axis=0)
     if ring.sum() < 3:
         return False
-    move = _safe_move(V, F, free, operators, fill)
-    return move is not None and bool(np.median(_trimmed_plane_distances(V[ring]))
-                                     <= FLAT * move)
+    fill = _region_fill(V, F, free, operators, fill)
+    return fill is not None and bool(np.median(_trimmed_plane_distances(V[ring]))
+                                     <= FLAT * _move(V, free, fill))
 
 
 def dented_border(V: Points, F: Triangles, free: Mask, name: str, band: int = 3,
-                  operators: Operators | None = None,
-                  fill: PolyharmonicFill | None = None) -> bool:
-    """Whether the open border next to ``free`` (the border vertices of its first ring)
-    lies off the base ``name`` fitted on ``band`` rings, by an RMS of at least
-    :data:`DENTED_BORDER` times the safe fill's RMS move in the region.
+                  operators: Operators | None = None, fill: PolyharmonicFill | None = None,
+                  moved: Mask | None = None) -> bool:
+    """Whether the open border next to ``free`` (the border vertices of its first ring,
+    but those in ``moved``, which the fill moves onto the base) lies off the base
+    ``name`` fitted on ``band`` rings, by an RMS of at least :data:`DENTED_BORDER` times
+    the safe fill's RMS move in the region.
 
-    The pull never moves the open border, and no left-out ring lies beyond it, so a
+    The pull never moves the open border outside the region (nor in it, but onto a
+    winning base: see :class:`ValidatedFill`), and no left-out ring lies beyond it, so a
     dent that reaches it is seen by no validation score; the offset fill over the base
     and the safe fill both carry it into the region, and which carries it better is
     not known. On the family, parts of sliver spheres and ellipsoids next to a dented
@@ -202,21 +212,75 @@ def dented_border(V: Points, F: Triangles, free: Mask, name: str, band: int = 3,
     either next to the border).
     """
     first = rings(adjacency(F, len(V)), free, 1)[0] & border_vertices(F, len(V))
-    move = _safe_move(V, F, free, operators, fill) if first.any() else None
-    if move is None:
+    if moved is not None and not BASES[name].fills_region:
+        first &= ~moved
+    return bool(first.any()) and _off_base(V, F, free, name, first, band, operators, fill,
+                                           moved)
+
+
+def _off_base(V: Points, F: Triangles, free: Mask, name: str, vertices: Mask, band: int,
+              operators: Operators | None, fill: PolyharmonicFill | None,
+              edge: Mask | None) -> bool:
+    """Whether ``vertices`` lie off the base ``name`` (fitted around ``free`` and
+    ``edge``, :func:`_fitted_around`) by an RMS of :data:`DENTED_BORDER` times the safe
+    fill's RMS move in the region or more."""
+    # The region's own fill (a base fitted around its border vertices too reuses it).
+    fill = _region_fill(V, F, free, operators, fill)
+    if fill is None:
         return False
-    offset = np.linalg.norm(V - BASES[name](V, F, free, band, fill=fill)(V), axis=1)[first]
-    return bool(np.sqrt(np.mean(offset ** 2)) >= DENTED_BORDER * move)
+    base = BASES[name](V, F, _fitted_around(BASES[name], free, edge), band, fill=fill)
+    offset = np.linalg.norm(V - base(V), axis=1)[vertices]
+    return bool(np.sqrt(np.mean(offset ** 2)) >= DENTED_BORDER * _move(V, free, fill))
 
 
-def _safe_move(V: Points, F: Triangles, free: Mask, operators: Operators | None,
-               fill: PolyharmonicFill | None) -> float | None:
-    """The RMS distance the region's biharmonic fill (``fill``, built here if not given)
-    moves its vertices: the dent's size; None where too little is fixed around it."""
+def border_fill(V: Points, F: Triangles, free: Mask, edge: Mask, band: int = 3,
+                operators: Operators | None = None,
+                fill: PolyharmonicFill | None = None) -> tuple[Candidate, Mask]:
+    """The fill for the region ``free`` (see :func:`validated_fill`) and the mask of its
+    open-border vertices ``edge`` (the region's, next to it) that the fill moves onto
+    its base: none, or all of them.
+
+    First the fill with them held, as the rest of the border. Where that falls back to
+    the safe fill, the selection is made again as if the winning base moved them
+    (fitted without them, its offset fill taking them at offset 0): a winner there is
+    taken, and moves them, where they are dented (off its base by :data:`DENTED_BORDER`
+    of the dent or more, :func:`_off_base`). Held, the dent there stays, the fill
+    carries it inward, and no score sees it (:func:`dented_border`); moved where they
+    are not dented, they would trade their own positions, which are right, for the
+    base's, which is extrapolated: on the family, wins of 0.008 to 0.02 times the
+    biharmonic fill's error went to 0.03 to 0.05.
+    """
+    held = np.zeros(len(V), dtype=bool)
+    candidate = validated_fill(V, F, free, operators=operators, fill=fill)
+    if candidate[0] is not None or not edge.any():
+        return candidate, held
+    name, order = validated_fill(V, F, free, operators=operators, fill=fill, edge=edge)
+    if name is None or BASES[name].fills_region \
+            or not _off_base(V, F, free, name, edge, band, operators, fill, edge):
+        return (None, 2), held
+    return (name, order), edge
+
+
+def _fitted_around(kind: type[Base], free: Mask, edge: Mask | None) -> Mask:
+    """The mask a base is fitted around: the region ``free`` and its open-border vertices
+    ``edge``, which are dented as it is (no base may fit on them), but for a base that
+    fills the region itself (whose offset is 0 around it anyway)."""
+    return free if edge is None or kind.fills_region else free | edge
+
+
+def _region_fill(V: Points, F: Triangles, free: Mask, operators: Operators | None,
+                 fill: PolyharmonicFill | None) -> PolyharmonicFill | None:
+    """The region's biharmonic fill (``fill``, built here if not given); None where too
+    little is fixed around the region to fill it."""
     try:
-        fill = fill or PolyharmonicFill(V, F, free, 2, operators)
+        return fill or PolyharmonicFill(V, F, free, 2, operators)
     except PaloozaError:
         return None
+
+
+def _move(V: Points, free: Mask, fill: PolyharmonicFill) -> float:
+    """The RMS distance the region's biharmonic ``fill`` moves its vertices: the dent's
+    size, the scale of the selection's limits."""
     return float(np.sqrt(np.mean(np.sum((fill(V) - V)[free] ** 2, axis=1))))
 
 
@@ -241,7 +305,8 @@ def _trimmed_plane_distances(P: Points, refits: int = 3) -> NDArray[np.float64]:
 
 
 def validation_scores(V: Points, F: Triangles, free: Mask, band: int = 3,
-                      operators: Operators | None = None) -> dict[Candidate, float]:
+                      operators: Operators | None = None,
+                      edge: Mask | None = None) -> dict[Candidate, float]:
     """{candidate: RMS on the left-out rings} for the :data:`CANDIDATES` that apply.
 
     The region and the ``band`` rings around it are filled from what lies beyond (a
@@ -262,6 +327,9 @@ def validation_scores(V: Points, F: Triangles, free: Mask, band: int = 3,
     scored where the hole leaves too little fixed to fill it or no left-out vertex off
     the border. Scores are floored at 1e-12 of the rings' size, so candidates that all
     restore the rings exactly (a plane) tie and the first (the safe one) is kept.
+    ``edge``: the region's open-border vertices that a base's fill moves onto the base
+    (see :class:`ValidatedFill`); the bases are fitted without them and their fills
+    take them at offset 0, as the region's fill will.
     """
     A = adjacency(F, len(V))
     ring = np.any(rings(A, free, band), axis=0) & ~_nearer_border(A, F, free)
@@ -277,9 +345,12 @@ def validation_scores(V: Points, F: Triangles, free: Mask, band: int = 3,
         return {}
     offsets: dict[str | None, Points] = {None: np.zeros_like(V)}
     for base_name, Base in BASES.items():
-        base = Base(V, F, test, band, fill=fills[2])
-        if base.applies and Base(V, F, free, band, fit=False).applies:
+        base = Base(V, F, _fitted_around(Base, test, edge), band, fill=fills[2])
+        if base.applies and Base(V, F, _fitted_around(Base, free, edge), band,
+                                 fit=False).applies:
             offsets[base_name] = V - base(V)
+            if edge is not None and not Base.fills_region:
+                offsets[base_name][edge] = 0.0
     scores: dict[Candidate, float] = {}
     normals = vertex_normals(V, F)[ring]
     safe_along = 0.0  # the safe fill's RMS offset along the normals (the first candidate)
@@ -309,7 +380,7 @@ def validation_scores(V: Points, F: Triangles, free: Mask, band: int = 3,
 
 
 def _nearer_border(A: csr_matrix, F: Triangles, free: Mask, reach: int = 3) -> Mask:
-    """The vertices on the mesh's open border (which a pull never moves) and those
+    """The vertices on the mesh's open border (which no fill moves) and those
     nearer it than the region ``free`` is, up to ``reach`` - 1 rings from it.
 
     On a saddle whose region lay two rings from the border, left-out rings that ran up
@@ -357,22 +428,32 @@ class ValidatedFill:
     safe fill is filled in one solve over them all, so that where validation cannot
     tell anywhere the result is the whole region's biharmonic fill (parts two rings
     apart or less are coupled by it, and filling them in turn would differ).
+
+    ``edge``: the region's vertices on the mesh's open border. No fill can move them
+    (nothing lies beyond them to fill them from), but a part filled from a base may move
+    those in its first ring onto the base, its offset fill taking them at offset 0
+    (:func:`border_fill`): a dent that reaches the border then goes there too, where
+    held it would stay and be carried inward by the fill.
     """
 
-    def __init__(self, V: Points, F: Triangles, free: Mask, band: int = 3) -> None:
-        self.parts: list[tuple[Mask, Base, PolyharmonicFill | None]] = []
+    def __init__(self, V: Points, F: Triangles, free: Mask, band: int = 3,
+                 edge: Mask | None = None) -> None:
+        self.parts: list[tuple[Mask, Base, PolyharmonicFill | None, Mask]] = []
         operators = fill_operators(V, F)
+        A = adjacency(F, len(V))
+        edge = np.zeros(len(V), dtype=bool) if edge is None else edge
         safe: list[PolyharmonicFill] = []
         for part in region_parts(F, free, band):
             biharmonic = PolyharmonicFill(V, F, part, 2, operators)
-            name, order = validated_fill(V, F, part, operators=operators, fill=biharmonic)
-            base = BASES[name](V, F, part, band, fill=biharmonic) if name else None
+            (name, order), moved = border_fill(V, F, part, rings(A, part, 1)[0] & edge,
+                                               band, operators, biharmonic)
+            base = BASES[name](V, F, part | moved, band, fill=biharmonic) if name else None
             if base is None or not np.isfinite(base(V)[part]).all():
                 safe.append(biharmonic)
                 continue
             fill = biharmonic if order == 2 else \
                 PolyharmonicFill(V, F, part, order, operators) if order else None
-            self.parts.append((part, base, fill))
+            self.parts.append((part, base, fill, moved))
         # One safe part's own fill is the fill over them all.
         self.safe = safe[0] if len(safe) == 1 else PolyharmonicFill(
             V, F, np.any([f.free for f in safe], axis=0), 2, operators) if safe else None
@@ -380,9 +461,11 @@ class ValidatedFill:
     def __call__(self, V: ArrayLike) -> Points:
         """(n, 3) positions with every region part filled from the others in ``V``."""
         X = np.array(V, dtype=np.float64)
-        for part, base, fill in self.parts:
+        for part, base, fill, moved in self.parts:
             B = base(X)
-            X[part] = (B + fill(X - B) if fill else B)[part]
+            offset = X - B
+            offset[moved] = 0.0
+            X[part | moved] = (B + fill(offset) if fill else B)[part | moved]
         return self.safe(X) if self.safe else X
 
 
@@ -405,6 +488,8 @@ class CubicBase:
     needs_room = False
     # Whether it moves vertices along the surface as well as onto it (validation_scores).
     slides = False
+    # Whether it fills the region itself, so that its offset around it is 0.
+    fills_region = False
 
     def __init__(self, V: Points, F: Triangles, free: Mask, band: int, fit: bool = True,
                  fill: PolyharmonicFill | None = None) -> None:

@@ -83,6 +83,8 @@ class LoftBase:
     needs_room = True
     # Whether it moves vertices along the surface as well as onto it (validation_scores).
     slides = False
+    # Whether it fills the region itself, so that its offset around it is 0.
+    fills_region = False
 
     def __init__(self, V: Points, F: Triangles, free: Mask, band: int, fit: bool = True,
                  fill: PolyharmonicFill | None = None) -> None:
@@ -114,8 +116,12 @@ class LoftBase:
         if not self.applies:
             return
         self.knots = np.linspace(s.min(), s.max(), int(np.ceil(knots)) + 1)
-        self.weights, self.moments, self.fit = _local_quadratic(
-            self.samples @ s, length, self.knots, width)
+        try:
+            self.weights, self.moments, self.fit = _local_quadratic(
+                self.samples @ s, length, self.knots, width)
+        except np.linalg.LinAlgError:  # a knot whose samples lie at fewer than 3 s
+            self.applies = False
+            return
         self.blend = np.clip((s - s[self.rims[0]].mean())
                              / (s[self.rims[1]].mean() - s[self.rims[0]].mean()), 0.0, 1.0)
 

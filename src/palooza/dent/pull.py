@@ -64,13 +64,16 @@ def pull(V: ArrayLike, F: Faces, region: ArrayLike, method: str = DEFAULT,
     are the same). region: integer vertex indices (weight 1), or (n,) floats in [0, 1]
     (a soft falloff: each vertex moves that fraction of the way to the pulled surface),
     or an (n,) boolean mask. Vertices with weight 0 never move, and neither do those on
-    an open border of the mesh. method: one of :data:`METHODS` ("fair", the default,
-    measured on ``benchmarks/bench_dent_family.py``; "geodesic", the talk's method; and
-    the baselines). iterations: the method's own count (None: its default); options go
-    to the method (see each function's docstring). rest: the (n, 3) rest pose V was
-    deformed from, for "fair" (the rest-pose mode, :class:`palooza.dent.rest.RestFill`:
-    the rest's detail in the region survives) and "deltamush" (which needs it). The
-    same as ``Puller(V, F, region, method, iterations, rest, **options)(V)``.
+    an open border of the mesh, except under the rest-free default next to a part of
+    the region it fills from a base fitted around it: they move onto the base
+    (:class:`palooza.dent.fairing.ValidatedFill`). method: one of :data:`METHODS`
+    ("fair", the default, measured on ``benchmarks/bench_dent_family.py``; "geodesic",
+    the talk's method; and the baselines). iterations: the method's own count (None:
+    its default); options go to the method (see each function's docstring). rest: the
+    (n, 3) rest pose V was deformed from, for "fair" (the rest-pose mode,
+    :class:`palooza.dent.rest.RestFill`: the rest's detail in the region survives) and
+    "deltamush" (which needs it). The same as
+    ``Puller(V, F, region, method, iterations, rest, **options)(V)``.
     """
     return Puller(V, F, region, method, iterations, rest, **options)(V)
 
@@ -106,6 +109,8 @@ class Puller:
                 raise PaloozaError(f"the rest pose must be finite and shaped like the mesh's "
                                    f"vertices {patch.V.shape} (got {rest.shape})")
             rest = rest[patch.vertices]
+        if method == "fair" and rest is None:
+            self.options["edge"] = patch.edge
         local = patch.V[patch.vertices]
         self._fill = _operator(method, local, patch.faces, patch.free, rest, self.options)
         # Polygons are fanned from corners chosen on the positions, so a frame may fan
@@ -141,7 +146,7 @@ def _operator(method, V, F, free, rest, options):
     if method == "deltamush":
         raise PaloozaError("delta mush needs the rest pose: rest=V_rest")
     if method == "fair" and options.get("iterations", 1) == 1:
-        return fill_operator(V, F, free, options.get("order"))
+        return fill_operator(V, F, free, options.get("order"), options.get("edge"))
     return None
 
 
@@ -152,7 +157,8 @@ class DentPatch:
     the mesh's triangles, the (n,) ``region`` weights, the patch's global vertex indices
     ``vertices``, its triangles ``faces`` in local indices (oriented alike, see
     :func:`palooza.polymesh.orient`: the input's winding may vary), the local mask ``free`` of
-    the vertices that may move and their ``weights``.
+    the vertices a fill moves, the mask ``edge`` of the region's vertices on the mesh's
+    open border (which only the default may move) and the ``weights`` of both.
     """
 
     def __init__(self, V: ArrayLike, F: Faces, region: ArrayLike) -> None:
@@ -161,7 +167,8 @@ class DentPatch:
         validate_triangles(self.V, self.triangles)
         n = len(self.V)
         self.region = weights = region_weights(region, n)
-        free = (weights > 0.0) & ~border_vertices(self.triangles, n)
+        border = border_vertices(self.triangles, n)
+        free = (weights > 0.0) & ~border
         if not free.any():
             raise PaloozaError("the region has no vertex that may move (all on the mesh border)")
         near = free.copy()
@@ -174,12 +181,13 @@ class DentPatch:
         # Normals (the bases' fits, the rest pose's frames) need one orientation.
         self.faces = orient(local[faces], len(self.vertices))
         self.free = free[self.vertices]
+        self.edge = ((weights > 0.0) & border)[self.vertices]
         count, label = connected_components(adjacency(self.faces, len(self.vertices)),
                                             directed=False)
         if np.bincount(label[~self.free], minlength=count).min() == 0:
             raise PaloozaError("the region covers a whole closed piece of the mesh: there is "
                                "nothing around it to pull it from")
-        self.weights = np.where(self.free, weights[self.vertices], 0.0)
+        self.weights = np.where(self.free | self.edge, weights[self.vertices], 0.0)
 
     def check_frame(self, V: Points, triangles: bool = True, tol: float = 1e-12) -> None:
         """Raise :class:`PaloozaError` unless ``V`` is a finite frame of this mesh and,

@@ -59,6 +59,8 @@ class QuadricBase:
     needs_room = False
     # Whether it moves vertices along the surface as well as onto it (validation_scores).
     slides = False
+    # Whether it fills the region itself, so that its offset around it is 0.
+    fills_region = False
 
     def __init__(self, V: Points, F: Triangles, free: Mask, band: int, fit: bool = True,
                  fill: PolyharmonicFill | None = None) -> None:
