@@ -247,8 +247,8 @@ def border_fill(V: Points, F: Triangles, free: Mask, edge: Mask, band: int = 3,
     of the dent or more, :func:`_off_base`). Held, the dent there stays, the fill
     carries it inward, and no score sees it (:func:`dented_border`); moved where they
     are not dented, they would trade their own positions, which are right, for the
-    base's, which is extrapolated: on the family, wins of 0.008 to 0.02 times the
-    biharmonic fill's error went to 0.03 to 0.05.
+    base's, which is extrapolated: on the family, wins of 0.01 to 0.06 times the
+    biharmonic fill's error went to 0.02 to 0.17.
     """
     held = np.zeros(len(V), dtype=bool)
     candidate = validated_fill(V, F, free, operators=operators, fill=fill)
