@@ -3,7 +3,9 @@
 The region is filled with a bi- or triharmonic surface, either directly or as an offset
 from a base fitted to the rim (a cubic height field, an implicit quadric; for a band
 around a limb, a lofted generalized cylinder), or filled to the surroundings' mean
-curvature; rim validation picks it per connected region.
+curvature; rim validation picks it per connected region. The region's own vertices on
+the mesh's open border, which no fill can move, go onto a winning base where they are
+dented (:func:`border_fill`).
 """
 
 from __future__ import annotations
