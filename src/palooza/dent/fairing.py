@@ -68,7 +68,7 @@ def polyharmonic_fill(V: Points, F: Triangles, free: Mask, order: int | None = N
     iterations: how many times L (cotangent) and M (mass) are built and the fill
     solved, each time from the previous result; 1 uses the dented input's operators.
     edge: the region's vertices on the mesh's open border, which only the default moves,
-    next to a part it fills from a base, onto that base (see :class:`ValidatedFill`).
+    onto the base it fills their part from, where they are dented (:func:`border_fill`).
     """
     X = V.copy()
     for _ in range(iterations):

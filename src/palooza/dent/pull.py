@@ -64,9 +64,9 @@ def pull(V: ArrayLike, F: Faces, region: ArrayLike, method: str = DEFAULT,
     are the same). region: integer vertex indices (weight 1), or (n,) floats in [0, 1]
     (a soft falloff: each vertex moves that fraction of the way to the pulled surface),
     or an (n,) boolean mask. Vertices with weight 0 never move, and neither do those on
-    an open border of the mesh, except under the rest-free default next to a part of
-    the region it fills from a base fitted around it: they move onto the base
-    (:class:`palooza.dent.fairing.ValidatedFill`). method: one of :data:`METHODS`
+    an open border of the mesh, but that the rest-free default moves the region's own
+    ones onto the base it fills their part from where they are dented
+    (:func:`palooza.dent.fairing.border_fill`). method: one of :data:`METHODS`
     ("fair", the default, measured on ``benchmarks/bench_dent_family.py``; "geodesic",
     the talk's method; and the baselines). iterations: the method's own count (None:
     its default); options go to the method (see each function's docstring). rest: the
