@@ -449,13 +449,14 @@ class ValidatedFill:
             biharmonic = PolyharmonicFill(V, F, part, 2, operators)
             (name, order), moved = border_fill(V, F, part, rings(A, part, 1)[0] & edge,
                                                band, operators, biharmonic)
-            base = BASES[name](V, F, part | moved, band, fill=biharmonic) if name else None
+            filled = part | moved  # what the part's fill writes
+            base = BASES[name](V, F, filled, band, fill=biharmonic) if name else None
             if base is None or not np.isfinite(base(V)[part]).all():
                 safe.append(biharmonic)
                 continue
             fill = biharmonic if order == 2 else \
                 PolyharmonicFill(V, F, part, order, operators) if order else None
-            self.parts.append((part, base, fill, moved))
+            self.parts.append((filled, base, fill, moved))
         # One safe part's own fill is the fill over them all.
         self.safe = safe[0] if len(safe) == 1 else PolyharmonicFill(
             V, F, np.any([f.free for f in safe], axis=0), 2, operators) if safe else None
@@ -463,11 +464,11 @@ class ValidatedFill:
     def __call__(self, V: ArrayLike) -> Points:
         """(n, 3) positions with every region part filled from the others in ``V``."""
         X = np.array(V, dtype=np.float64)
-        for part, base, fill, moved in self.parts:
+        for filled, base, fill, moved in self.parts:
             B = base(X)
             offset = X - B
             offset[moved] = 0.0
-            X[part | moved] = (B + fill(offset) if fill else B)[part | moved]
+            X[filled] = (B + fill(offset) if fill else B)[filled]
         return self.safe(X) if self.safe else X
 
 
