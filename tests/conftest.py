@@ -106,6 +106,28 @@ def dented_sphere_patch(n=41, depth=0.08, jitter=0.0, seed=3, compact=False):
     return truth, dented, grid_faces(n, n), r2 < 6.0
 
 
+def dented_torus(nu=40, nv=100, width=0.27, depth=0.05, jitter=0.0, seed=5, major=1.0):
+    """A torus (radii ``major`` and 0.4) meshed on a grid of its angles, a pit stretched
+    along the ring on its outer side; (truth, dented, faces, region). ``jitter``: each
+    vertex moved along the torus by up to that share of the grid step (an irregular
+    mesh)."""
+    u = np.linspace(0, 2 * np.pi, nu, endpoint=False)
+    U, W = (c.ravel() for c in np.meshgrid(u, np.linspace(0, 2 * np.pi, nv, endpoint=False)))
+    move = np.random.default_rng(seed).uniform(-jitter, jitter, (2, nu * nv))
+    U, W = U + move[0] * 2 * np.pi / nu, W + move[1] * 2 * np.pi / nv
+    N = np.c_[np.cos(U) * np.cos(W), np.cos(U) * np.sin(W), np.sin(U)]
+    truth = major * np.c_[np.cos(W), np.sin(W), 0 * W] + 0.4 * N
+    r = np.hypot(0.4 * np.angle(np.exp(1j * (U - 0.6))),
+                 (1 + 0.4 * np.cos(U)) * np.angle(np.exp(1j * W)) / 2.5)
+    dented = truth - (depth * np.clip(1 - (r / width) ** 2, 0, None) ** 3)[:, None] * N
+    idx = np.arange(nu * nv).reshape(nv, nu)
+    a, b, d = idx, np.roll(idx, -1, axis=1), np.roll(idx, -1, axis=0)
+    c = np.roll(b, -1, axis=0)
+    F = np.concatenate([np.stack((a, b, c), -1).reshape(-1, 3),
+                        np.stack((a, c, d), -1).reshape(-1, 3)])
+    return truth, dented, F, r < 1.6 * width
+
+
 def assert_follows_rigid_motion(base, V, atol=1e-9):
     """A dent base set up on V gives, on V turned and moved, its result on V turned and
     moved (to ``atol``)."""

@@ -130,15 +130,6 @@ def best_rms(case, method, ladder):
     return best
 
 
-def test_default_falls_back_to_the_biharmonic_fill_on_a_bent_neck():
-    # No base applies at two left-out hole sizes, so validation cannot tell: the safe fill.
-    case = neck("along", scale=0.6)
-    default = pull(case.dented, case.F, case.region)
-    np.testing.assert_array_equal(default, pull(case.dented, case.F, case.region,
-                                                method="biharmonic"))
-    assert rms(case, default) < 0.5 * rms(case, case.dented)
-
-
 def test_default_beats_the_smoothing_baselines_tenfold_on_a_dented_belly():
     case = belly(scale=0.5)
     default = rms(case, pull(case.dented, case.F, case.region))
@@ -148,7 +139,10 @@ def test_default_beats_the_smoothing_baselines_tenfold_on_a_dented_belly():
 
 
 def test_the_safe_fill_is_kept_where_a_candidate_validates_better_but_not_by_the_margin():
-    case = neck("across", scale=0.6)
+    # The coarse neck: the torus of the bend validates at 0.005 and 0.03 of the safe
+    # fill on the two smaller holes, but 0.52 on the largest, which reaches the tube's
+    # straight part.
+    case = neck("across", scale=0.5)
     patch = DentPatch(case.dented, case.F, case.region)
     V = patch.V[patch.vertices]
     for part in region_parts(patch.faces, patch.free):

@@ -2,12 +2,12 @@
 
 import numpy as np
 import pytest
-from conftest import assert_follows_rigid_motion, dented_sphere_patch
+from conftest import assert_follows_rigid_motion, dented_sphere_patch, dented_torus
 from dent_cases import grid_faces
 
 from palooza.dent import pull
 from palooza.dent.curvature import CurvatureBase
-from palooza.dent.fairing import MARGINS, validated_fill, validation_scores
+from palooza.dent.fairing import MARGIN, MARGINS, _wins, validated_fill, validation_scores
 from palooza.dent.polyharmonic import PolyharmonicFill
 
 
@@ -87,34 +87,17 @@ def test_a_dented_cylinder_is_filled_round_where_the_biharmonic_fill_flattens_it
     assert error(pull(dented, F, free)) < 0.5 * curvature
 
 
-def dented_torus(nu=40, nv=100, width=0.27, depth=0.05):
-    """A grid torus (radii 1 and 0.4), a pit stretched along the ring on its outer side;
-    (truth, dented, faces, region)."""
-    u = np.linspace(0, 2 * np.pi, nu, endpoint=False)
-    U, W = (c.ravel() for c in np.meshgrid(u, np.linspace(0, 2 * np.pi, nv, endpoint=False)))
-    N = np.c_[np.cos(U) * np.cos(W), np.cos(U) * np.sin(W), np.sin(U)]
-    truth = np.c_[np.cos(W), np.sin(W), 0 * W] + 0.4 * N
-    r = np.hypot(0.4 * np.angle(np.exp(1j * (U - 0.6))),
-                 (1 + 0.4 * np.cos(U)) * np.angle(np.exp(1j * W)) / 2.5)
-    dented = truth - (depth * np.clip(1 - (r / width) ** 2, 0, None) ** 3)[:, None] * N
-    idx = np.arange(nu * nv).reshape(nv, nu)
-    a, b, d = idx, np.roll(idx, -1, axis=1), np.roll(idx, -1, axis=0)
-    c = np.roll(b, -1, axis=0)
-    F = np.concatenate([np.stack((a, b, c), -1).reshape(-1, 3),
-                        np.stack((a, c, d), -1).reshape(-1, 3)])
-    return truth, dented, F, r < 1.6 * width
-
-
 def test_on_a_torus_the_curvature_fill_wins_though_the_largest_hole_misses_its_margin():
     # Carried across the largest left-out hole (the region and four rings), the rings'
-    # curvature is extrapolated farther than across the region itself.
+    # curvature is extrapolated farther than across the region itself. (On a torus the
+    # torus base wins over it: see test_dent_torus.py.)
     truth, dented, F, region = dented_torus()
     ratios = [s["curvature", 0] / s[None, 2]
               for s in (validation_scores(dented, F, region, b) for b in (2, 3, 4))]
     assert max(ratios[:2]) < MARGINS["curvature"] < ratios[2]
-    assert validated_fill(dented, F, region) == ("curvature", 0)
+    assert _wins(("curvature", 0), ratios, MARGIN, 3)
 
     def error(X):
         return np.sqrt(np.mean(np.sum((X - truth)[region] ** 2, axis=1)))
-    fill = pull(dented, F, region, method="biharmonic")
-    assert error(pull(dented, F, region)) < 0.5 * error(fill)
+    curvature = CurvatureBase(dented, F, region, 3)(dented)
+    assert error(curvature) < 0.5 * error(pull(dented, F, region, method="biharmonic"))

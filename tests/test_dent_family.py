@@ -248,7 +248,7 @@ def test_dents_whose_rings_meet_are_validated_and_filled_as_one_part():
     assert len(region_parts(F, region)) == 2
     (part,) = region_parts(F, region, reach=3)
     np.testing.assert_array_equal(part, region)
-    assert validated_fill(dented, F, part)[0] == "quadric"
+    assert validated_fill(dented, F, part)[0] == "torus"  # a sphere's: R = 0
 
     def off_sphere(X):
         return np.sqrt(np.mean((np.linalg.norm(X[region], axis=1) - 1) ** 2))

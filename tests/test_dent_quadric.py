@@ -5,8 +5,6 @@ test_dent_family.py)."""
 import numpy as np
 from conftest import assert_follows_rigid_motion, dented_sphere_patch
 
-from palooza.dent import pull
-from palooza.dent.fairing import validated_fill
 from palooza.dent.polyharmonic import PolyharmonicFill
 from palooza.dent.quadric import QuadricBase
 
@@ -37,10 +35,3 @@ def test_the_base_set_up_on_one_frame_follows_the_surface_moved_rigidly():
     truth, dented, F, free = dented_sphere_patch(jitter=0.3)
     base = QuadricBase(dented, F, free, 3)
     assert_follows_rigid_motion(base, dented)
-
-
-def test_the_default_picks_the_quadric_on_a_jittered_sphere():
-    truth, dented, F, free = dented_sphere_patch(jitter=0.3, compact=True)
-    assert validated_fill(dented, F, free)[0] == "quadric"
-    default, biharmonic = pull(dented, F, free), pull(dented, F, free, method="biharmonic")
-    assert radial_error(default, free) < 0.1 * radial_error(biharmonic, free)

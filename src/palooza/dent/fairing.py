@@ -1,11 +1,11 @@
 """Polyharmonic fairing of a dent region over fixed surroundings: palooza's default pull.
 
 The region is filled with a bi- or triharmonic surface, either directly or as an offset
-from a base fitted to the rim (a cubic height field, an implicit quadric; for a band
-around a limb, a lofted generalized cylinder), or filled to the surroundings' mean
-curvature; rim validation picks it per connected region. The region's own vertices on
-the mesh's open border, which no fill can move, go onto a winning base where they are
-dented (:func:`border_fill`).
+from a base fitted to the rim (a cubic height field, an implicit quadric, a torus; for
+a band around a limb, a lofted generalized cylinder), or filled to the surroundings'
+mean curvature; rim validation picks it per connected region. The region's own
+vertices on the mesh's open border, which no fill can move, go onto a winning base
+where they are dented (:func:`border_fill`).
 """
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ from palooza.dent.loft import LoftBase
 from palooza.dent.operators import vertex_normals
 from palooza.dent.polyharmonic import PolyharmonicFill, fill_operators
 from palooza.dent.quadric import QuadricBase
+from palooza.dent.torus import TorusBase
 from palooza.errors import PaloozaError
 from palooza.polymesh import adjacency, border_vertices, rings
 
@@ -48,7 +49,8 @@ DENTED_BORDER = 0.1
 # The default's candidates, (base or None, order); the first is the safe one. Order 0:
 # the base alone, for a base that fills the region itself (its offset around it is 0).
 CANDIDATES: tuple[Candidate, ...] = ((None, 2), ("cubic", 2), ("cubic", 3), ("loft", 2),
-                                    ("curvature", 0), ("quadric", 2), ("quadric", 3))
+                                    ("curvature", 0), ("quadric", 2), ("quadric", 3),
+                                    ("torus", 2), ("torus", 3))
 
 
 def polyharmonic_fill(V: Points, F: Triangles, free: Mask, order: int | None = None,
@@ -101,14 +103,17 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     ``"loft"``, for a band around a limb, the generalized cylinder swept along the
     band's own centreline with the rims' cross-section
     (:class:`palooza.dent.loft.LoftBase`), which keeps the limb round where a fill
-    shrinks it like a soap film; and ``"curvature"``, the region filled to the
+    shrinks it like a soap film; ``"curvature"``, the region filled to the
     surroundings' mean curvature (:class:`palooza.dent.curvature.CurvatureBase`, after
     Schneider & Kobbelt 2001), which keeps spheres, cylinders and tubes round where the
     fills flatten them (its candidate has order 0: the base alone, as it fills the
-    region itself); and ``"quadric"``, the implicit quadric fitted to the surroundings'
+    region itself); ``"quadric"``, the implicit quadric fitted to the surroundings'
     points and normals (:class:`palooza.dent.quadric.QuadricBase`), exact on planes,
     spheres, cylinders, ellipsoids and saddles whatever their tessellation, where the
-    curvature fill reads noise.
+    curvature fill reads noise; and ``"torus"``, the torus fitted to the surroundings'
+    points (:class:`palooza.dent.torus.TorusBase`), exact on a bent tube's bend (a limb
+    at a joint), which no quadric is and the fills flatten, and on spheres (R = 0),
+    from the points alone where the quadric reads the mesh's normals.
     Leave-out validation (:func:`validation_scores`): the region and b rings around it
     (which are not dented) are filled from what lies beyond, and each candidate is
     scored by how far its fill lands from those rings' actual positions.
@@ -531,6 +536,7 @@ def _cubic_terms(Q: Points) -> Points:
 
 
 # The bases a validated fill may fill the offset from, by name (see validated_fill).
-Base: TypeAlias = CubicBase | LoftBase | CurvatureBase | QuadricBase
+Base: TypeAlias = CubicBase | LoftBase | CurvatureBase | QuadricBase | TorusBase
 BASES: dict[str, type[Base]] = {
-    "cubic": CubicBase, "loft": LoftBase, "curvature": CurvatureBase, "quadric": QuadricBase}
+    "cubic": CubicBase, "loft": LoftBase, "curvature": CurvatureBase, "quadric": QuadricBase,
+    "torus": TorusBase}

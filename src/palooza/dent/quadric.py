@@ -79,7 +79,11 @@ class QuadricBase:
         except PaloozaError:  # too little is fixed around the region to fill it
             self.applies = False
             return
-        self.applies = bool(np.isfinite(self(V)[free]).all())
+        self.applies = self._lands(V, free)
+
+    def _lands(self, V: Points, free: Mask) -> bool:
+        """Whether the projection of V lands at finite positions in ``free``."""
+        return bool(np.isfinite(self(V)[free]).all())
 
     def __call__(self, V: ArrayLike) -> Points:
         """(n, 3): ``V`` with the region and its rings moved onto the fitted quadric."""
