@@ -366,21 +366,46 @@ def test_the_regions_own_border_vertices_move_onto_the_winning_base():
     np.testing.assert_array_equal(pull(dented, F, region)[edge], dented[edge])
 
 
+def drawn_case(index, state, inc, uinteger):
+    """Case ``index`` of the family, drawn from the PCG64 state (``state``, ``inc``,
+    ``uinteger``) that the family's generator had there."""
+    rng = np.random.default_rng()
+    rng.bit_generator.state = {"bit_generator": "PCG64", "has_uint32": 1,
+                               "uinteger": uinteger, "state": {"state": state, "inc": inc}}
+    return make_case(index, rng)
+
+
 def test_a_loft_with_a_knot_short_of_samples_is_no_candidate():
     # Seed 18's "038 bumpy plane, slivers, crease" of the family (drawn from the state
     # its generator had there): fitted around the region and its border vertices, the
     # loft's local quadratic fit had a knot whose samples lie at fewer than three
     # values of the coordinate along the band, and inverting its moments raised
     # numpy's LinAlgError out of pull. Such a loft does not apply.
-    rng = np.random.default_rng()
-    rng.bit_generator.state = {
-        "bit_generator": "PCG64", "has_uint32": 1, "uinteger": 2492848791,
-        "state": {"state": 45299872174999482075922049718480961471,
-                  "inc": 61103650459218955061752147258824541677}}
-    case = make_case(38, rng)
+    case = drawn_case(38, 45299872174999482075922049718480961471,
+                      61103650459218955061752147258824541677, 2492848791)
     assert case.name == "038 bumpy plane, slivers, crease"
 
     def off(X):
         return np.sqrt(np.mean(case.distance(X)[case.region] ** 2))
     fair = pull(case.dented, case.faces, case.region)
     assert off(fair) <= off(pull(case.dented, case.faces, case.region, method="biharmonic"))
+
+
+def test_a_winner_off_the_dented_border_gives_way_to_the_next():
+    # Seed 11's "017 bent tube, grid, trough v" (drawn from the state its generator had
+    # there): a trough along the tube from its open end to the bend. The torus
+    # validates best, but the open border next to the region is off it (the tube is
+    # straight there); the curvature fill, which also wins, is not, and it is taken.
+    case = drawn_case(17, 279602185648630069815518947341476572027,
+                      7937318808080196428804369945471644491, 444426734)
+    assert case.name == "017 bent tube, grid, trough v"
+    patch = DentPatch(case.dented, case.faces, case.region)
+    V, F = patch.V[patch.vertices], patch.faces
+    (part,) = region_parts(F, patch.free, 3)
+    assert dented_border(V, F, part, "torus") and not dented_border(V, F, part, "curvature")
+    assert validated_fill(V, F, part) == ("curvature", 0)
+
+    def off(X):
+        return np.sqrt(np.mean(case.distance(X)[case.region] ** 2))
+    fill = pull(case.dented, case.faces, case.region, method="biharmonic")
+    assert off(pull(case.dented, case.faces, case.region)) < 0.5 * off(fill)

@@ -127,13 +127,14 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     (:func:`_wins`); the best at the largest b then wins, except that a winning loft
     is taken over the others (the left-out rings are not dented, so no score sees
     where along the surface a base puts a dented vertex; on a band the loft's move is
-    skinning's own).
+    skinning's own), but a winner whose base the open border next to the region is
+    off (:func:`dented_border`: no score sees a dent that reaches the border) gives
+    way to the next.
     Where validation cannot tell, the result is the biharmonic fill's, and so it is
     where the surroundings are flat (:func:`flat_surroundings`): the biharmonic fill
     restores a plane exactly, so no base can do better there, and a base fitted to
     rings that are flat but for the dent's own reach into them bends with it; and so
-    it is where the open border next to the region is off the winning base
-    (:func:`dented_border`): no score sees a dent that reaches the border. (The
+    it is where the open border is off every winning base. (The
     triharmonic fill of the positions is no candidate: on the benchmark family its
     scores did not predict its error.) operators: :func:`fill_operators` of V, F, and
     fill: the region's biharmonic fill, if already built. edge: the region's own
@@ -155,12 +156,11 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     # The left-out rings are not dented, so their scores cannot tell where along the
     # surface a base puts a dented vertex. On a band the loft moves it toward the limb's
     # axis, as skinning collapsed it (the quadric's normals differ on an elliptic limb).
-    lofts = [c for c in winners if c[0] == "loft"]
-    name, order = lofts[0] if lofts else min(winners, key=winners.__getitem__,
-                                              default=(None, 2))
-    if name and dented_border(V, F, free, name, operators=operators, fill=fill, moved=edge):
-        return None, 2
-    return name, order
+    for name, order in sorted(winners, key=lambda c: (c[0] != "loft", winners[c])):
+        if name and not dented_border(V, F, free, name, operators=operators, fill=fill,
+                                      moved=edge):
+            return name, order
+    return None, 2
 
 
 def _wins(candidate: Candidate, ratios: list[float], margin: float, sizes: int) -> bool:
