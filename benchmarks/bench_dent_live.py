@@ -5,14 +5,17 @@ animated over ``--frames`` frames (the dent deepening, the body swaying): the se
 time and the per-frame time of each set-up-once method, the rest-free default, the
 rest-pose mode and Delta Mush (the deformer artists scrub with), and for comparison one
 frame of the frame-by-frame methods. Per-frame times are the median and the worst over
-the frames. ``--markdown`` prints the table as Markdown.
+the frames. Then the same for the default on a bent tube, where it picks the torus
+base (``dent_cases.neck`` across the bend at scale 3.5: its 5,500-vertex region on a
+56,000-vertex mesh), whose per-frame fit is nonlinear. ``--markdown`` prints the tables
+as Markdown.
 """
 
 import argparse
 import time
 
 import numpy as np
-from dent_cases import belly
+from dent_cases import belly, neck
 
 from palooza.dent import Puller
 
@@ -56,17 +59,30 @@ def main():
                      *measure(case, region, "deltamush", args.frames, case.truth, k)))
     for method in ("biharmonic", "taubin"):
         rows.append((f"{method} (per frame)", *measure(case, region, method, 3)))
+    table(f"{len(region)}-vertex region on a {len(case.truth)}-vertex ellipsoid, "
+          f"{args.frames} frames", rows, args.markdown)
+    _, setup, median, _ = rows[0]
+    print(f"\nA 200-frame shot with the default: {setup + 200 * median:.2f} s of pulling "
+          f"(set-up + 200 median frames), before USD reading and writing.\n")
+    tube = neck("across", scale=3.5)
+    region = np.flatnonzero(tube.region)
+    rows = [("fair (default: the torus base)", *measure(tube, region, "fair", args.frames)),
+            ("deltamush, 20 iterations",
+             *measure(tube, region, "deltamush", args.frames, tube.truth, 20))]
+    table(f"{len(region)}-vertex region on a {len(tube.truth)}-vertex bent tube, "
+          f"{args.frames} frames", rows, args.markdown)
+
+
+def table(title, rows, markdown):
+    """Print the rows (method, set-up s, median and worst per-frame s) under the title."""
     header = ["method", "set-up s", "per frame ms (median)", "per frame ms (worst)"]
-    print(f"{len(region)}-vertex region on a {len(case.truth)}-vertex mesh, {args.frames} frames")
-    if args.markdown:
+    print(title)
+    if markdown:
         print("| " + " | ".join(header) + " |\n|" + "---|" * len(header))
     for name, setup, median, worst in rows:
         cells = [name, f"{setup:.3f}", f"{1e3 * median:.2f}", f"{1e3 * worst:.2f}"]
-        print(("| " + " | ".join(cells) + " |") if args.markdown
-              else "  ".join(f"{c:>26}" for c in cells))
-    _, setup, median, _ = rows[0]
-    print(f"\nA 200-frame shot with the default: {setup + 200 * median:.2f} s of pulling "
-          f"(set-up + 200 median frames), before USD reading and writing.")
+        print(("| " + " | ".join(cells) + " |") if markdown
+              else "  ".join(f"{c:>30}" for c in cells))
 
 
 if __name__ == "__main__":
