@@ -13,6 +13,7 @@ from palooza.dent import pull
 from palooza.dent.fairing import (
     FLAT,
     MARGIN,
+    border_fill,
     dented_border,
     flat_surroundings,
     region_parts,
@@ -409,3 +410,25 @@ def test_a_winner_off_the_dented_border_gives_way_to_the_next():
         return np.sqrt(np.mean(case.distance(X)[case.region] ** 2))
     fill = pull(case.dented, case.faces, case.region, method="biharmonic")
     assert off(pull(case.dented, case.faces, case.region)) < 0.5 * off(fill)
+
+
+def test_the_regions_own_dented_border_goes_onto_the_best_winner_before_the_next_one():
+    # Seed 21's "013 ellipsoid, mixed, trough v": the quadric validates best but the
+    # border next to the part is off it; that border is the region's own, so the
+    # quadric moves it onto itself (0.04 of the biharmonic fill's error) rather than
+    # the curvature fill, the next winner, being taken with it held (0.3).
+    case = drawn_case(13, 259881673430283309019626792273228427707,
+                      309141390015141504862174807861076180645, 3613861697)
+    assert case.name == "013 ellipsoid, mixed, trough v"
+    patch = DentPatch(case.dented, case.faces, case.region)
+    V, F = patch.V[patch.vertices], patch.faces
+    (part,) = region_parts(F, patch.free, 3)
+    assert validated_fill(V, F, part) == ("curvature", 0)
+    edge = rings(adjacency(F, len(V)), part, 1)[0] & patch.edge
+    (name, _), moved = border_fill(V, F, part, edge)
+    assert name == "quadric" and moved.any()
+
+    def off(X):
+        return np.sqrt(np.mean(case.distance(X)[case.region] ** 2))
+    fill = pull(case.dented, case.faces, case.region, method="biharmonic")
+    assert off(pull(case.dented, case.faces, case.region)) < 0.1 * off(fill)

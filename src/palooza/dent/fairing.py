@@ -143,8 +143,20 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     fills take them at offset 0, and they are not part of the dented border.
     """
     operators = operators or fill_operators(V, F)
+    ranked = ranked_winners(V, F, free, bands, margin, operators, fill, edge)
+    return _off_border(V, F, free, ranked, operators, fill, edge)
+
+
+def ranked_winners(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (2, 3, 4),
+                   margin: float = MARGIN, operators: Operators | None = None,
+                   fill: PolyharmonicFill | None = None,
+                   edge: Mask | None = None) -> list[Candidate]:
+    """The candidates that win :func:`validated_fill`'s validation, in its order of
+    preference (a loft first, then by the score at the largest hole); none where the
+    surroundings are flat."""
+    operators = operators or fill_operators(V, F)
     if flat_surroundings(V, F, free, operators=operators, fill=fill):
-        return None, 2
+        return []
     ratios: dict[Candidate, list[float]] = {}
     for band in bands:
         scores = validation_scores(V, F, free, band, operators, edge)
@@ -156,7 +168,15 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     # The left-out rings are not dented, so their scores cannot tell where along the
     # surface a base puts a dented vertex. On a band the loft moves it toward the limb's
     # axis, as skinning collapsed it (the quadric's normals differ on an elliptic limb).
-    for name, order in sorted(winners, key=lambda c: (c[0] != "loft", winners[c])):
+    return sorted(winners, key=lambda c: (c[0] != "loft", winners[c]))
+
+
+def _off_border(V: Points, F: Triangles, free: Mask, ranked: list[Candidate],
+                operators: Operators, fill: PolyharmonicFill | None,
+                edge: Mask | None) -> Candidate:
+    """The first of the ranked winners whose base the open border next to ``free`` is
+    not off (:func:`dented_border`), or the safe fill."""
+    for name, order in ranked:
         if name and not dented_border(V, F, free, name, operators=operators, fill=fill,
                                       moved=edge):
             return name, order
@@ -247,24 +267,28 @@ def border_fill(V: Points, F: Triangles, free: Mask, edge: Mask, band: int = 3,
     open-border vertices ``edge`` (the region's, next to it) that the fill moves onto
     its base: none, or all of them.
 
-    First the fill with them held, as the rest of the border. Where that falls back to
-    the safe fill, the selection is made again as if the winning base moved them
-    (fitted without them, its offset fill taking them at offset 0): a winner there is
-    taken, and moves them, where they are dented (off its base by :data:`DENTED_BORDER`
-    of the dent or more, :func:`_off_base`). Held, the dent there stays, the fill
+    First the fill with them held, as the rest of the border. Where the best winner
+    there is off the dented border (and another winner or the safe fill is taken), the
+    selection is made again as if the winning base moved them (fitted without them, its
+    offset fill taking them at offset 0): a winner there is taken, and moves them,
+    where they are dented (off its base by :data:`DENTED_BORDER` of the dent or more,
+    :func:`_off_base`); elsewhere the first selection stands. Held, the dent there
+    stays, the fill
     carries it inward, and no score sees it (:func:`dented_border`); moved where they
     are not dented, they would trade their own positions, which are right, for the
     base's, which is extrapolated: on the family, wins of 0.01 to 0.06 times the
     biharmonic fill's error went to 0.02 to 0.17.
     """
     held = np.zeros(len(V), dtype=bool)
-    candidate = validated_fill(V, F, free, operators=operators, fill=fill)
-    if candidate[0] is not None or not edge.any():
+    operators = operators or fill_operators(V, F)
+    ranked = ranked_winners(V, F, free, operators=operators, fill=fill)
+    candidate = _off_border(V, F, free, ranked, operators, fill, None)
+    if not edge.any() or (ranked and candidate == ranked[0]):
         return candidate, held
     name, order = validated_fill(V, F, free, operators=operators, fill=fill, edge=edge)
     if name is None or BASES[name].fills_region \
             or not _off_base(V, F, free, name, edge, band, operators, fill, edge):
-        return (None, 2), held
+        return candidate, held
     return (name, order), edge
 
 
