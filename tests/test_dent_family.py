@@ -376,6 +376,24 @@ def drawn_case(index, state, inc, uinteger):
     return make_case(index, rng)
 
 
+def the_part(case):
+    """(patch, V, F, part): the case's dent patch, its positions and triangles, and the
+    region's one part there."""
+    patch = DentPatch(case.dented, case.faces, case.region)
+    V, F = patch.V[patch.vertices], patch.faces
+    (part,) = region_parts(F, patch.free, 3)
+    return patch, V, F, part
+
+
+def pull_over_biharmonic(case):
+    """The default's RMS distance to the truth over the region, over the biharmonic
+    fill's."""
+    def off(X):
+        return np.sqrt(np.mean(case.distance(X)[case.region] ** 2))
+    fill = pull(case.dented, case.faces, case.region, method="biharmonic")
+    return off(pull(case.dented, case.faces, case.region)) / off(fill)
+
+
 def test_a_loft_with_a_knot_short_of_samples_is_no_candidate():
     # Seed 18's "038 bumpy plane, slivers, crease" of the family (drawn from the state
     # its generator had there): fitted around the region and its border vertices, the
@@ -385,11 +403,7 @@ def test_a_loft_with_a_knot_short_of_samples_is_no_candidate():
     case = drawn_case(38, 45299872174999482075922049718480961471,
                       61103650459218955061752147258824541677, 2492848791)
     assert case.name == "038 bumpy plane, slivers, crease"
-
-    def off(X):
-        return np.sqrt(np.mean(case.distance(X)[case.region] ** 2))
-    fair = pull(case.dented, case.faces, case.region)
-    assert off(fair) <= off(pull(case.dented, case.faces, case.region, method="biharmonic"))
+    assert pull_over_biharmonic(case) <= 1.0
 
 
 def test_a_winner_off_the_dented_border_gives_way_to_the_next():
@@ -400,16 +414,10 @@ def test_a_winner_off_the_dented_border_gives_way_to_the_next():
     case = drawn_case(17, 279602185648630069815518947341476572027,
                       7937318808080196428804369945471644491, 444426734)
     assert case.name == "017 bent tube, grid, trough v"
-    patch = DentPatch(case.dented, case.faces, case.region)
-    V, F = patch.V[patch.vertices], patch.faces
-    (part,) = region_parts(F, patch.free, 3)
+    _, V, F, part = the_part(case)
     assert dented_border(V, F, part, "torus") and not dented_border(V, F, part, "curvature")
     assert validated_fill(V, F, part) == ("curvature", 0)
-
-    def off(X):
-        return np.sqrt(np.mean(case.distance(X)[case.region] ** 2))
-    fill = pull(case.dented, case.faces, case.region, method="biharmonic")
-    assert off(pull(case.dented, case.faces, case.region)) < 0.5 * off(fill)
+    assert pull_over_biharmonic(case) < 0.5
 
 
 def test_the_regions_own_dented_border_goes_onto_the_best_winner_before_the_next_one():
@@ -420,15 +428,9 @@ def test_the_regions_own_dented_border_goes_onto_the_best_winner_before_the_next
     case = drawn_case(13, 259881673430283309019626792273228427707,
                       309141390015141504862174807861076180645, 3613861697)
     assert case.name == "013 ellipsoid, mixed, trough v"
-    patch = DentPatch(case.dented, case.faces, case.region)
-    V, F = patch.V[patch.vertices], patch.faces
-    (part,) = region_parts(F, patch.free, 3)
+    patch, V, F, part = the_part(case)
     assert validated_fill(V, F, part) == ("curvature", 0)
     edge = rings(adjacency(F, len(V)), part, 1)[0] & patch.edge
     (name, _), moved = border_fill(V, F, part, edge)
     assert name == "quadric" and moved.any()
-
-    def off(X):
-        return np.sqrt(np.mean(case.distance(X)[case.region] ** 2))
-    fill = pull(case.dented, case.faces, case.region, method="biharmonic")
-    assert off(pull(case.dented, case.faces, case.region)) < 0.1 * off(fill)
+    assert pull_over_biharmonic(case) < 0.1
