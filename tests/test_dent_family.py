@@ -11,11 +11,13 @@ from scipy.spatial import ConvexHull
 from palooza import PaloozaError
 from palooza.dent import pull
 from palooza.dent.fairing import (
+    BASES,
     FLAT,
     MARGIN,
     border_fill,
     dented_border,
     flat_surroundings,
+    ranked_winners,
     region_parts,
     validated_fill,
     validation_scores,
@@ -434,3 +436,18 @@ def test_the_regions_own_dented_border_goes_onto_the_best_winner_before_the_next
     (name, _), moved = border_fill(V, F, part, edge)
     assert name == "quadric" and moved.any()
     assert pull_over_biharmonic(case) < 0.1
+
+
+def test_a_winner_whose_base_does_not_fit_the_regions_own_rings_gives_way():
+    # Seed 24's "015 cylinder, slivers, trough v": the torus of each left-out hole's
+    # rings is a near-cylinder within its bound on the radii, and ties the quadric; on
+    # the region's own rings it is past the bound, so no torus applies there (the pull
+    # fell back to the biharmonic fill). The quadric, exact on a cylinder, is taken.
+    case = drawn_case(15, 171420984714238363387388262733079265572,
+                      14503878986101793044376121114264460843, 2776655875)
+    assert case.name == "015 cylinder, slivers, trough v"
+    _, V, F, part = the_part(case)
+    assert ranked_winners(V, F, part)[0] == ("torus", 3)
+    assert not BASES["torus"](V, F, part, 3).applies
+    assert validated_fill(V, F, part)[0] == "quadric"
+    assert pull_over_biharmonic(case) < 0.05

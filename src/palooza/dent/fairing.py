@@ -144,7 +144,7 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     """
     operators = operators or fill_operators(V, F)
     ranked = ranked_winners(V, F, free, bands, margin, operators, fill, edge)
-    return _off_border(V, F, free, ranked, operators, fill, edge)
+    return _first_usable(V, F, free, ranked, operators, fill, edge)
 
 
 def ranked_winners(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (2, 3, 4),
@@ -171,14 +171,19 @@ def ranked_winners(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     return sorted(winners, key=lambda c: (c[0] != "loft", winners[c]))
 
 
-def _off_border(V: Points, F: Triangles, free: Mask, ranked: list[Candidate],
-                operators: Operators, fill: PolyharmonicFill | None,
-                edge: Mask | None) -> Candidate:
-    """The first of the ranked winners whose base the open border next to ``free`` is
-    not off (:func:`dented_border`), or the safe fill."""
+def _first_usable(V: Points, F: Triangles, free: Mask, ranked: list[Candidate],
+                  operators: Operators, fill: PolyharmonicFill | None,
+                  edge: Mask | None, band: int = 3) -> Candidate:
+    """The first of the ranked winners whose base applies around ``free`` itself (the
+    scores fit it around the larger holes: on a near-cylinder the torus of a hole's
+    rings was within its bound and that of the region's past it) and is not off the
+    open border next to it (:func:`dented_border`); else the safe fill."""
     for name, order in ranked:
-        if name and not dented_border(V, F, free, name, operators=operators, fill=fill,
-                                      moved=edge):
+        if not name:
+            continue
+        kind = BASES[name]
+        if kind(V, F, _fitted_around(kind, free, edge), band, fill=fill).applies \
+                and not dented_border(V, F, free, name, band, operators, fill, edge):
             return name, order
     return None, 2
 
@@ -282,7 +287,7 @@ def border_fill(V: Points, F: Triangles, free: Mask, edge: Mask, band: int = 3,
     held = np.zeros(len(V), dtype=bool)
     operators = operators or fill_operators(V, F)
     ranked = ranked_winners(V, F, free, operators=operators, fill=fill)
-    candidate = _off_border(V, F, free, ranked, operators, fill, None)
+    candidate = _first_usable(V, F, free, ranked, operators, fill, None)
     if not edge.any() or (ranked and candidate == ranked[0]):
         return candidate, held
     name, order = validated_fill(V, F, free, operators=operators, fill=fill, edge=edge)
