@@ -127,9 +127,10 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     (:func:`_wins`); the best at the largest b then wins, except that a winning loft
     is taken over the others (the left-out rings are not dented, so no score sees
     where along the surface a base puts a dented vertex; on a band the loft's move is
-    skinning's own), but a winner whose base the open border next to the region is
-    off (:func:`dented_border`: no score sees a dent that reaches the border) gives
-    way to the next.
+    skinning's own), but a winner gives way to the next where its base does not apply
+    around the region itself (the scores fit it around the larger holes) or the open
+    border next to the region is off it (:func:`dented_border`: no score sees a dent
+    that reaches the border).
     Where validation cannot tell, the result is the biharmonic fill's, and so it is
     where the surroundings are flat (:func:`flat_surroundings`): the biharmonic fill
     restores a plane exactly, so no base can do better there, and a base fitted to
@@ -273,16 +274,16 @@ def border_fill(V: Points, F: Triangles, free: Mask, edge: Mask, band: int = 3,
     its base: none, or all of them.
 
     First the fill with them held, as the rest of the border. Where the best winner
-    there is off the dented border (and another winner or the safe fill is taken), the
-    selection is made again as if the winning base moved them (fitted without them, its
-    offset fill taking them at offset 0): a winner there is taken, and moves them,
-    where they are dented (off its base by :data:`DENTED_BORDER` of the dent or more,
-    :func:`_off_base`); elsewhere the first selection stands. Held, the dent there
-    stays, the fill
-    carries it inward, and no score sees it (:func:`dented_border`); moved where they
-    are not dented, they would trade their own positions, which are right, for the
-    base's, which is extrapolated: on the family, wins of 0.01 to 0.06 times the
-    biharmonic fill's error went to 0.02 to 0.17.
+    there cannot be used (off the dented border, or its base not applying around the
+    region: :func:`validated_fill`), the selection is made again as if the winning base
+    moved them (fitted without them, its offset fill taking them at offset 0): a winner
+    there is taken, and moves them, where they are dented (off its base by
+    :data:`DENTED_BORDER` of the dent or more, :func:`_off_base`); elsewhere the first
+    selection stands (the next usable winner or the safe fill). Held, the dent there
+    stays, the fill carries it inward, and no score sees it (:func:`dented_border`);
+    moved where they are not dented, they would trade their own positions, which are
+    right, for the base's, which is extrapolated: on the family, wins of 0.01 to 0.06
+    times the biharmonic fill's error went to 0.02 to 0.17.
     """
     held = np.zeros(len(V), dtype=bool)
     operators = operators or fill_operators(V, F)
