@@ -147,12 +147,12 @@ def test_the_safe_fill_is_kept_where_a_candidate_validates_better_but_not_by_the
     V = patch.V[patch.vertices]
     for part in region_parts(patch.faces, patch.free):
         scores = [validation_scores(V, patch.faces, part, b) for b in (2, 3, 4)]
-        best = [min(s.values()) / s[None, 2] for s in scores]
+        best = [min(v.distance for v in s.values()) / s[None, 2].distance for s in scores]
         # Better than the safe fill at every left-out hole size, not by the margin at all.
         assert MARGIN < max(best) < 1.0
         # And no candidate below its own margin at every size (a base whose fit needs
         # room: at two sizes).
-        ratios = {c: [s[c] / s[None, 2] for s in scores if c in s]
+        ratios = {c: [s[c].distance / s[None, 2].distance for s in scores if c in s]
                   for c in CANDIDATES if c != (None, 2)}
         for (name, _), r in ratios.items():
             below = sum(x < MARGINS.get(name, MARGIN) for x in r)
@@ -218,7 +218,7 @@ def test_a_fine_elbow_takes_the_loft_though_its_fit_on_two_rings_misses_the_marg
     case = elbow(scale=1.5, degrees=60.0, seed=2)
     patch = DentPatch(case.dented, case.F, case.region)
     V, (part,) = patch.V[patch.vertices], region_parts(patch.faces, patch.free)
-    ratios = [s["loft", 2] / s[None, 2]
+    ratios = [s["loft", 2].distance / s[None, 2].distance
               for s in (validation_scores(V, patch.faces, part, b) for b in (2, 3, 4))]
     assert ratios[0] > MARGIN > max(ratios[1:])
     assert validated_fill(V, patch.faces, part) == ("loft", 2)

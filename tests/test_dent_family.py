@@ -185,7 +185,8 @@ def test_a_plane_creased_into_its_rings_keeps_the_biharmonic_fill():
     dented, region = truth - np.c_[0 * x, 0 * x, crease], (np.abs(x) < 0.4) & (np.abs(y) < 0.6)
     for band in (2, 3, 4):
         scores = validation_scores(dented, F, region, band)
-        assert min(v for c, v in scores.items() if c[0]) < MARGIN * scores[None, 2]
+        best = min(score.distance for c, score in scores.items() if c[0])
+        assert best < MARGIN * scores[None, 2].distance
     assert flat_surroundings(dented, F, region)
     assert validated_fill(dented, F, region) == (None, 2)
     np.testing.assert_allclose(pull(dented, F, region),
@@ -331,7 +332,7 @@ def test_a_dent_reaching_the_open_border_falls_back_to_the_safe_fill():
     region = (r2 < 4) & ~border_vertices(F, len(r2))
     scores = validation_scores(dented, F, region)
     for name in ("cubic", "quadric"):
-        assert scores[name, 2] < MARGIN * scores[None, 2]
+        assert scores[name, 2].distance < MARGIN * scores[None, 2].distance
         assert dented_border(dented, F, region, name)
     assert validated_fill(dented, F, region) == (None, 2)
     np.testing.assert_allclose(pull(dented, F, region),
@@ -369,13 +370,14 @@ def test_the_regions_own_border_vertices_move_onto_the_winning_base():
     np.testing.assert_array_equal(pull(dented, F, region)[edge], dented[edge])
 
 
-def drawn_case(index, state, inc, uinteger):
+def drawn_case(index, state, inc, uinteger, resolution=None):
     """Case ``index`` of the family, drawn from the PCG64 state (``state``, ``inc``,
-    ``uinteger``) that the family's generator had there."""
+    ``uinteger``) that the family's generator had there (at ``resolution`` vertices where
+    the family draws it so)."""
     rng = np.random.default_rng()
     rng.bit_generator.state = {"bit_generator": "PCG64", "has_uint32": 1,
                                "uinteger": uinteger, "state": {"state": state, "inc": inc}}
-    return make_case(index, rng)
+    return make_case(index, rng, resolution=resolution)
 
 
 def the_part(case):
@@ -451,3 +453,27 @@ def test_a_winner_whose_base_does_not_fit_the_regions_own_rings_gives_way():
     assert not BASES["torus"](V, F, part, 3).applies
     assert validated_fill(V, F, part)[0] == "quadric"
     assert pull_over_biharmonic(case) < 0.05
+
+
+def test_a_base_that_validates_on_the_safe_fills_slide_alone_is_no_winner():
+    # Seed 25's "007 bent tube, jittered, pit" (100,000 vertices, the pit across the end
+    # of the bend, where no base is exact): the biharmonic fill of each left-out hole
+    # slides the jittered vertices along the tube, and nearly all of its distance from the
+    # rings' positions is that slide. The torus validated at 0.06 of it and ended 1.24
+    # times its error (a slide costs nothing in distance to the surface); along the
+    # rings' normals it does worse than the safe fill at one hole size, so it loses.
+    case = drawn_case(7, 262177858878950555839187431489471964294,
+                      120305887896181029801191909598680865455, 1876077853, 100_000)
+    assert case.name == "007 bent tube, jittered, pit"
+    _, V, F, part = the_part(case)
+    scores = [validation_scores(V, F, part, band) for band in (2, 3, 4)]
+    distance = [s["torus", 2].distance / s[None, 2].distance for s in scores]
+    along = [s["torus", 2].along / s[None, 2].along for s in scores]
+    assert max(distance) < MARGIN and max(along) > 1.0
+    assert validated_fill(V, F, part) == (None, 2)
+    fill = PolyharmonicFill(V, F, part, 2)
+    base = BASES["torus"](V, F, part, 3, fill=fill)(V)
+
+    def off(X):
+        return np.sqrt(np.mean(case.distance(X[part]) ** 2))
+    assert off(base + fill(V - base)) > 1.1 * off(fill(V))

@@ -11,7 +11,7 @@ where they are dented (:func:`border_fill`).
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import TypeAlias
+from typing import NamedTuple, TypeAlias
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -51,6 +51,15 @@ DENTED_BORDER = 0.1
 CANDIDATES: tuple[Candidate, ...] = ((None, 2), ("cubic", 2), ("cubic", 3), ("loft", 2),
                                     ("curvature", 0), ("quadric", 2), ("quadric", 3),
                                     ("torus", 2), ("torus", 3))
+
+
+
+class Score(NamedTuple):
+    """A candidate's leave-out score (:func:`validation_scores`): its fill's RMS distance
+    from the left-out rings' positions, and the RMS of that offset along their normals."""
+
+    distance: float
+    along: float
 
 
 def polyharmonic_fill(V: Points, F: Triangles, free: Mask, order: int | None = None,
@@ -124,7 +133,10 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     of several sizes must agree; a cubic that is no height field any more around a
     larger hole is near its limit), except that a base whose fit needs rings beyond
     the hole (the loft, the curvature fill) needs to be below it at two b only
-    (:func:`_wins`); the best at the largest b then wins, except that a winning loft
+    (:func:`_wins`), and where its offset along the rings' normals is below the safe
+    one's at every b (on a finely jittered mesh most of the safe fill's score can be
+    its slide along the surface, which costs nothing in distance to it); the best at
+    the largest b then wins, except that a winning loft
     is taken over the others (the left-out rings are not dented, so no score sees
     where along the surface a base puts a dented vertex; on a band the loft's move is
     skinning's own), but a winner gives way to the next where its base does not apply
@@ -159,13 +171,21 @@ def ranked_winners(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     if flat_surroundings(V, F, free, operators=operators, fill=fill):
         return []
     ratios: dict[Candidate, list[float]] = {}
+    along: dict[Candidate, list[float]] = {}
     for band in bands:
         scores = validation_scores(V, F, free, band, operators, edge)
         if (None, 2) not in scores:
             continue  # this hole leaves nothing to fill it from: no candidate scores
+        safe = scores[None, 2]
         for candidate, score in scores.items():
-            ratios.setdefault(candidate, []).append(score / scores[None, 2])
-    winners = {c: r[-1] for c, r in ratios.items() if _wins(c, r, margin, len(bands))}
+            ratios.setdefault(candidate, []).append(score.distance / safe.distance)
+            along.setdefault(candidate, []).append(score.along / safe.along)
+    # A slide costs nothing in distance to the surface: a winner must also do better
+    # along the normals. (On seed 25's 100,000-vertex jittered bent tube the slide was
+    # nearly all of the safe fill's scores, and bases at 0.06 to 0.3 of them ended 1.08
+    # to 3.6 times its error.)
+    winners = {c: r[-1] for c, r in ratios.items()
+               if _wins(c, r, margin, len(bands)) and max(along[c]) < 1.0}
     # The left-out rings are not dented, so their scores cannot tell where along the
     # surface a base puts a dented vertex. On a band the loft moves it toward the limb's
     # axis, as skinning collapsed it (the quadric's normals differ on an elliptic limb).
@@ -343,8 +363,9 @@ def _trimmed_plane_distances(P: Points, refits: int = 3) -> NDArray[np.float64]:
 
 def validation_scores(V: Points, F: Triangles, free: Mask, band: int = 3,
                       operators: Operators | None = None,
-                      edge: Mask | None = None) -> dict[Candidate, float]:
-    """{candidate: RMS on the left-out rings} for the :data:`CANDIDATES` that apply.
+                      edge: Mask | None = None) -> dict[Candidate, Score]:
+    """{candidate: :class:`Score` on the left-out rings} for the :data:`CANDIDATES`
+    that apply.
 
     The region and the ``band`` rings around it are filled from what lies beyond (a
     base fitted on the next ``band`` rings); a base is a candidate only where it
@@ -356,14 +377,15 @@ def validation_scores(V: Points, F: Triangles, free: Mask, band: int = 3,
     (:func:`_nearer_border`): a hole nearer the border than the region leaves its fills
     fewer fixed rings there than the region's have, and each candidate is then scored on
     a fill it will not make. The score is the RMS distance of the fill from the rings'
-    positions, except for a base that ``slides`` vertices along the surface (the
-    curvature fill, on operators of its own): its offsets along the rings' vertex
-    normals are compared with the safe fill's, and the score is the safe one's times
-    that ratio (a slide costs nothing in distance to the surface, and counting it would
-    hide the gain). A candidate whose fill is not finite is left out, and nothing is
-    scored where the hole leaves too little fixed to fill it or no left-out vertex off
-    the border. Scores are floored at 1e-12 of the rings' size, so candidates that all
-    restore the rings exactly (a plane) tie and the first (the safe one) is kept.
+    positions (and the RMS of that offset along the rings' vertex normals), except for
+    a base that ``slides`` vertices along the surface (the curvature fill, on operators
+    of its own): its offsets along the normals are compared with the safe fill's, and
+    the score is the safe one's times that ratio (a slide costs nothing in distance to
+    the surface, and counting it would hide the gain). A candidate whose fill is not
+    finite is left out, and nothing is scored where the hole leaves too little fixed to
+    fill it or no left-out vertex off the border. Scores are floored at 1e-12 of the
+    rings' size, so candidates that all restore the rings exactly (a plane) tie and the
+    first (the safe one) is kept.
     ``edge``: the region's open-border vertices that a base's fill moves onto the base
     (see :class:`ValidatedFill`); the bases are fitted without them and their fills
     take them at offset 0, as the region's fill will.
@@ -388,7 +410,7 @@ def validation_scores(V: Points, F: Triangles, free: Mask, band: int = 3,
             offsets[base_name] = V - base(V)
             if edge is not None and not Base.fills_region:
                 offsets[base_name][edge] = 0.0
-    scores: dict[Candidate, float] = {}
+    scores: dict[Candidate, Score] = {}
     normals = vertex_normals(V, F)[ring]
     safe_along = 0.0  # the safe fill's RMS offset along the normals (the first candidate)
     for name, k in CANDIDATES:
@@ -410,9 +432,9 @@ def validation_scores(V: Points, F: Triangles, free: Mask, band: int = 3,
         if name is None:
             safe_along = max(along, floor)
         elif BASES[name].slides and (None, 2) in scores:
-            error = scores[None, 2] * along / safe_along
+            error = scores[None, 2].distance * along / safe_along
         if np.isfinite(error) and np.isfinite(X[test]).all():
-            scores[name, k] = max(error, floor)
+            scores[name, k] = Score(max(error, floor), max(along, floor))
     return scores
 
 
