@@ -16,7 +16,7 @@ import time
 import warnings
 
 import numpy as np
-from dent_family import biharmonic_reference, family, knight_cases, legacy_cases
+from dent_family import biharmonic_reference, family, held_out, knight_cases, legacy_cases
 
 from palooza.dent import METHODS, Puller
 from palooza.dent.pull import DentPatch
@@ -262,6 +262,8 @@ def main():
     parser.add_argument("--count", type=int, default=200)
     parser.add_argument("--seed", type=int, default=11)
     parser.add_argument("--posed", action="store_true")
+    parser.add_argument("--held-out", action="store_true",
+                        help="the held-out surfaces (a wavy plane, a lumpy sphere)")
     parser.add_argument("--methods", default=",".join(METHODS))
     parser.add_argument("--only", type=int, nargs="*", help="case indices to run")
     parser.add_argument("--legacy", action="store_true", help="add the five hand-made cases")
@@ -285,7 +287,8 @@ def main():
         if args.plot:
             plot(rows, methods, args.plot)
         return
-    cases = family(args.count, args.seed, posed=args.posed)
+    cases = held_out(args.count, args.seed) if args.held_out else \
+        family(args.count, args.seed, posed=args.posed)
     if args.only:
         cases = [cases[i] for i in args.only]
     if args.legacy:

@@ -106,6 +106,18 @@ def surfaces(rng):
     return out
 
 
+def held_out_surfaces(rng):
+    """Surfaces no candidate of the default was written for, and none of the family's
+    (new random waves each call): a plane and a sphere under four plane waves of 1.5 to
+    3 units (a wavy plane, a lumpy sphere), smooth as the family's but of a varying
+    curvature that no cubic, quadric or torus follows."""
+    plane, sphere = surfaces(rng)[0:3:2]
+    return [Surface("wavy plane", _bumps(rng, plane, 0.25, 1.9, count=4), plane.u, plane.v,
+                    plane.periodic, plane.lengths),
+            Surface("lumpy sphere", _bumps(rng, sphere, 0.12, 2.2, count=4), sphere.u,
+                    sphere.v, sphere.periodic, sphere.lengths)]
+
+
 TESSELLATIONS = ("grid", "jittered", "delaunay", "slivers", "quads", "mixed")
 
 
@@ -211,9 +223,10 @@ def _profile(kind, x, y, w, length):
                             None) ** 3
 
 
-def make_case(index, rng, posed=False, resolution=None):
-    """Case ``index`` of the family, drawn with ``rng``."""
-    options = surfaces(rng)
+def make_case(index, rng, posed=False, resolution=None, options=surfaces):
+    """Case ``index`` of the family, drawn with ``rng`` (on the surfaces ``options``
+    draws)."""
+    options = options(rng)
     surface = options[index % len(options)]
     dent = DENTS[(index // len(options)) % len(DENTS)]
     if dent == "band" and not surface.limb:
@@ -401,6 +414,13 @@ def family(count=200, seed=11, posed=False):
             case = make_case(i, rng, posed=posed, resolution=100_000 if i % 50 == 7 else None)
         cases.append(case)
     return cases
+
+
+def held_out(count=60, seed=11):
+    """``count`` cases as the family's (rest-free) on :func:`held_out_surfaces`, to check
+    that what holds on the family holds off it."""
+    rng = np.random.default_rng(seed)
+    return [make_case(i, rng, options=held_out_surfaces) for i in range(count)]
 
 
 def legacy_cases(scale=1.0):
