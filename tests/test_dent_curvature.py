@@ -92,10 +92,11 @@ def test_on_a_torus_the_curvature_fill_wins_though_the_largest_hole_misses_its_m
     # curvature is extrapolated farther than across the region itself. (On a torus the
     # torus base wins over it: see test_dent_torus.py.)
     truth, dented, F, region = dented_torus()
-    ratios = [s["curvature", 0].distance / s[None, 2].distance
-              for s in (validation_scores(dented, F, region, b) for b in (2, 3, 4))]
+    scores = [validation_scores(dented, F, region, b) for b in (2, 3, 4)]
+    ratios = [s["curvature", 0].distance / s[None, 2].distance for s in scores]
+    along = [s["curvature", 0].along / s[None, 2].along for s in scores]
     assert max(ratios[:2]) < MARGINS["curvature"] < ratios[2]
-    assert _wins(("curvature", 0), ratios, MARGIN, 3)
+    assert _wins(("curvature", 0), ratios, along, MARGIN, 3)
 
     def error(X):
         return np.sqrt(np.mean(np.sum((X - truth)[region] ** 2, axis=1)))

@@ -4,8 +4,8 @@ region of a closed surface, a band beside a patch, and the biharmonic yardstick.
 import numpy as np
 import pytest
 from conftest import dented_sphere_patch, squeezed_limb
-from dent_cases import belly, grid_faces
-from dent_family import biharmonic_reference, make_case
+from dent_cases import belly, elbow, grid_faces
+from dent_family import biharmonic_reference, held_out_surfaces, make_case, surfaces
 from scipy.spatial import ConvexHull
 
 from palooza import PaloozaError
@@ -370,14 +370,14 @@ def test_the_regions_own_border_vertices_move_onto_the_winning_base():
     np.testing.assert_array_equal(pull(dented, F, region)[edge], dented[edge])
 
 
-def drawn_case(index, state, inc, uinteger, resolution=None):
-    """Case ``index`` of the family, drawn from the PCG64 state (``state``, ``inc``,
-    ``uinteger``) that the family's generator had there (at ``resolution`` vertices where
-    the family draws it so)."""
+def drawn_case(index, state, inc, uinteger, resolution=None, options=surfaces):
+    """Case ``index`` of the family (or, with ``options``, of those surfaces), drawn from
+    the PCG64 state (``state``, ``inc``, ``uinteger``) that the generator had there (at
+    ``resolution`` vertices where the family draws it so)."""
     rng = np.random.default_rng()
     rng.bit_generator.state = {"bit_generator": "PCG64", "has_uint32": 1,
                                "uinteger": uinteger, "state": {"state": state, "inc": inc}}
-    return make_case(index, rng, resolution=resolution)
+    return make_case(index, rng, resolution=resolution, options=options)
 
 
 def the_part(case):
@@ -477,3 +477,37 @@ def test_a_base_that_validates_on_the_safe_fills_slide_alone_is_no_winner():
     def off(X):
         return np.sqrt(np.mean(case.distance(X[part]) ** 2))
     assert off(base + fill(V - base)) > 1.1 * off(fill(V))
+
+
+def test_the_one_ring_hole_sees_a_dent_running_past_the_region():
+    # Held-out seed 11's "048 wavy plane, mixed, past the edge" (a surface the default
+    # was not written for): the dent runs past the region into its rings. At two to four
+    # rings the fills over the cubic, the quadric and the torus scored 0.06 to 0.35 of
+    # the safe fill, and the cubic's ended 1.65 times the biharmonic error; at one ring
+    # (the left-out ring next to the region) they scored 1.5 to 1.6, as they ended. The
+    # curvature fill, whose fit needs room and is not scored there, wins.
+    case = drawn_case(48, 184534110506408680961269351047841939252,
+                      7937318808080196428804369945471644491, 3896456964,
+                      options=held_out_surfaces)
+    assert case.name == "048 wavy plane, mixed, past the edge"
+    _, V, F, part = the_part(case)
+    assert validated_fill(V, F, part, bands=(2, 3, 4)) == ("cubic", 3)
+    one = validation_scores(V, F, part, 1)
+    for name in ("cubic", "quadric", "torus"):
+        assert one[name, 3].distance > 1.5 * one[None, 2].distance
+    assert validated_fill(V, F, part) == ("curvature", 0)
+    assert pull_over_biharmonic(case) < 0.5
+
+
+def test_a_base_whose_fit_needs_room_is_not_held_to_the_one_ring_hole():
+    # Seed 11's "039 elbow" of the family: the loft fitted on the one ring around the
+    # smallest hole misses the limb (over twice the safe fill's score, along the normals
+    # too), and wins at three and four rings. Held to every size it lost, and the torus
+    # that won instead ended 1.9 times the biharmonic error.
+    case = elbow(1.5, 52.30633473789093, 610133764)
+    case.faces = case.F
+    _, V, F, part = the_part(case)
+    one = validation_scores(V, F, part, 1)
+    assert one["loft", 2].along > 2 * one[None, 2].along
+    assert validated_fill(V, F, part) == ("loft", 2)
+    assert pull_over_biharmonic(case) < 0.1

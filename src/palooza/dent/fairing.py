@@ -46,6 +46,13 @@ FLAT = 0.05
 # ended 1.02 to 1.37 times the safe fill's error, parts at 0.13 to 0.43 0.48 to 0.97
 # times it, and parts under 0.1 0.80 times it or less.
 DENTED_BORDER = 0.1
+# The left-out holes' sizes, in rings around the region (see validated_fill). A base
+# fitted on rings farther out extrapolates inward, and the rings a hole leaves out are
+# only its outer part: the one-ring hole, whose ring lies next to the region, comes
+# nearest the region's own fill. (On a wavy plane whose dent ran past the region's edge
+# the fills over a cubic, a quadric and a torus scored 0.06 to 0.35 of the safe fill at
+# two to four rings, 1.5 to 1.6 at one ring, and ended 1.6 times its error.)
+BANDS = (1, 2, 3, 4)
 # The default's candidates, (base or None, order); the first is the safe one. Order 0:
 # the base alone, for a base that fills the region itself (its offset around it is 0).
 CANDIDATES: tuple[Candidate, ...] = ((None, 2), ("cubic", 2), ("cubic", 3), ("loft", 2),
@@ -96,7 +103,7 @@ def fill_operator(V: Points, F: Triangles, free: Mask, order: int | None = None,
     return PolyharmonicFill(V, F, free, order)
 
 
-def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (2, 3, 4),
+def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = BANDS,
                    margin: float = MARGIN, operators: Operators | None = None,
                    fill: PolyharmonicFill | None = None,
                    edge: Mask | None = None) -> Candidate:
@@ -129,15 +136,15 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
 
     The plain biharmonic fill (None, 2) is the safe candidate, the one a selection
     falls back to: another wins only where it scores below ``margin`` (or its base's
-    own, :data:`MARGINS`) times the safe one at every b in ``bands`` (left-out holes
-    of several sizes must agree; a cubic that is no height field any more around a
-    larger hole is near its limit), except that a base whose fit needs rings beyond
-    the hole (the loft, the curvature fill) needs to be below it at two b only
-    (:func:`_wins`), and where its offset along the rings' normals is below the safe
-    one's at every b (on a finely jittered mesh most of the safe fill's score can be
-    its slide along the surface, which costs nothing in distance to it); the best at
-    the largest b then wins, except that a winning loft
-    is taken over the others (the left-out rings are not dented, so no score sees
+    own, :data:`MARGINS`) times the safe one, and its offset along the rings' normals
+    below the safe one's (on a finely jittered mesh most of the safe fill's score can
+    be its slide along the surface, which costs nothing in distance to it), at every b
+    in ``bands`` (:data:`BANDS`: left-out holes of several sizes must agree; a cubic
+    that is no height field any more around a larger hole is near its limit, and the
+    one-ring hole sees a dent that runs past the region into its rings), except that a
+    base whose fit needs rings beyond the hole (the loft, the curvature fill) needs to
+    win at two b only (:func:`_wins`); the best at the largest b then wins, except that
+    a winning loft is taken over the others (the left-out rings are not dented, so no score sees
     where along the surface a base puts a dented vertex; on a band the loft's move is
     skinning's own), but a winner gives way to the next where its base does not apply
     around the region itself (the scores fit it around the larger holes) or the open
@@ -160,7 +167,7 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
     return _first_usable(V, F, free, ranked, operators, fill, edge)
 
 
-def ranked_winners(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (2, 3, 4),
+def ranked_winners(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = BANDS,
                    margin: float = MARGIN, operators: Operators | None = None,
                    fill: PolyharmonicFill | None = None,
                    edge: Mask | None = None) -> list[Candidate]:
@@ -180,12 +187,8 @@ def ranked_winners(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = (
         for candidate, score in scores.items():
             ratios.setdefault(candidate, []).append(score.distance / safe.distance)
             along.setdefault(candidate, []).append(score.along / safe.along)
-    # A slide costs nothing in distance to the surface: a winner must also do better
-    # along the normals. (On seed 25's 100,000-vertex jittered bent tube the slide was
-    # nearly all of the safe fill's scores, and bases at 0.06 to 0.3 of them ended 1.08
-    # to 3.6 times its error.)
     winners = {c: r[-1] for c, r in ratios.items()
-               if _wins(c, r, margin, len(bands)) and max(along[c]) < 1.0}
+               if _wins(c, r, along[c], margin, len(bands))}
     # The left-out rings are not dented, so their scores cannot tell where along the
     # surface a base puts a dented vertex. On a band the loft moves it toward the limb's
     # axis, as skinning collapsed it (the quadric's normals differ on an elliptic limb).
@@ -209,20 +212,27 @@ def _first_usable(V: Points, F: Triangles, free: Mask, ranked: list[Candidate],
     return None, 2
 
 
-def _wins(candidate: Candidate, ratios: list[float], margin: float, sizes: int) -> bool:
+def _wins(candidate: Candidate, ratios: list[float], along: list[float], margin: float,
+          sizes: int) -> bool:
     """Whether a candidate's scores over the safe one's, at the hole sizes where it was
-    scored, beat its margin: at every one of the ``sizes``, or, for a base whose fit
+    scored, beat its margin, and its offsets along the rings' normals the safe one's
+    (``along``, their ratios): at every one of the ``sizes``, or, for a base whose fit
     needs rings beyond the hole (the loft, the curvature fill), at two sizes at least.
     Such a base is the one whose score depends most on the hole's size: the loft's fit
-    on the smallest hole's two rings (the pull's fit has three) can miss a fine limb's
-    centreline, and the curvature fill carries the rings' curvature across a larger
-    hole farther than across the region (on tori: 0.5 to 0.65 of the safe fill at
-    b = 2 and 3, 0.7 to 1.2 at b = 4, for errors of 0.15 to 0.32 of the safe fill's)."""
+    on the smallest holes' one or two rings (the pull's fit has three) can miss a fine
+    limb's centreline, and the curvature fill carries the rings' curvature across a
+    larger hole farther than across the region (on tori: 0.5 to 0.65 of the safe fill
+    at b = 2 and 3, 0.7 to 1.2 at b = 4, for errors of 0.15 to 0.32 of the safe
+    fill's). Along the normals, because a slide costs nothing in distance to the
+    surface: on seed 25's 100,000-vertex jittered bent tube nearly all of the safe
+    fill's scores was its slide along the tube, and bases at 0.06 to 0.3 of them ended
+    1.08 to 3.6 times its error."""
     name = candidate[0]
     limit = MARGINS.get(name, margin) if name else margin
+    won = [r < limit and a < 1.0 for r, a in zip(ratios, along, strict=True)]
     if name and BASES[name].needs_room:
-        return sum(r < limit for r in ratios) >= 2
-    return len(ratios) >= sizes and max(ratios) < limit
+        return sum(won) >= 2
+    return len(ratios) >= sizes and all(won)
 
 
 def flat_surroundings(V: Points, F: Triangles, free: Mask, band: int = 3,
