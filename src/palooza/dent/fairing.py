@@ -60,7 +60,6 @@ CANDIDATES: tuple[Candidate, ...] = ((None, 2), ("cubic", 2), ("cubic", 3), ("lo
                                     ("torus", 2), ("torus", 3))
 
 
-
 class Score(NamedTuple):
     """A candidate's leave-out score (:func:`validation_scores`): its fill's RMS distance
     from the left-out rings' positions, and the RMS of that offset along their normals."""
@@ -144,9 +143,9 @@ def validated_fill(V: Points, F: Triangles, free: Mask, bands: Sequence[int] = B
     one-ring hole sees a dent that runs past the region into its rings), except that a
     base whose fit needs rings beyond the hole (the loft, the curvature fill) needs to
     win at two b only (:func:`_wins`); the best at the largest b then wins, except that
-    a winning loft is taken over the others (the left-out rings are not dented, so no score sees
-    where along the surface a base puts a dented vertex; on a band the loft's move is
-    skinning's own), but a winner gives way to the next where its base does not apply
+    a winning loft is taken over the others (the left-out rings are not dented, so no
+    score sees where along the surface a base puts a dented vertex; on a band the
+    loft's move is skinning's own), but a winner gives way to the next where its base does not apply
     around the region itself (the scores fit it around the larger holes) or the open
     border next to the region is off it (:func:`dented_border`: no score sees a dent
     that reaches the border).
