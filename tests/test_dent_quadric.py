@@ -35,3 +35,17 @@ def test_the_base_set_up_on_one_frame_follows_the_surface_moved_rigidly():
     truth, dented, F, free = dented_sphere_patch(jitter=0.3)
     base = QuadricBase(dented, F, free, 3)
     assert_follows_rigid_motion(base, dented)
+
+
+def test_the_set_up_frames_projection_is_kept_only_for_that_frame():
+    # The projection of the set-up frame is kept for the selection's next call; the
+    # frame's array changed in place afterwards is another frame.
+    truth, dented, F, free = dented_sphere_patch(jitter=0.3)
+    V = dented.copy()
+    base = QuadricBase(V, F, free, 3)
+    kept = base(V)
+    np.testing.assert_array_equal(kept, QuadricBase(dented, F, free, 3)(dented))
+    kept[free] = 0.0  # the caller's copy
+    V += [0.5, 0.0, 0.0]
+    np.testing.assert_allclose(base(V), base(dented) + [0.5, 0.0, 0.0], rtol=0, atol=1e-12)
+    assert np.abs(base(dented)[free]).min() > 0.0

@@ -195,6 +195,24 @@ def test_border_vertices_adjacency_and_rings_of_a_grid():
     np.testing.assert_array_equal(border_vertices(tris, len(points)), border)
 
 
+def test_the_topology_of_a_face_array_is_shared_and_follows_its_contents():
+    points, counts, indices = square_grid(3)
+    quads = indices.reshape(-1, 4)
+    A = adjacency(quads, len(points))
+    assert adjacency(quads, len(points)) is A
+    with pytest.raises(ValueError, match="read-only"):
+        A.data[0] = 2.0
+    border = border_vertices(quads, len(points))
+    border[:] = False  # a copy: the next caller's mask is whole
+    assert border_vertices(quads, len(points)).sum() == 12
+    a, b, c, d = quads[-1]
+    quads[-1] = [a, c, b, d]  # changed in place: its diagonals become edges
+    again = adjacency(quads, len(points))
+    assert (again != A).nnz > 0
+    expected = adjacency([list(face) for face in quads], len(points))
+    assert (again != expected).nnz == 0
+
+
 def opposite_everywhere(triangles, n):
     """Whether every interior edge's two triangles run it opposite ways."""
     half = half_edges(np.full(len(triangles), 3), triangles.ravel())

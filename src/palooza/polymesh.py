@@ -11,8 +11,10 @@ with it.
 
 from __future__ import annotations
 
+import hashlib
 import itertools
-from collections.abc import Sequence
+import threading
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -337,18 +339,51 @@ def orient(triangles: Ints, n: int) -> Ints:
 
 def adjacency(faces: Faces, n: int) -> Any:
     """(n, n) symmetric 0/1 CSR matrix of vertex neighbours (joined by a face edge);
-    faces in any form :func:`face_arrays` takes."""
-    half = half_edges(*face_arrays(faces))
-    a = sp.coo_matrix((np.ones(len(half)), (half[:, 0], half[:, 1])), shape=(n, n)).tocsr()
-    return ((a + a.T) > 0).astype(np.float64)
+    faces in any form :func:`face_arrays` takes. Read-only: the matrix of an array of
+    faces is built once and shared (see :func:`_topology`)."""
+    def build() -> Any:
+        half = half_edges(*face_arrays(faces))
+        a = sp.coo_matrix((np.ones(len(half)), (half[:, 0], half[:, 1])), shape=(n, n)).tocsr()
+        a = ((a + a.T) > 0).astype(np.float64)
+        for part in (a.data, a.indices, a.indptr):
+            part.flags.writeable = False
+        return a
+    return _topology("adjacency", faces, n, build)
 
 
 def border_vertices(faces: Faces, n: int) -> Mask:
     """(n,) mask of the vertices on an open border (on an edge of a single face)."""
-    edges, _, count = edge_table(half_edges(*face_arrays(faces)), n)
-    mask = np.zeros(n, dtype=bool)
-    mask[edges[count == 1].ravel()] = True
-    return mask
+    def build() -> Mask:
+        edges, _, count = edge_table(half_edges(*face_arrays(faces)), n)
+        mask = np.zeros(n, dtype=bool)
+        mask[edges[count == 1].ravel()] = True
+        return mask
+    return _topology("border", faces, n, build).copy()
+
+
+# The topology of the last few face arrays (see _topology), and its lock (pulls may
+# run in threads: a batch's workers, a DCC's handlers).
+_TOPOLOGY: dict[tuple[Any, ...], Any] = {}
+_TOPOLOGY_SIZE = 16
+_TOPOLOGY_LOCK = threading.Lock()
+
+
+def _topology(kind: str, faces: Faces, n: int, build: Callable[[], Any]) -> Any:
+    """``build()``, kept for the faces' contents where they are an array: the dent
+    pull's selection asks for the same patch's adjacency and border some 70 times while
+    it sets up (0.1 s of its 0.9 s). Keyed by a hash of the array's bytes, so an array
+    changed in place is built again; the oldest entry goes past :data:`_TOPOLOGY_SIZE`."""
+    if not isinstance(faces, np.ndarray):
+        return build()
+    key = (kind, n, faces.shape, faces.dtype.str, hashlib.blake2b(faces.tobytes()).digest())
+    with _TOPOLOGY_LOCK:
+        if key in _TOPOLOGY:
+            return _TOPOLOGY[key]
+    built = build()
+    with _TOPOLOGY_LOCK:
+        if len(_TOPOLOGY) >= _TOPOLOGY_SIZE:
+            del _TOPOLOGY[next(iter(_TOPOLOGY))]
+        return _TOPOLOGY.setdefault(key, built)
 
 
 def rings(A: Any, seed: Mask, count: int) -> list[Mask]:

@@ -64,6 +64,7 @@ class QuadricBase:
 
     def __init__(self, V: Points, F: Triangles, free: Mask, band: int, fit: bool = True,
                  fill: PolyharmonicFill | None = None) -> None:
+        self._kept: tuple[Points, Points] | None = None
         around = rings(adjacency(F, len(V)), free, max(band, _REACH))
         # Vertices on an open border are left out of the fit: their normals see the
         # faces on one side only.
@@ -83,11 +84,27 @@ class QuadricBase:
 
     def _lands(self, V: Points, free: Mask) -> bool:
         """Whether the projection of V lands at finite positions in ``free``."""
-        return bool(np.isfinite(self(V)[free]).all())
+        return self._keep(V, self(V), free)
+
+    def _keep(self, V: Points, X: Points, free: Mask) -> bool:
+        """Whether X, the projection of the set-up frame V, is finite in ``free``; X is
+        kept for a call with V again (the selection scores a base right after building
+        it, and that projection was a fifth of the default's set-up)."""
+        self._kept = V.copy(), X
+        return bool(np.isfinite(X[free]).all())
+
+    def _kept_for(self, V: Points) -> Points | None:
+        """A copy of the kept projection (:meth:`_keep`) where V is its frame, else None."""
+        if self._kept is None or not np.array_equal(self._kept[0], V):
+            return None
+        return self._kept[1].copy()
 
     def __call__(self, V: ArrayLike) -> Points:
         """(n, 3): ``V`` with the region and its rings moved onto the fitted quadric."""
         V = np.array(V, dtype=np.float64)
+        kept = self._kept_for(V)
+        if kept is not None:
+            return kept
         X = self.fill(V)
         P = X[self.ring]
         origin = P.mean(axis=0)
