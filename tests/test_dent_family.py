@@ -14,6 +14,7 @@ from palooza.dent.fairing import (
     BASES,
     FLAT,
     MARGIN,
+    OFF_FIT,
     border_fill,
     dented_border,
     flat_surroundings,
@@ -370,12 +371,12 @@ def test_the_regions_own_border_vertices_move_onto_the_winning_base():
     np.testing.assert_array_equal(pull(dented, F, region)[edge], dented[edge])
 
 
-def drawn_case(index, state, inc, uinteger, resolution=None, options=surfaces):
+def drawn_case(index, state, inc, uinteger, resolution=None, options=surfaces, has_uint32=1):
     """Case ``index`` of the family (or, with ``options``, of those surfaces), drawn from
-    the PCG64 state (``state``, ``inc``, ``uinteger``) that the generator had there (at
-    ``resolution`` vertices where the family draws it so)."""
+    the PCG64 state (``state``, ``inc``, ``uinteger``, ``has_uint32``) that the generator
+    had there (at ``resolution`` vertices where the family draws it so)."""
     rng = np.random.default_rng()
-    rng.bit_generator.state = {"bit_generator": "PCG64", "has_uint32": 1,
+    rng.bit_generator.state = {"bit_generator": "PCG64", "has_uint32": has_uint32,
                                "uinteger": uinteger, "state": {"state": state, "inc": inc}}
     return make_case(index, rng, resolution=resolution, options=options)
 
@@ -511,3 +512,27 @@ def test_a_base_whose_fit_needs_room_is_not_held_to_the_one_ring_hole():
     assert one["loft", 2].along > 2 * one[None, 2].along
     assert validated_fill(V, F, part) == ("loft", 2)
     assert pull_over_biharmonic(case) < 0.1
+
+
+def test_border_vertices_off_a_base_that_misses_its_own_rings_stay():
+    # Held-out seed 12's "021 lumpy sphere, mixed, trough v": the region takes 57
+    # vertices of the open border, undented. The second selection's quadric lies 0.010
+    # off them, a sixth of the dent, and 0.019 off the rings it is fitted on: the lumps
+    # are off the quadric, not the border. Moved onto it they ended 1.5 times the
+    # biharmonic error; held, the safe fill stays.
+    case = drawn_case(21, 62822975068293612928529169971141839164,
+                      141594020766391051164819261345714058667, 3969962805,
+                      options=held_out_surfaces, has_uint32=0)
+    assert case.name == "021 lumpy sphere, mixed, trough v"
+    patch, V, F, part = the_part(case)
+    edge = rings(adjacency(F, len(V)), part, 1)[0] & patch.edge
+    assert edge.sum() > 50
+    fill = PolyharmonicFill(V, F, part, 2)
+    assert validated_fill(V, F, part, fill=fill, edge=edge) == ("quadric", 3)
+    base = QuadricBase(V, F, part | edge, 3, fill=fill)
+    off = np.linalg.norm(V - base(V), axis=1)
+    ring = np.any(rings(adjacency(F, len(V)), part | edge, 3), axis=0) \
+        & ~border_vertices(F, len(V))
+    assert np.sqrt(np.mean(off[edge] ** 2)) < OFF_FIT * np.sqrt(np.mean(off[ring] ** 2))
+    assert border_fill(V, F, part, edge, fill=fill)[1].sum() == 0
+    assert pull_over_biharmonic(case) <= 1.0 + 1e-9

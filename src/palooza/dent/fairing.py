@@ -46,6 +46,14 @@ FLAT = 0.05
 # ended 1.02 to 1.37 times the safe fill's error, parts at 0.13 to 0.43 0.48 to 0.97
 # times it, and parts under 0.1 0.80 times it or less.
 DENTED_BORDER = 0.1
+# How far the region's open-border vertices must lie off a base, over the RMS offset of
+# the rings it is fitted on, to count as dented where the base would move them (see
+# border_fill): off a base that does not fit its own rings either, they are where the
+# surface is and the base is not. On the family the border vertices a base moved lay
+# 18 to 10^14 times farther off it than its rings. On the held-out lumpy spheres: 0.55
+# times (the quadric's rings lay 0.019 off it; moved, the case ended 1.5 times the
+# biharmonic fill's error) and 2.0 times (0.37 times it).
+OFF_FIT = 1.5
 # The left-out holes' sizes, in rings around the region (see validated_fill). A base
 # fitted on rings farther out extrapolates inward, and the rings a hole leaves out are
 # only its outer part: the one-ring hole, whose ring lies next to the region, comes
@@ -282,17 +290,25 @@ def dented_border(V: Points, F: Triangles, free: Mask, name: str, band: int = 3,
 
 def _off_base(V: Points, F: Triangles, free: Mask, name: str, vertices: Mask, band: int,
               operators: Operators | None, fill: PolyharmonicFill | None,
-              edge: Mask | None) -> bool:
+              edge: Mask | None, beyond_fit: bool = False) -> bool:
     """Whether ``vertices`` lie off the base ``name`` (fitted around ``free`` and
     ``edge``, :func:`_fitted_around`) by an RMS of :data:`DENTED_BORDER` times the safe
-    fill's RMS move in the region or more."""
+    fill's RMS move in the region or more; with ``beyond_fit``, also by :data:`OFF_FIT`
+    times the RMS offset of the rings it is fitted on (which are not dented)."""
     # The region's own fill (a base fitted around its border vertices too reuses it).
     fill = _region_fill(V, F, free, operators, fill)
     if fill is None:
         return False
-    base = BASES[name](V, F, _fitted_around(BASES[name], free, edge), band, fill=fill)
-    offset = np.linalg.norm(V - base(V), axis=1)[vertices]
-    return bool(np.sqrt(np.mean(offset ** 2)) >= DENTED_BORDER * _move(V, free, fill))
+    fitted = _fitted_around(BASES[name], free, edge)
+    base = BASES[name](V, F, fitted, band, fill=fill)
+    offset = np.linalg.norm(V - base(V), axis=1)
+    off = float(np.sqrt(np.mean(offset[vertices] ** 2)))
+    if off < DENTED_BORDER * _move(V, free, fill):
+        return False
+    ring = np.any(rings(adjacency(F, len(V)), fitted, band), axis=0) \
+        & ~border_vertices(F, len(V))
+    return not beyond_fit or not ring.any() \
+        or off >= OFF_FIT * float(np.sqrt(np.mean(offset[ring] ** 2)))
 
 
 def border_fill(V: Points, F: Triangles, free: Mask, edge: Mask, band: int = 3,
@@ -307,7 +323,8 @@ def border_fill(V: Points, F: Triangles, free: Mask, edge: Mask, band: int = 3,
     region: :func:`validated_fill`), the selection is made again as if the winning base
     moved them (fitted without them, its offset fill taking them at offset 0): a winner
     there is taken, and moves them, where they are dented (off its base by
-    :data:`DENTED_BORDER` of the dent or more, :func:`_off_base`); elsewhere the first
+    :data:`DENTED_BORDER` of the dent or more, and by :data:`OFF_FIT` times the offset
+    of the rings it is fitted on: :func:`_off_base`); elsewhere the first
     selection stands (the next usable winner or the safe fill). Held, the dent there
     stays, the fill carries it inward, and no score sees it (:func:`dented_border`);
     moved where they are not dented, they would trade their own positions, which are
@@ -322,7 +339,7 @@ def border_fill(V: Points, F: Triangles, free: Mask, edge: Mask, band: int = 3,
         return candidate, held
     name, order = validated_fill(V, F, free, operators=operators, fill=fill, edge=edge)
     if name is None or BASES[name].fills_region \
-            or not _off_base(V, F, free, name, edge, band, operators, fill, edge):
+            or not _off_base(V, F, free, name, edge, band, operators, fill, edge, True):
         return candidate, held
     return (name, order), edge
 
