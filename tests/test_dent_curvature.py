@@ -87,16 +87,19 @@ def test_a_dented_cylinder_is_filled_round_where_the_biharmonic_fill_flattens_it
     assert error(pull(dented, F, free)) < 0.5 * curvature
 
 
-def test_on_a_torus_the_curvature_fill_wins_though_the_largest_hole_misses_its_margin():
-    # Carried across the largest left-out hole (the region and four rings), the rings'
-    # curvature is extrapolated farther than across the region itself. (On a torus the
-    # torus base wins over it: see test_dent_torus.py.)
+def test_on_a_torus_the_curvature_fills_score_grows_with_the_hole():
+    # Carried across a larger left-out hole (the region and up to four rings), the
+    # rings' curvature is extrapolated farther than across the region itself: on a
+    # torus the scores grow from 0.53 to 0.79 of the safe fill's while the fill of the
+    # region itself ends under half the biharmonic error. So the curvature fill needs to
+    # win at two sizes only; with its margin of 0.6 it wins at one here (the torus base
+    # wins instead: see test_dent_torus.py).
     truth, dented, F, region = dented_torus()
     scores = [validation_scores(dented, F, region, b) for b in (2, 3, 4)]
     ratios = [s["curvature", 0].distance / s[None, 2].distance for s in scores]
     along = [s["curvature", 0].along / s[None, 2].along for s in scores]
-    assert max(ratios[:2]) < MARGINS["curvature"] < ratios[2]
-    assert _wins(("curvature", 0), ratios, along, MARGIN, 3)
+    assert ratios[0] < MARGINS["curvature"] < ratios[1] < ratios[2]
+    assert not _wins(("curvature", 0), ratios, along, MARGIN, 3)
 
     def error(X):
         return np.sqrt(np.mean(np.sum((X - truth)[region] ** 2, axis=1)))

@@ -14,6 +14,7 @@ from palooza.dent.fairing import (
     BASES,
     FLAT,
     MARGIN,
+    MARGINS,
     OFF_FIT,
     border_fill,
     dented_border,
@@ -512,6 +513,23 @@ def test_a_base_whose_fit_needs_room_is_not_held_to_the_one_ring_hole():
     assert one["loft", 2].along > 2 * one[None, 2].along
     assert validated_fill(V, F, part) == ("loft", 2)
     assert pull_over_biharmonic(case) < 0.1
+
+
+def test_the_curvature_fill_near_its_margin_is_no_winner():
+    # Seed 28's "027 bent tube, mixed, trough u" (1,517 vertices, drawn at stop 24 and
+    # tuned on by none): the curvature fill scored 0.68 and 0.67 of the safe fill at
+    # three and four rings, under its margin of 0.7 then, and ended 1.45 times the
+    # biharmonic error (every candidate ends worse than the safe fill there).
+    case = drawn_case(27, 286069998032440403286271291498543760840,
+                      269188299403747573246441374543581625569, 402043120, has_uint32=0)
+    assert case.name == "027 bent tube, mixed, trough u"
+    _, V, F, part = the_part(case)
+    ratios = sorted(validation_scores(V, F, part, band)["curvature", 0].distance
+                    / validation_scores(V, F, part, band)[None, 2].distance
+                    for band in (3, 4))
+    assert MARGINS["curvature"] < ratios[0] < 0.7
+    assert validated_fill(V, F, part) == (None, 2)
+    assert pull_over_biharmonic(case) <= 1.0 + 1e-9
 
 
 def test_border_vertices_off_a_base_that_misses_its_own_rings_stay():

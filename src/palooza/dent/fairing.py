@@ -31,10 +31,12 @@ from palooza.polymesh import adjacency, border_vertices, rings
 # How much better than the safe biharmonic fill another candidate must validate to win.
 MARGIN = 0.35
 # The curvature fill's own margin: on the benchmark family its leave-out scores of 0.4
-# to 0.7 came with errors of 0.1 to 0.5 of the safe fill's (its hole is larger there, so
+# to 0.6 came with errors of 0.1 to 0.5 of the safe fill's (its hole is larger there, so
 # the curvature it carries across is extrapolated farther), and its base applies only
-# where the surroundings' curvature is smooth (see CurvatureBase).
-MARGINS = {"curvature": 0.7}
+# where the surroundings' curvature is smooth (see CurvatureBase). At 0.62 to 0.68 (the
+# second-best of its sizes) three family cases came with 0.66, 1.45 and 1.50 (seed 28's
+# coarse bent tube: 0.67 and 0.68, 1.45), the tests' torus with 0.42.
+MARGINS = {"curvature": 0.6}
 # Surroundings whose median distance off their own (trimmed) plane is at most this share
 # of the safe fill's RMS move in the region count as flat (see flat_surroundings). On
 # the benchmark family's planes the share was 0 to 0.002 (a dent running into the
