@@ -361,10 +361,12 @@ def border_vertices(faces: Faces, n: int) -> Mask:
     return _topology("border", faces, n, build).copy()
 
 
-# The topology of the last few face arrays (see _topology), and its lock (pulls may
-# run in threads: a batch's workers, a DCC's handlers).
+# The topology of the last few face arrays of at most _TOPOLOGY_FACES faces (a dent
+# patch's, not a whole production mesh's: those are asked for once), and its lock (pulls
+# may run in threads: a batch's workers, a DCC's handlers).
 _TOPOLOGY: dict[tuple[Any, ...], Any] = {}
-_TOPOLOGY_SIZE = 16
+_TOPOLOGY_SIZE = 4
+_TOPOLOGY_FACES = 200_000
 _TOPOLOGY_LOCK = threading.Lock()
 
 
@@ -372,8 +374,9 @@ def _topology(kind: str, faces: Faces, n: int, build: Callable[[], Any]) -> Any:
     """``build()``, kept for the faces' contents where they are an array: the dent
     pull's selection asks for the same patch's adjacency and border some 70 times while
     it sets up (0.1 s of its 0.9 s). Keyed by a hash of the array's bytes, so an array
-    changed in place is built again; the oldest entry goes past :data:`_TOPOLOGY_SIZE`."""
-    if not isinstance(faces, np.ndarray):
+    changed in place is built again; the oldest entry goes past :data:`_TOPOLOGY_SIZE`
+    entries."""
+    if not isinstance(faces, np.ndarray) or len(faces) > _TOPOLOGY_FACES:
         return build()
     key = (kind, n, faces.shape, faces.dtype.str, hashlib.blake2b(faces.tobytes()).digest())
     with _TOPOLOGY_LOCK:
