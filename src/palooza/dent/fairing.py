@@ -34,9 +34,10 @@ MARGIN = 0.35
 # to 0.6 came with errors of 0.1 to 0.5 of the safe fill's (its hole is larger there, so
 # the curvature it carries across is extrapolated farther), and its base applies only
 # where the surroundings' curvature is smooth (see CurvatureBase). At 0.62 to 0.68 (the
-# second-best of its sizes) four family cases came with 0.53, 0.66, 1.45 and 1.50 (seed
-# 28's coarse bent tube: 0.67 and 0.68, 1.45; seed 25's grid tube: 0.67 and 0.48, 0.53)
-# and the tests' torus with 0.42: scores there do not tell, and the safe fill stands.
+# second-best of its sizes) five family cases came with 0.53, 0.63, 0.66, 1.45 and 1.50
+# (seed 28's coarse bent tube: 0.67 and 0.68, 1.45; seed 25's grid tube: 0.67 and 0.48,
+# 0.53) and the tests' torus with 0.42: scores there do not tell, and the safe fill
+# stands.
 MARGINS = {"curvature": 0.6}
 # Surroundings whose median distance off their own (trimmed) plane is at most this share
 # of the safe fill's RMS move in the region count as flat (see flat_surroundings). On
