@@ -307,12 +307,12 @@ def _off_base(V: Points, F: Triangles, free: Mask, name: str, vertices: Mask, ba
     base = BASES[name](V, F, fitted, band, fill=fill)
     offset = np.linalg.norm(V - base(V), axis=1)
     off = float(np.sqrt(np.mean(offset[vertices] ** 2)))
-    if off < DENTED_BORDER * _move(V, free, fill):
-        return False
+    dented = off >= DENTED_BORDER * _move(V, free, fill)
+    if not (dented and beyond_fit):
+        return dented
     ring = np.any(rings(adjacency(F, len(V)), fitted, band), axis=0) \
         & ~border_vertices(F, len(V))
-    return not beyond_fit or not ring.any() \
-        or off >= OFF_FIT * float(np.sqrt(np.mean(offset[ring] ** 2)))
+    return not ring.any() or off >= OFF_FIT * float(np.sqrt(np.mean(offset[ring] ** 2)))
 
 
 def border_fill(V: Points, F: Triangles, free: Mask, edge: Mask, band: int = 3,

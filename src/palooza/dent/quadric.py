@@ -89,7 +89,7 @@ class QuadricBase:
     def _keep(self, V: Points, X: Points, free: Mask) -> bool:
         """Whether X, the projection of the set-up frame V, is finite in ``free``; X is
         kept for a call with V again (the selection scores a base right after building
-        it, and that projection was a fifth of the default's set-up)."""
+        it; the quadric's projections were a fifth of the default's set-up)."""
         self._kept = V.copy(), X
         return bool(np.isfinite(X[free]).all())
 
