@@ -554,3 +554,21 @@ def test_border_vertices_off_a_base_that_misses_its_own_rings_stay():
     assert np.sqrt(np.mean(off[edge] ** 2)) < OFF_FIT * np.sqrt(np.mean(off[ring] ** 2))
     assert border_fill(V, F, part, edge, fill=fill)[1].sum() == 0
     assert pull_over_biharmonic(case) <= 1.0 + 1e-9
+
+
+def test_a_strip_between_open_borders_is_no_band_for_the_loft():
+    # Seed 32's "013 ellipsoid, grid, trough v" (drawn at the end of stop 25, tuned on by
+    # no rule): the ellipsoid is open at its poles, and the region with the border
+    # vertices it takes cuts its patch in two. Each side reaches the open border, so
+    # the second selection's loft took it for a band around a limb, ranked it first,
+    # and ended 2.4 times the biharmonic error. A rim that reaches an open border is
+    # no loop: the quadric moves the border vertices instead.
+    case = drawn_case(13, 160803887592082992816679129636242432507,
+                      302235580631359622804948280511983440719, 401334849)
+    assert case.name == "013 ellipsoid, grid, trough v"
+    patch, V, F, part = the_part(case)
+    edge = rings(adjacency(F, len(V)), part, 1)[0] & patch.edge
+    assert annulus_sides(F, part | edge) is None
+    (name, _), moved = border_fill(V, F, part, edge)
+    assert name == "quadric" and moved.any()
+    assert pull_over_biharmonic(case) < 0.1

@@ -16,7 +16,7 @@ from scipy.sparse.csgraph import connected_components
 
 from palooza.dent.arrays import Mask, Points, Triangles
 from palooza.dent.polyharmonic import PolyharmonicFill
-from palooza.polymesh import adjacency, rings
+from palooza.polymesh import adjacency, border_vertices, rings
 
 # Fourier harmonics of the cross-section's radius around the centreline.
 _HARMONICS = 4
@@ -35,15 +35,19 @@ def annulus_sides(F: Triangles, free: Mask) -> Mask | None:
 
     Returns None unless the vertices outside ``free`` next to it fall into exactly two
     connected components (a band around a limb, whose rims are two loops), not one (a
-    patch). Components that do not touch ``free`` (the surroundings of another dent in
-    the same mesh, cut out apart from this one) do not count.
+    patch), and none of them is on an open border of F: a rim that reaches one is no
+    loop, and the region no band but a strip from border to border (on seed 32's
+    ellipsoid, open at its poles, a trough from pole to pole cut its patch in two, and
+    the loft across it ended 2.4 times the biharmonic fill's error). Components that do
+    not touch ``free`` (the surroundings of another dent in the same mesh, cut out apart
+    from this one) do not count.
     """
     A = adjacency(F, len(free))
     fixed = np.flatnonzero(~free)
     count, label = connected_components(A[fixed][:, fixed], directed=False)
     (rim,) = rings(A, free, 1)
     touching = np.unique(label[rim[fixed]])
-    if len(touching) != 2:
+    if len(touching) != 2 or (rim & border_vertices(F, len(free))).any():
         return None
     sides = np.zeros((2, len(free)), dtype=bool)
     for side, component in enumerate(touching):
