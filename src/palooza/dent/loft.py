@@ -37,8 +37,9 @@ def annulus_sides(F: Triangles, free: Mask) -> Mask | None:
     connected components (a band around a limb, whose rims are two loops), not one (a
     patch), and none of them is on an open border of F: a rim that reaches one is no
     loop, and the region no band but a strip from border to border (on seed 32's
-    ellipsoid, open at its poles, a trough from pole to pole cut its patch in two, and
-    the loft across it ended 2.4 times the biharmonic fill's error). Components that do
+    ellipsoid, open at its poles, a trough's region with the border vertices it takes
+    cut its patch in two, and the loft across it ended 2.4 times the biharmonic fill's
+    error). Components that do
     not touch ``free`` (the surroundings of another dent in the same mesh, cut out apart
     from this one) do not count.
     """
