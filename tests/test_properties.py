@@ -1,17 +1,21 @@
 """Properties of the numeric APIs over random input (Hypothesis): rolling gives unit
 quaternions and never NaN for finite input within palooza's limits, aiming and cycles
 likewise, dent pulling moves only the region, limit points lie on the limit surface,
-and invalid input raises PaloozaError, never another exception."""
+and invalid input raises PaloozaError, never another exception; on random closed and
+open meshes the default pull returns finite positions or a one-line PaloozaError."""
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
+from scipy.spatial import ConvexHull
 
 from palooza import cycle, orient, rolling
-from palooza.dent import pull
+from palooza.dent import Puller, pull
 from palooza.errors import PaloozaError
 from palooza.limits import MAX_COORDINATE
+from palooza.polymesh import adjacency, rings, triangulate
 from palooza.subdiv.mesh import Mesh
 
 SETTINGS = settings(max_examples=60, deadline=None,
@@ -149,6 +153,71 @@ def test_a_hole_leaving_nothing_fixed_to_validate_from_falls_back_to_the_safe_fi
     region = np.arange(len(V)) > 0
     out = pull(V, GRID_F, region)
     np.testing.assert_array_equal(out, pull(V, GRID_F, region, method="biharmonic"))
+
+
+def _ring_of_quads(n, m, point, closed):
+    """Quads over an n x m grid of (u, v) in [0, 1], wrapping in u (and in v where
+    ``closed``, a torus), with vertex positions point(u, v)."""
+    rows = m if closed else m + 1
+    u, v = np.meshgrid(np.arange(n) / n, np.arange(rows) / m, indexing="ij")
+    V = point(u.ravel(), v.ravel())
+    a, b = np.meshgrid(np.arange(n), np.arange(m), indexing="ij")
+    a, b = a.ravel(), b.ravel()
+    at = lambda i, j: (i % n) * rows + j % rows  # noqa: E731
+    return V, np.c_[at(a, b), at(a + 1, b), at(a + 1, b + 1), at(a, b + 1)]
+
+
+def _random_mesh(rng):
+    """A small manifold mesh of one of four kinds: closed (random points on a sphere,
+    their hull; a torus of quads), open (a cylinder of quads with two borders), or a
+    sphere beside a grid (two pieces)."""
+    kind = rng.integers(4)
+    if kind in (0, 3):
+        P = rng.normal(size=(int(rng.integers(6, 300)), 3))
+        P /= np.linalg.norm(P, axis=1)[:, None]
+        V, F = P, ConvexHull(P).simplices
+        if kind == 3:
+            n = int(rng.integers(2, 9))
+            G, Q = _grid(n)
+            V, F = np.r_[V, G + [3.0, 0.0, 0.0]], [*map(list, F), *map(list, Q + len(V))]
+        return V, F
+    n, m, tau = int(rng.integers(3, 25)), int(rng.integers(3, 15)), 2 * np.pi
+    if kind == 1:
+        def torus(u, v):
+            r = 1 + 0.4 * np.cos(tau * v)
+            return np.c_[r * np.cos(tau * u), r * np.sin(tau * u), 0.4 * np.sin(tau * v)]
+        return _ring_of_quads(n, m, torus, closed=True)
+    def cylinder(u, v):
+        return np.c_[np.cos(tau * u), np.sin(tau * u), 2.0 * v]
+    return _ring_of_quads(n, m, cylinder, closed=False)
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_dent_pulling_on_random_meshes_gives_a_result_or_a_palooza_error(seed):
+    """Random manifold meshes, regions (one to three balls of rings, hard or soft) and
+    dents: pull and a Puller's first frame agree, are finite and move the region
+    only, or both raise a one-line PaloozaError."""
+    rng = np.random.default_rng(seed)
+    V, F = _random_mesh(rng)
+    A = adjacency(triangulate(F, V), len(V))
+    region = np.zeros(len(V), dtype=bool)
+    for _ in range(int(rng.integers(1, 4))):
+        centre = np.zeros(len(V), dtype=bool)
+        centre[rng.integers(len(V))] = True
+        region |= centre | np.any(rings(A, centre, int(rng.integers(1, 6))), axis=0)
+    weights = rng.random(len(V)) * region if rng.random() < 0.3 else region
+    V = V + region[:, None] * rng.normal(size=V.shape) * rng.choice([0.0, 0.02, 0.2])
+    try:
+        out = pull(V, F, weights)
+    except PaloozaError as error:
+        assert "\n" not in str(error)
+        with pytest.raises(PaloozaError):
+            Puller(V, F, weights)(V)
+        return
+    assert np.all(np.isfinite(out))
+    assert np.array_equal(out[~region], V[~region])
+    np.testing.assert_array_equal(Puller(V, F, weights)(V), out)
 
 
 SURFACE = Mesh(GRID_V + np.c_[np.zeros((len(GRID_V), 2)),
