@@ -29,7 +29,7 @@ LADDERS = {
     "laplacian": [5, 20, 100, 500],
     "taubin": [5, 20, 100, 500],
     "flow": [1, 3],
-    "deltamush": [5, 10, 20, 50, 100, 200, 500],
+    "deltamush": [5, 10, 20, 50, 100, 200, 500, 1000, 2000],
 }
 # Ratios are taken on errors floored at this share of the dent's own RMS, so two fills
 # that both restore a plane exactly tie at 1 instead of dividing rounding noise.
