@@ -53,6 +53,20 @@ def test_rest_mode_removes_the_dent_and_keeps_the_wrinkles_far_better_than_delta
     assert kept < 0.2 * free
 
 
+def test_a_dent_running_past_the_region_is_not_carried_in_by_the_rings_slope():
+    """The region stops short of the dent, inside the rings the pose is fitted on: a
+    fill from those rings carried the dent's slope inward (0.71 of the biharmonic fill's
+    error on this sheet); filled from beyond them, with the rings' dent tapered in, the
+    pull ends below half of it, and a Puller still gives pull on each frame."""
+    rest, posed, dented, F, _ = bumpy_sheet()
+    region = (rest[:, 0] - 0.1) ** 2 + (rest[:, 1] + 0.05) ** 2 < 0.03
+    kept = rms(pull(dented, F, region, rest=rest), posed, region)
+    assert kept < 0.5 * rms(pull(dented, F, region, method="biharmonic"), posed, region)
+    puller = Puller(dented, F, region, rest=rest)
+    for P in (posed + t * (dented - posed) for t in (1.0, 0.5, 1.5)):
+        np.testing.assert_allclose(puller(P), pull(P, F, region, rest=rest), rtol=0, atol=1e-13)
+
+
 def test_rest_mode_with_soft_weights_scales_how_far_each_vertex_moves():
     rest, _, dented, F, region = bumpy_sheet()
     weights = np.where(region, 0.5, 0.0)

@@ -4,6 +4,8 @@ In a rig the dent comes from deforming a rest (bind) pose that has none. Per con
 part of the region, the pose's deformation of the rest is split into an affine map
 fitted on the undented rings around the part and a remainder; the remainder, smooth
 where the pose is, is filled across the part by a k-harmonic fill on the rest surface.
+Where the dent runs past the part into those rings, the remainder is filled from the
+rings beyond them instead, and what that misses on the near rings is tapered in.
 """
 
 import numpy as np
@@ -11,12 +13,28 @@ from numpy.typing import ArrayLike
 
 from palooza.dent.arrays import Mask, Points, Triangles
 from palooza.dent.fairing import region_parts
+from palooza.dent.operators import vertex_normals
 from palooza.dent.polyharmonic import PolyharmonicFill
+from palooza.errors import PaloozaError
 from palooza.polymesh import adjacency, rings
 
 # How much better the triharmonic fill of the remainder must validate to replace the
 # biharmonic one.
 _MARGIN = 0.5
+# The near rings that a dent running past the part may reach (see _dented_rings).
+_NEAR = 2
+# The near rings count as dented where what the fill from beyond them misses there has
+# the dent's sign along the normals to this share (the signed sum over the absolute sum)
+# and lies along the normals to this share of its RMS (see _dented_rings). On the posed
+# family (seed 11, 100 cases) seven of the ten dents running past the part gave 0.89 to
+# 1.00 and 0.994 to 1.000: the rest mode from the near rings ended there 0.48 to 1.05 of
+# the biharmonic fill's error, up to 3.3 times Delta Mush's, and tapered 0.17 to 0.31.
+# The other three (0.15 to 0.87, 0.28 to 0.83) ended at 0.17 to 0.26 untapered. An
+# extrapolation's miss there has a part across the normals: of the other 90 cases four
+# parts passed both (two pits on a twisted sphere, 1.06 -> 0.80; a crease, 0.157 ->
+# 0.126; a pit that ties; a torus trough, 0.025 -> 0.048), and the nearest below, 0.90.
+_DENTED_SIGN = 0.85
+_DENTED_ALONG = 0.95
 
 
 class RestFill:
@@ -39,20 +57,29 @@ class RestFill:
     the part's size) is interpolated across the part. The order
     (2 or 3) is picked per part by leave-out validation on V, as in
     :func:`palooza.dent.fairing.validated_fill`, with the biharmonic fill as the safe
-    candidate.
+    candidate. Where the dent runs past the part into its first rings
+    (:func:`_dented_rings`, read on V), which the pull does not move, a fill from them
+    would carry the dent's slope inward: there the map is fitted on the rings beyond
+    them, the remainder is filled from there over the part and those rings
+    (triharmonic), and what that misses on them is filled over the part as a membrane
+    (harmonic), so the part meets them where they are without their slope.
     """
 
     def __init__(self, rest: ArrayLike, F: Triangles, free: Mask, V: Points, band: int = 3,
                  degree: int = 2) -> None:
         rest = np.asarray(rest, dtype=np.float64)
         A = adjacency(F, len(rest))
-        self.parts = []
+        self.parts: list[tuple[Mask, Mask, Points, PolyharmonicFill, PolyharmonicFill | None]] = []
         for part in region_parts(F, free):
+            tapered = self._tapered(rest, F, part, A, V, degree)
+            if tapered:
+                self.parts.append(tapered)
+                continue
             layers = rings(A, part, 2 * band)
             ring = np.any(layers[:band], axis=0)
             terms = _terms(rest, ring, degree)
             order = self._order(rest, F, part, ring, np.any(layers[band:], axis=0), V, terms)
-            self.parts.append((part, ring, terms, PolyharmonicFill(rest, F, part, order)))
+            self.parts.append((part, ring, terms, PolyharmonicFill(rest, F, part, order), None))
 
     def _order(self, rest, F, part, ring, beyond, V, terms):
         """Leave-out validation: fill the part and its rings from the rings beyond."""
@@ -64,13 +91,52 @@ class RestFill:
             scores[k] = np.sqrt(np.mean(np.sum((X - remainder)[ring] ** 2, axis=1)))
         return 3 if np.isfinite(scores[3]) and scores[3] < _MARGIN * scores[2] else 2
 
+    def _tapered(self, rest, F, part, A, V, degree):
+        """The part's tapered fill where its :data:`_NEAR` rings are dented (else None):
+        the map fitted on the next :data:`_NEAR` rings, the triharmonic fill of the
+        remainder over the part and its near rings from beyond them, and the harmonic
+        fill over the part of what that fill misses on the near rings (a membrane, which
+        carries the dent's depth there but not its slope: a bi- or triharmonic fill from
+        the near rings carries the slope into the part)."""
+        layers = rings(A, part, 2 * _NEAR)
+        near, beyond = np.any(layers[:_NEAR], axis=0), np.any(layers[_NEAR:], axis=0)
+        terms = _terms(rest, beyond, degree)
+        try:
+            far = PolyharmonicFill(rest, F, part | near, 3)
+        except PaloozaError:  # too little is fixed beyond the near rings
+            return None
+        remainder = _remainder(V, terms, beyond)
+        miss = remainder - far(remainder)
+        # Normals of V with the miss taken out (undented): a dented frame's tilt with the
+        # dent's slope, and the test with it.
+        if not _dented_rings(miss, vertex_normals(V - miss, F), part, near):
+            return None
+        return part, beyond, terms, far, PolyharmonicFill(rest, F, part, 1)
+
     def __call__(self, V: ArrayLike) -> Points:
         """(n, 3) positions with every region part pulled, each over the others."""
         X = np.array(V, dtype=np.float64)
-        for part, ring, terms, fill in self.parts:
-            remainder = _remainder(X, terms, ring)
-            X[part] = (X - remainder + fill(remainder))[part]
+        for part, fit, terms, fill, taper in self.parts:
+            remainder = _remainder(X, terms, fit)
+            filled = fill(remainder)
+            if taper is not None:
+                filled = filled + taper(remainder - filled)
+            X[part] = (X - remainder + filled)[part]
         return X
+
+
+def _dented_rings(miss, normals, part, near):
+    """Whether ``miss``, what the fill from beyond the near rings misses (0 beyond them),
+    shows the part's dent running into the ``near`` rings: along the normals there with
+    the sign it has in the part, to :data:`_DENTED_SIGN`, and along the normals rather
+    than across them, to :data:`_DENTED_ALONG` of its RMS."""
+    along = np.einsum("ij,ij->i", miss, normals)
+    signed = along[near] * np.sign(np.mean(along[part]))
+    total = float(np.sum(np.abs(signed)))
+    if total == 0.0:
+        return False
+    share = float(np.sqrt(np.mean(signed ** 2) / np.mean(np.sum(miss[near] ** 2, axis=1))))
+    return float(np.sum(signed)) >= _DENTED_SIGN * total and share >= _DENTED_ALONG
 
 
 def _terms(rest, ring, degree):
