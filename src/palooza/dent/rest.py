@@ -32,7 +32,7 @@ _NEAR = 2
 # The other three (0.15 to 0.87, 0.28 to 0.83) ended at 0.17 to 0.26 untapered. An
 # extrapolation's miss there has a part across the normals: of the other 90 cases four
 # parts passed both (two pits on a twisted sphere, 1.06 -> 0.80; a crease, 0.157 ->
-# 0.126; a pit that ties; a torus trough, 0.025 -> 0.048), and the nearest below, 0.90.
+# 0.126; a pit and a torus trough, unchanged to three digits); the nearest below, 0.90.
 _DENTED_SIGN = 0.85
 _DENTED_ALONG = 0.95
 
