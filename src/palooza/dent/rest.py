@@ -107,8 +107,8 @@ class RestFill:
             return None
         remainder = _remainder(V, terms, beyond)
         miss = remainder - far(remainder)
-        # Normals of V with the miss taken out (undented): a dented frame's tilt with the
-        # dent's slope, and the test with it.
+        # The normals of V with the miss taken out, which is undented: a dented frame's
+        # normals tilt with the dent's slope, and the test would tilt with them.
         if not _dented_rings(miss, vertex_normals(V - miss, F), part, near):
             return None
         return part, beyond, terms, far, PolyharmonicFill(rest, F, part, 1)
