@@ -6,6 +6,7 @@ open meshes the default pull returns finite positions or a one-line PaloozaError
 
 import numpy as np
 import pytest
+from conftest import dented_torus, squeezed_limb
 from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
@@ -155,41 +156,25 @@ def test_a_hole_leaving_nothing_fixed_to_validate_from_falls_back_to_the_safe_fi
     np.testing.assert_array_equal(out, pull(V, GRID_F, region, method="biharmonic"))
 
 
-def _ring_of_quads(n, m, point, closed):
-    """Quads over an n x m grid of (u, v) in [0, 1], wrapping in u (and in v where
-    ``closed``, a torus), with vertex positions point(u, v)."""
-    rows = m if closed else m + 1
-    u, v = np.meshgrid(np.arange(n) / n, np.arange(rows) / m, indexing="ij")
-    V = point(u.ravel(), v.ravel())
-    a, b = np.meshgrid(np.arange(n), np.arange(m), indexing="ij")
-    a, b = a.ravel(), b.ravel()
-    at = lambda i, j: (i % n) * rows + j % rows  # noqa: E731
-    return V, np.c_[at(a, b), at(a + 1, b), at(a + 1, b + 1), at(a, b + 1)]
-
-
 def _random_mesh(rng):
     """A small manifold mesh of one of four kinds: closed (random points on a sphere,
-    their hull; a torus of quads), open (a cylinder of quads with two borders), or a
-    sphere beside a grid (two pieces)."""
+    their hull; a torus), open (an elliptic cylinder with two borders), or a sphere
+    beside a grid of quads (two pieces)."""
     kind = rng.integers(4)
-    if kind in (0, 3):
-        P = rng.normal(size=(int(rng.integers(6, 300)), 3))
-        P /= np.linalg.norm(P, axis=1)[:, None]
-        V, F = P, ConvexHull(P).simplices
-        if kind == 3:
-            n = int(rng.integers(2, 9))
-            G, Q = _grid(n)
-            V, F = np.r_[V, G + [3.0, 0.0, 0.0]], [*map(list, F), *map(list, Q + len(V))]
-        return V, F
-    n, m, tau = int(rng.integers(3, 25)), int(rng.integers(3, 15)), 2 * np.pi
+    n, m, seed = int(rng.integers(3, 25)), int(rng.integers(3, 15)), int(rng.integers(1000))
     if kind == 1:
-        def torus(u, v):
-            r = 1 + 0.4 * np.cos(tau * v)
-            return np.c_[r * np.cos(tau * u), r * np.sin(tau * u), 0.4 * np.sin(tau * v)]
-        return _ring_of_quads(n, m, torus, closed=True)
-    def cylinder(u, v):
-        return np.c_[np.cos(tau * u), np.sin(tau * u), 2.0 * v]
-    return _ring_of_quads(n, m, cylinder, closed=False)
+        truth, _, F, _ = dented_torus(n, m, seed=seed)
+        return truth, F
+    if kind == 2:
+        rest, _, F, _ = squeezed_limb(n, m, seed=seed)
+        return rest, F
+    P = rng.normal(size=(int(rng.integers(6, 300)), 3))
+    P /= np.linalg.norm(P, axis=1)[:, None]
+    V, F = P, ConvexHull(P).simplices
+    if kind == 3:
+        G, Q = _grid(int(rng.integers(2, 9)))
+        V, F = np.r_[V, G + [3.0, 0.0, 0.0]], [*map(list, F), *map(list, Q + len(V))]
+    return V, F
 
 
 @settings(max_examples=20, deadline=None)
