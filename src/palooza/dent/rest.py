@@ -71,14 +71,15 @@ class RestFill:
         A = adjacency(F, len(rest))
         self.parts: list[tuple[Mask, Mask, Points, PolyharmonicFill, PolyharmonicFill | None]] = []
         for part in region_parts(F, free):
-            tapered = self._tapered(rest, F, part, A, V, degree)
+            layers = rings(A, part, 2 * max(band, _NEAR))
+            tapered = self._tapered(rest, F, part, layers, V, degree)
             if tapered:
                 self.parts.append(tapered)
                 continue
-            layers = rings(A, part, 2 * band)
             ring = np.any(layers[:band], axis=0)
             terms = _terms(rest, ring, degree)
-            order = self._order(rest, F, part, ring, np.any(layers[band:], axis=0), V, terms)
+            order = self._order(rest, F, part, ring, np.any(layers[band:2 * band], axis=0), V,
+                                terms)
             self.parts.append((part, ring, terms, PolyharmonicFill(rest, F, part, order), None))
 
     def _order(self, rest, F, part, ring, beyond, V, terms):
@@ -91,15 +92,15 @@ class RestFill:
             scores[k] = np.sqrt(np.mean(np.sum((X - remainder)[ring] ** 2, axis=1)))
         return 3 if np.isfinite(scores[3]) and scores[3] < _MARGIN * scores[2] else 2
 
-    def _tapered(self, rest, F, part, A, V, degree):
+    def _tapered(self, rest, F, part, layers, V, degree):
         """The part's tapered fill where its :data:`_NEAR` rings are dented (else None):
         the map fitted on the next :data:`_NEAR` rings, the triharmonic fill of the
         remainder over the part and its near rings from beyond them, and the harmonic
         fill over the part of what that fill misses on the near rings (a membrane, which
         carries the dent's depth there but not its slope: a bi- or triharmonic fill from
         the near rings carries the slope into the part)."""
-        layers = rings(A, part, 2 * _NEAR)
-        near, beyond = np.any(layers[:_NEAR], axis=0), np.any(layers[_NEAR:], axis=0)
+        near = np.any(layers[:_NEAR], axis=0)
+        beyond = np.any(layers[_NEAR:2 * _NEAR], axis=0)
         terms = _terms(rest, beyond, degree)
         try:
             far = PolyharmonicFill(rest, F, part | near, 3)
