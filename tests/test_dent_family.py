@@ -372,14 +372,16 @@ def test_the_regions_own_border_vertices_move_onto_the_winning_base():
     np.testing.assert_array_equal(pull(dented, F, region)[edge], dented[edge])
 
 
-def drawn_case(index, state, inc, uinteger, resolution=None, options=surfaces, has_uint32=1):
-    """Case ``index`` of the family (or, with ``options``, of those surfaces), drawn from
-    the PCG64 state (``state``, ``inc``, ``uinteger``, ``has_uint32``) that the generator
-    had there (at ``resolution`` vertices where the family draws it so)."""
+def drawn_case(index, state, inc, uinteger, resolution=None, options=surfaces, has_uint32=1,
+               posed=False):
+    """Case ``index`` of the family (or, with ``options``, of those surfaces; with
+    ``posed``, of the posed family), drawn from the PCG64 state (``state``, ``inc``,
+    ``uinteger``, ``has_uint32``) that the generator had there (at ``resolution``
+    vertices where the family draws it so)."""
     rng = np.random.default_rng()
     rng.bit_generator.state = {"bit_generator": "PCG64", "has_uint32": has_uint32,
                                "uinteger": uinteger, "state": {"state": state, "inc": inc}}
-    return make_case(index, rng, resolution=resolution, options=options)
+    return make_case(index, rng, posed=posed, resolution=resolution, options=options)
 
 
 def the_part(case):
@@ -572,3 +574,43 @@ def test_a_strip_between_open_borders_is_no_band_for_the_loft():
     (name, _), moved = border_fill(V, F, part, edge)
     assert name == "quadric" and moved.any()
     assert pull_over_biharmonic(case) < 0.1
+
+
+def test_the_rest_mode_does_not_take_order_3_where_a_dent_in_the_first_ring_swells_it():
+    # Posed seed 12's "013 ellipsoid, slivers, trough v, bend": the trough reaches the
+    # region's first ring (23% of its depth there). Order 3 validated better on the
+    # rings (0.50 of order 2's miss), but from the dented ring it filled the large
+    # sliver region 3.3 times farther from the truth than the dent itself was; it moves
+    # the part 3.6 times as far as order 2 when that ring is left out, so order 2 is
+    # taken.
+    case = drawn_case(13, 305304392792407639337643551495285287774,
+                      141594020766391051164819261345714058667, 3324380166, has_uint32=0,
+                      posed=True)
+    assert case.name == "013 ellipsoid, slivers, trough v, bend"
+    kept, mush, free = rest_mode_errors(case)
+    assert kept < 0.7 * free
+    assert kept < 0.5 * min(mush, np.sqrt(np.mean(case.distance(case.dented)[case.region] ** 2)))
+
+
+def test_the_rest_mode_takes_order_3_where_it_validates_better_and_is_as_steady():
+    # Posed seed 12's "032 sphere, quads, crease, twist": order 3 validated at 0.57 of
+    # order 2's miss and moves the part 0.66 times as far when the first ring is left
+    # out; it ends a quarter of order 2's error, which was 1.46 times Delta Mush's.
+    case = drawn_case(32, 26907134318374986936610580316673870990,
+                      141594020766391051164819261345714058667, 625054527, has_uint32=0,
+                      posed=True)
+    assert case.name == "032 sphere, quads, crease, twist"
+    kept, mush, free = rest_mode_errors(case)
+    assert kept < 0.5 * mush < 0.5 * free
+
+
+def rest_mode_errors(case):
+    """RMS distances to the truth over the region: the rest mode's, Delta Mush's at its
+    best of 5, 20, 100 and 500 iterations, and the rest-free biharmonic fill's."""
+    def error(X):
+        return np.sqrt(np.mean(case.distance(X)[case.region] ** 2))
+
+    args = case.dented, case.faces, case.region
+    mush = min(error(pull(*args, method="deltamush", iterations=k, rest=case.rest))
+               for k in (5, 20, 100, 500))
+    return (error(pull(*args, rest=case.rest)), mush, error(pull(*args, method="biharmonic")))

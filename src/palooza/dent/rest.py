@@ -18,9 +18,6 @@ from palooza.dent.polyharmonic import PolyharmonicFill
 from palooza.errors import PaloozaError
 from palooza.polymesh import adjacency, rings
 
-# How much better the triharmonic fill of the remainder must validate to replace the
-# biharmonic one.
-_MARGIN = 0.5
 # The near rings that a dent running past the part may reach (see _dented_rings).
 _NEAR = 2
 # The near rings count as dented where what the fill from beyond them misses there has
@@ -57,7 +54,8 @@ class RestFill:
     the part's size) is interpolated across the part. The order
     (2 or 3) is picked per part by leave-out validation on V, as in
     :func:`palooza.dent.fairing.validated_fill`, with the biharmonic fill as the safe
-    candidate. Where the dent runs past the part into its first rings
+    candidate, and by the fill's sensitivity to the part's first ring
+    (:meth:`_fill`). Where the dent runs past the part into its first rings
     (:func:`_dented_rings`, read on V), which the pull does not move, a fill from them
     would carry the dent's slope inward: there the map is fitted on the rings beyond
     them, the remainder is filled from there over the part and those rings
@@ -78,19 +76,39 @@ class RestFill:
                 continue
             ring = np.any(layers[:band], axis=0)
             terms = _terms(rest, ring, degree)
-            order = self._order(rest, F, part, ring, np.any(layers[band:2 * band], axis=0), V,
-                                terms)
-            self.parts.append((part, ring, terms, PolyharmonicFill(rest, F, part, order), None))
+            fill = self._fill(rest, F, part, layers, band, V, terms, degree)
+            self.parts.append((part, ring, terms, fill, None))
 
-    def _order(self, rest, F, part, ring, beyond, V, terms):
-        """Leave-out validation: fill the part and its rings from the rings beyond."""
+    def _fill(self, rest, F, part, layers, band, V, terms, degree):
+        """The part's fill, of order 3 where that validates better than order 2 and is
+        no more sensitive than it to the first ring, else of order 2.
+
+        Validation leaves out the part and its ``band`` rings, fills them from the rings
+        beyond and scores the fill on the rings. The sensitivity is how far the part
+        moves when the first ring, which a dent at the region's edge reaches, is left
+        out too (filled from the ``band`` rings after it): a dent there is a fault in
+        the fill's data, and order 3, which carries the rings' slope and curvature
+        inward, can turn it into a bulge several times deeper (on a large sliver
+        region, 3.5 times the dent's own error)."""
+        ring = np.any(layers[:band], axis=0)
+        beyond = np.any(layers[band:2 * band], axis=0)
         test = part | ring
         remainder = _remainder(V, terms, beyond)
         scores = {}
         for k in (2, 3):
             X = PolyharmonicFill(rest, F, test, k)(remainder)
             scores[k] = np.sqrt(np.mean(np.sum((X - remainder)[ring] ** 2, axis=1)))
-        return 3 if np.isfinite(scores[3]) and scores[3] < _MARGIN * scores[2] else 2
+        if not (np.isfinite(scores[3]) and scores[3] < scores[2]):
+            return PolyharmonicFill(rest, F, part, 2)
+        fills = {k: PolyharmonicFill(rest, F, part, k) for k in (2, 3)}
+        after = np.any(layers[1:band + 1], axis=0)
+        near, far = _remainder(V, terms, ring), _remainder(V, _terms(rest, after, degree), after)
+        moved = {}
+        for k in (2, 3):
+            widened = PolyharmonicFill(rest, F, part | layers[0], k)(far) - far
+            moved[k] = np.sqrt(np.mean(np.sum((widened - fills[k](near) + near)[part] ** 2,
+                                              axis=1)))
+        return fills[3] if moved[3] <= moved[2] else fills[2]
 
     def _tapered(self, rest, F, part, layers, V, degree):
         """The part's tapered fill where its :data:`_NEAR` rings are dented (else None):
