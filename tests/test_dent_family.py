@@ -580,7 +580,7 @@ def test_the_rest_mode_does_not_take_order_3_where_a_dent_in_the_first_ring_swel
     # Posed seed 12's "013 ellipsoid, slivers, trough v, bend": the trough reaches the
     # region's first ring (23% of its depth there). Order 3 validated better on the
     # rings (0.50 of order 2's miss), but from the dented ring it filled the large
-    # sliver region 3.3 times farther from the truth than the dent itself was; it moves
+    # sliver region 3.4 times farther from the truth than the dent itself was; it moves
     # the part 3.6 times as far as order 2 when that ring is left out, so order 2 is
     # taken.
     case = drawn_case(13, 305304392792407639337643551495285287774,
@@ -604,13 +604,25 @@ def test_the_rest_mode_takes_order_3_where_it_validates_better_and_is_as_steady(
     assert kept < 0.5 * mush < 0.5 * free
 
 
-def rest_mode_errors(case):
+def test_the_rest_mode_tapers_a_dent_that_reaches_only_the_first_ring():
+    # Posed seed 13's "068 bumpy plane, quads, past the edge, twist": the dent runs into
+    # the first ring only; over both near rings the second's clean miss diluted the test
+    # (0.82 of the miss with the dent's sign), and the fill from the rings carried the
+    # dent's slope in: twice Delta Mush's error. Read on the first ring, it is tapered.
+    case = drawn_case(68, 254723586916017701004997020818865149583,
+                      317612346296202158696945144441957901887, 3425140684, posed=True)
+    assert case.name == "068 bumpy plane, quads, past the edge, twist"
+    kept, mush, free = rest_mode_errors(case, (5, 20, 100, 500, 2000))
+    assert kept < 0.75 * mush < 0.1 * free
+
+
+def rest_mode_errors(case, counts=(5, 20, 100, 500)):
     """RMS distances to the truth over the region: the rest mode's, Delta Mush's at its
-    best of 5, 20, 100 and 500 iterations, and the rest-free biharmonic fill's."""
+    best of ``counts`` iterations, and the rest-free biharmonic fill's."""
     def error(X):
         return np.sqrt(np.mean(case.distance(X)[case.region] ** 2))
 
     args = case.dented, case.faces, case.region
     mush = min(error(pull(*args, method="deltamush", iterations=k, rest=case.rest))
-               for k in (5, 20, 100, 500))
+               for k in counts)
     return (error(pull(*args, rest=case.rest)), mush, error(pull(*args, method="biharmonic")))

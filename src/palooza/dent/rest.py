@@ -30,6 +30,9 @@ _NEAR = 2
 # extrapolation's miss there has a part across the normals: of the other 90 cases four
 # parts passed both (two pits on a twisted sphere, 1.06 -> 0.80; a crease, 0.157 ->
 # 0.126; a pit and a torus trough, unchanged to three digits); the nearest below, 0.90.
+# Read on the first ring alone, the same shares caught four dents of posed seed 13 that
+# reach only that ring (0.91 to 1.00 and 0.95 to 1.00; over both rings, 0.59 to 0.94
+# with the dent's sign), and changed one case of seeds 11 and 12, for the better.
 _DENTED_SIGN = 0.85
 _DENTED_ALONG = 0.95
 
@@ -89,7 +92,7 @@ class RestFill:
         out too (filled from the ``band`` rings after it): a dent there is a fault in
         the fill's data, and order 3, which carries the rings' slope and curvature
         inward, can turn it into a bulge several times deeper (on a large sliver
-        region, 3.5 times the dent's own error)."""
+        region, 3.4 times the dent's own error)."""
         ring = np.any(layers[:band], axis=0)
         beyond = np.any(layers[band:2 * band], axis=0)
         test = part | ring
@@ -111,24 +114,21 @@ class RestFill:
         return fills[3] if moved[3] <= moved[2] else fills[2]
 
     def _tapered(self, rest, F, part, layers, V, degree):
-        """The part's tapered fill where its :data:`_NEAR` rings are dented (else None):
-        the map fitted on the next :data:`_NEAR` rings, the triharmonic fill of the
-        remainder over the part and its near rings from beyond them, and the harmonic
-        fill over the part of what that fill misses on the near rings (a membrane, which
-        carries the dent's depth there but not its slope: a bi- or triharmonic fill from
-        the near rings carries the slope into the part)."""
+        """The part's tapered fill where its :data:`_NEAR` rings, or its first ring
+        alone, are dented (else None): the map fitted on the next :data:`_NEAR` rings,
+        the triharmonic fill of the remainder over the part and its near rings from
+        beyond them, and the harmonic fill over the part of what that fill misses on the
+        near rings (a membrane, which carries the dent's depth there but not its slope:
+        a bi- or triharmonic fill from the near rings carries the slope into the part).
+        A dent that reaches only the first ring is read on that ring, filled from the
+        second: in the test over both rings the second ring's clean miss dilutes it."""
         near = np.any(layers[:_NEAR], axis=0)
         beyond = np.any(layers[_NEAR:2 * _NEAR], axis=0)
-        terms = _terms(rest, beyond, degree)
         try:
-            far = PolyharmonicFill(rest, F, part | near, 3)
+            terms, far, dented = _ring_test(rest, F, part, near, beyond, V, degree)
         except PaloozaError:  # too little is fixed beyond the near rings
             return None
-        remainder = _remainder(V, terms, beyond)
-        miss = remainder - far(remainder)
-        # The normals of V with the miss taken out, which is undented: a dented frame's
-        # normals tilt with the dent's slope, and the test would tilt with them.
-        if not _dented_rings(miss, vertex_normals(V - miss, F), part, near):
+        if not (dented or _ring_test(rest, F, part, layers[0], layers[1], V, degree)[2]):
             return None
         return part, beyond, terms, far, PolyharmonicFill(rest, F, part, 1)
 
@@ -142,6 +142,19 @@ class RestFill:
                 filled = filled + taper(remainder - filled)
             X[part] = (X - remainder + filled)[part]
         return X
+
+
+def _ring_test(rest, F, part, near, beyond, V, degree):
+    """(terms, fill, dented): the map's monomials fitted on ``beyond``, the triharmonic
+    fill of the remainder over the part and ``near`` from beyond them, and whether what
+    it misses of the remainder on ``near`` shows the part's dent (:func:`_dented_rings`),
+    read along the normals of V with the miss taken out, which is undented: a dented
+    frame's normals tilt with the dent's slope, and the test would tilt with them."""
+    terms = _terms(rest, beyond, degree)
+    fill = PolyharmonicFill(rest, F, part | near, 3)
+    remainder = _remainder(V, terms, beyond)
+    miss = remainder - fill(remainder)
+    return terms, fill, _dented_rings(miss, vertex_normals(V - miss, F), part, near)
 
 
 def _dented_rings(miss, normals, part, near):
