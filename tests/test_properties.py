@@ -177,13 +177,9 @@ def _random_mesh(rng):
     return V, F
 
 
-@settings(max_examples=20, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1))
-def test_dent_pulling_on_random_meshes_gives_a_result_or_a_palooza_error(seed):
-    """Random manifold meshes, regions (one to three balls of rings, hard or soft) and
-    dents: pull and a Puller's first frame agree, are finite and move the region
-    only, or both raise a one-line PaloozaError."""
-    rng = np.random.default_rng(seed)
+def _random_dent(rng):
+    """A random mesh (:func:`_random_mesh`), a region of one to three balls of rings
+    (hard or soft weights) and its mask, and the region's random displacement."""
     V, F = _random_mesh(rng)
     A = adjacency(triangulate(F, V), len(V))
     region = np.zeros(len(V), dtype=bool)
@@ -192,17 +188,46 @@ def test_dent_pulling_on_random_meshes_gives_a_result_or_a_palooza_error(seed):
         centre[rng.integers(len(V))] = True
         region |= centre | np.any(rings(A, centre, int(rng.integers(1, 6))), axis=0)
     weights = rng.random(len(V)) * region if rng.random() < 0.3 else region
-    V = V + region[:, None] * rng.normal(size=V.shape) * rng.choice([0.0, 0.02, 0.2])
+    dent = region[:, None] * rng.normal(size=V.shape) * rng.choice([0.0, 0.02, 0.2])
+    return V, F, weights, region, dent
+
+
+def _pulls_or_fails_cleanly(V, F, weights, region, **options):
+    """pull and a Puller's first frame agree, are finite and move the region only, or
+    both raise a one-line PaloozaError."""
     try:
-        out = pull(V, F, weights)
+        out = pull(V, F, weights, **options)
     except PaloozaError as error:
         assert "\n" not in str(error)
         with pytest.raises(PaloozaError):
-            Puller(V, F, weights)(V)
+            Puller(V, F, weights, **options)(V)
         return
     assert np.all(np.isfinite(out))
     assert np.array_equal(out[~region], V[~region])
-    np.testing.assert_array_equal(Puller(V, F, weights)(V), out)
+    np.testing.assert_array_equal(Puller(V, F, weights, **options)(V), out)
+
+
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+def test_dent_pulling_on_random_meshes_gives_a_result_or_a_palooza_error(seed):
+    """Random manifold meshes, regions and dents: a result or a one-line PaloozaError."""
+    V, F, weights, region, dent = _random_dent(np.random.default_rng(seed))
+    _pulls_or_fails_cleanly(V + dent, F, weights, region)
+
+
+@pytest.mark.filterwarnings("error::RuntimeWarning")
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1))
+@example(seed=0)  # a piece of the mesh with no rings beyond the near ones: a NaN fit
+@example(seed=38)  # a ring of one vertex to fit on: the fit's scale was 0, a LinAlgError
+def test_the_rest_mode_on_random_meshes_gives_a_result_or_a_palooza_error(seed):
+    """The same with a rest pose: the undented mesh, posed by a random affine map and a
+    smooth wave before the dent, and no NaN on the way (no RuntimeWarning)."""
+    rng = np.random.default_rng(seed)
+    rest, F, weights, region, dent = _random_dent(rng)
+    posed = rest @ (np.eye(3) + 0.2 * rng.normal(size=(3, 3))).T
+    posed += 0.05 * np.sin(3.0 * rest[:, [1, 2, 0]])
+    _pulls_or_fails_cleanly(posed + dent, F, weights, region, rest=rest)
 
 
 SURFACE = Mesh(GRID_V + np.c_[np.zeros((len(GRID_V), 2)),

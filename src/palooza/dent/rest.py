@@ -95,6 +95,8 @@ class RestFill:
         region, 3.4 times the dent's own error)."""
         ring = np.any(layers[:band], axis=0)
         beyond = np.any(layers[band:2 * band], axis=0)
+        if not beyond.any():  # a small piece of the mesh: nothing to validate on
+            return PolyharmonicFill(rest, F, part, 2)
         test = part | ring
         remainder = _remainder(V, terms, beyond)
         scores = {}
@@ -124,6 +126,8 @@ class RestFill:
         second: in the test over both rings the second ring's clean miss dilutes it."""
         near = np.any(layers[:_NEAR], axis=0)
         beyond = np.any(layers[_NEAR:2 * _NEAR], axis=0)
+        if not beyond.any():  # a small piece of the mesh: nothing beyond the near rings
+            return None
         try:
             terms, far, dented = _ring_test(rest, F, part, near, beyond, V, degree)
         except PaloozaError:  # too little is fixed beyond the near rings
@@ -175,7 +179,7 @@ def _terms(rest, ring, degree):
     """(n, t) monomials of the rest positions up to ``degree`` (1 or 2), centred and
     scaled on the ring so the least-squares fit is well conditioned."""
     Q = rest - rest[ring].mean(axis=0)
-    Q /= np.sqrt(np.mean(np.sum(Q[ring] ** 2, axis=1)))
+    Q /= np.sqrt(np.mean(np.sum(Q[ring] ** 2, axis=1))) or 1.0  # one vertex: no spread
     columns = [np.ones(len(Q)), *Q.T]
     if degree == 2:
         columns += [Q[:, i] * Q[:, j] for i in range(3) for j in range(i, 3)]
