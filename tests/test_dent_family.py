@@ -616,6 +616,19 @@ def test_the_rest_mode_tapers_a_dent_that_reaches_only_the_first_ring():
     assert kept < 0.75 * mush < 0.1 * free
 
 
+def test_the_rest_modes_tapered_fill_takes_the_parts_order():
+    # Posed seed 15's "020 plane, delaunay, trough u, squash": the trough reaches the
+    # first ring, so the part is tapered; order 2 is the part's order (order 3 validates
+    # at 3.2 times its miss), and the tapered fill's order 3 from beyond the near rings
+    # ended at twice the biharmonic fill's error.
+    case = drawn_case(20, 259712780768249853267959588042065221453,
+                      168635386100685449938534718985723470245, 1653254811, has_uint32=0,
+                      posed=True)
+    assert case.name == "020 plane, delaunay, trough u, squash"
+    kept, mush, free = rest_mode_errors(case, (5, 20, 100, 500, 2000))
+    assert kept < min(mush, 0.75 * free)
+
+
 def rest_mode_errors(case, counts=(5, 20, 100, 500)):
     """RMS distances to the truth over the region: the rest mode's, Delta Mush's at its
     best of ``counts`` iterations, and the rest-free biharmonic fill's."""

@@ -61,9 +61,9 @@ class RestFill:
     (:meth:`_fill`). Where the dent runs past the part into its first rings
     (:func:`_dented_rings`, read on V), which the pull does not move, a fill from them
     would carry the dent's slope inward: there the map is fitted on the rings beyond
-    them, the remainder is filled from there over the part and those rings
-    (triharmonic), and what that misses on them is filled over the part as a membrane
-    (harmonic), so the part meets them where they are without their slope.
+    them, the remainder is filled from there over the part and those rings (of the
+    order picked for the part), and what that misses on them is filled over the part
+    as a membrane (harmonic), so the part meets them where they are without their slope.
     """
 
     def __init__(self, rest: ArrayLike, F: Triangles, free: Mask, V: Points, band: int = 3,
@@ -73,18 +73,15 @@ class RestFill:
         self.parts: list[tuple[Mask, Mask, Points, PolyharmonicFill, PolyharmonicFill | None]] = []
         for part in region_parts(F, free):
             layers = rings(A, part, 2 * max(band, _NEAR))
-            tapered = self._tapered(rest, F, part, layers, V, degree)
-            if tapered:
-                self.parts.append(tapered)
-                continue
             ring = np.any(layers[:band], axis=0)
             terms = _terms(rest, ring, degree)
-            fill = self._fill(rest, F, part, layers, band, V, terms, degree)
-            self.parts.append((part, ring, terms, fill, None))
+            order, fill = self._fill(rest, F, part, layers, band, V, terms, degree)
+            tapered = self._tapered(rest, F, part, layers, V, degree, order)
+            self.parts.append(tapered or (part, ring, terms, fill, None))
 
     def _fill(self, rest, F, part, layers, band, V, terms, degree):
-        """The part's fill, of order 3 where that validates better than order 2 and is
-        no more sensitive than it to the first ring, else of order 2.
+        """(order, fill): the part's fill, of order 3 where that validates better than
+        order 2 and is no more sensitive than it to the first ring, else of order 2.
 
         Validation leaves out the part and its ``band`` rings, fills them from the rings
         beyond and scores the fill on the rings. The sensitivity is how far the part
@@ -96,7 +93,7 @@ class RestFill:
         ring = np.any(layers[:band], axis=0)
         beyond = np.any(layers[band:2 * band], axis=0)
         if not beyond.any():  # a small piece of the mesh: nothing to validate on
-            return PolyharmonicFill(rest, F, part, 2)
+            return 2, PolyharmonicFill(rest, F, part, 2)
         test = part | ring
         remainder = _remainder(V, terms, beyond)
         scores = {}
@@ -104,7 +101,7 @@ class RestFill:
             X = PolyharmonicFill(rest, F, test, k)(remainder)
             scores[k] = np.sqrt(np.mean(np.sum((X - remainder)[ring] ** 2, axis=1)))
         if not (np.isfinite(scores[3]) and scores[3] < scores[2]):
-            return PolyharmonicFill(rest, F, part, 2)
+            return 2, PolyharmonicFill(rest, F, part, 2)
         fills = {k: PolyharmonicFill(rest, F, part, k) for k in (2, 3)}
         after = np.any(layers[1:band + 1], axis=0)
         near, far = _remainder(V, terms, ring), _remainder(V, _terms(rest, after, degree), after)
@@ -113,15 +110,17 @@ class RestFill:
             widened = PolyharmonicFill(rest, F, part | layers[0], k)(far) - far
             moved[k] = np.sqrt(np.mean(np.sum((widened - fills[k](near) + near)[part] ** 2,
                                               axis=1)))
-        return fills[3] if moved[3] <= moved[2] else fills[2]
+        order = 3 if moved[3] <= moved[2] else 2
+        return order, fills[order]
 
-    def _tapered(self, rest, F, part, layers, V, degree):
+    def _tapered(self, rest, F, part, layers, V, degree, order):
         """The part's tapered fill where its :data:`_NEAR` rings, or its first ring
         alone, are dented (else None): the map fitted on the next :data:`_NEAR` rings,
-        the triharmonic fill of the remainder over the part and its near rings from
-        beyond them, and the harmonic fill over the part of what that fill misses on the
-        near rings (a membrane, which carries the dent's depth there but not its slope:
-        a bi- or triharmonic fill from the near rings carries the slope into the part).
+        the fill of the remainder over the part and its near rings from beyond them (of
+        the ``order`` :meth:`_fill` picks for the part), and the harmonic fill over the
+        part of what that fill misses on the near rings (a membrane, which carries the
+        dent's depth there but not its slope: a bi- or triharmonic fill from the near
+        rings carries the slope into the part).
         A dent that reaches only the first ring is read on that ring, filled from the
         second: in the test over both rings the second ring's clean miss dilutes it."""
         near = np.any(layers[:_NEAR], axis=0)
@@ -134,6 +133,8 @@ class RestFill:
             return None
         if not (dented or _ring_test(rest, F, part, layers[0], layers[1], V, degree)[2]):
             return None
+        if order != 3:  # the test reads order 3's miss; the fill takes the part's order
+            far = PolyharmonicFill(rest, F, part | near, order)
         return part, beyond, terms, far, PolyharmonicFill(rest, F, part, 1)
 
     def __call__(self, V: ArrayLike) -> Points:
