@@ -58,7 +58,7 @@ class RestFill:
     (2 or 3) is picked per part by leave-out validation on V, as in
     :func:`palooza.dent.fairing.validated_fill`, with the biharmonic fill as the safe
     candidate, and by the fill's sensitivity to the part's first ring
-    (:meth:`_fill`). Where the dent runs past the part into its first rings
+    (:meth:`_order`). Where the dent runs past the part into its first rings
     (:func:`_dented_rings`, read on V), which the pull does not move, a fill from them
     would carry the dent's slope inward: there the map is fitted on the rings beyond
     them, the remainder is filled from there over the part and those rings (of the
@@ -75,13 +75,19 @@ class RestFill:
             layers = rings(A, part, 2 * max(band, _NEAR))
             ring = np.any(layers[:band], axis=0)
             terms = _terms(rest, ring, degree)
-            order, fill = self._fill(rest, F, part, layers, band, V, terms, degree)
+            order, fills = self._order(rest, F, part, layers, band, V, terms, degree)
             tapered = self._tapered(rest, F, part, layers, V, degree, order)
-            self.parts.append(tapered or (part, ring, terms, fill, None))
+            if tapered:
+                self.parts.append(tapered)
+                continue
+            fill = fills[order] if order in fills else PolyharmonicFill(rest, F, part, order)
+            self.parts.append((part, ring, terms, fill, None))
 
-    def _fill(self, rest, F, part, layers, band, V, terms, degree):
-        """(order, fill): the part's fill, of order 3 where that validates better than
-        order 2 and is no more sensitive than it to the first ring, else of order 2.
+    def _order(self, rest, F, part, layers, band, V, terms, degree):
+        """(order, fills): the order of the part's fill, 3 where that validates better
+        than order 2 and is no more sensitive than it to the first ring, else 2, and the
+        part's fills that the choice factored already (by order; none where order 3
+        does not validate better).
 
         Validation leaves out the part and its ``band`` rings, fills them from the rings
         beyond and scores the fill on the rings. The sensitivity is how far the part
@@ -93,7 +99,7 @@ class RestFill:
         ring = np.any(layers[:band], axis=0)
         beyond = np.any(layers[band:2 * band], axis=0)
         if not beyond.any():  # a small piece of the mesh: nothing to validate on
-            return 2, PolyharmonicFill(rest, F, part, 2)
+            return 2, {}
         test = part | ring
         remainder = _remainder(V, terms, beyond)
         scores = {}
@@ -101,7 +107,7 @@ class RestFill:
             X = PolyharmonicFill(rest, F, test, k)(remainder)
             scores[k] = np.sqrt(np.mean(np.sum((X - remainder)[ring] ** 2, axis=1)))
         if not (np.isfinite(scores[3]) and scores[3] < scores[2]):
-            return 2, PolyharmonicFill(rest, F, part, 2)
+            return 2, {}
         fills = {k: PolyharmonicFill(rest, F, part, k) for k in (2, 3)}
         after = np.any(layers[1:band + 1], axis=0)
         near, far = _remainder(V, terms, ring), _remainder(V, _terms(rest, after, degree), after)
@@ -110,14 +116,13 @@ class RestFill:
             widened = PolyharmonicFill(rest, F, part | layers[0], k)(far) - far
             moved[k] = np.sqrt(np.mean(np.sum((widened - fills[k](near) + near)[part] ** 2,
                                               axis=1)))
-        order = 3 if moved[3] <= moved[2] else 2
-        return order, fills[order]
+        return (3 if moved[3] <= moved[2] else 2), fills
 
     def _tapered(self, rest, F, part, layers, V, degree, order):
         """The part's tapered fill where its :data:`_NEAR` rings, or its first ring
         alone, are dented (else None): the map fitted on the next :data:`_NEAR` rings,
         the fill of the remainder over the part and its near rings from beyond them (of
-        the ``order`` :meth:`_fill` picks for the part), and the harmonic fill over the
+        the ``order`` :meth:`_order` picks for the part), and the harmonic fill over the
         part of what that fill misses on the near rings (a membrane, which carries the
         dent's depth there but not its slope: a bi- or triharmonic fill from the near
         rings carries the slope into the part).
