@@ -4,8 +4,10 @@ For every case and method: the RMS distance of the region to the undented surfac
 its ratio to the whole-mesh biharmonic fill's (``biharmonic_reference``, libigl's
 ``igl.harmonic(V, F, fixed, V[fixed], 2)``), whether the dent got wider (area off the
 truth by more than 10% of the dent's depth, after over before) and failures. Baselines
-with an iteration count run at their best count on the case (an oracle: it reads the
-truth). ``--posed`` runs the rest-pose family: ``fair`` with ``rest=`` against Delta Mush.
+with an iteration count run at their best count on the case (Delta Mush also at the
+better of its border pinned or not where the region reaches the mesh's open border; an
+oracle: it reads the truth). ``--posed`` runs the rest-pose family: ``fair`` with
+``rest=`` against Delta Mush.
 Prints per-method summary tables (``--markdown`` for docs/benchmarks.md) and with
 ``--csv`` writes one row per case and method; ``--plot`` draws the ratio distribution.
 """
@@ -49,28 +51,31 @@ def measure(case, X):
 def run_method(case, patch, method, ladder, rest):
     """Best (rms, width, iterations, seconds) of the method over its ladder.
 
-    The default runs as a :class:`Puller` on the whole mesh (its set-up included in the
-    seconds); Delta Mush, set up on the rest for each count, and the others, stepping
+    The default and Delta Mush run as a :class:`Puller` on the whole mesh (its set-up
+    included in the seconds; Delta Mush's once for each count); the others, stepping
     from the previous count, run on the patch as ``pull`` would.
     """
     weights = case.weights if case.weights is not None else case.region
+    # Delta Mush at its best also picks whether the region's vertices on the mesh's open
+    # border are pinned (moved, they pull a dent there; pinned, they do not shrink).
+    pins = (False, True) if method == "deltamush" and patch.edge.any() else (False,)
     X, done, best, spent = patch.V[patch.vertices], 0, None, 0.0
     for count in ladder:
         start = time.perf_counter()
         if method == "fair":
-            full = Puller(case.dented, case.faces, weights, rest=rest)(case.dented)
+            fulls = [Puller(case.dented, case.faces, weights, rest=rest)(case.dented)]
+        elif method == "deltamush":
+            fulls = [Puller(case.dented, case.faces, weights, method, count, rest,
+                            pin_border=pin)(case.dented) for pin in pins]
         else:
-            if method == "deltamush":
-                X = METHODS[method](patch.V[patch.vertices], patch.faces, patch.free,
-                                    rest=rest[patch.vertices], iterations=count)
-            else:
-                X = METHODS[method](X, patch.faces, patch.free, iterations=count - done)
-            full = patch.blend(patch.V, X)
+            X = METHODS[method](X, patch.faces, patch.free, iterations=count - done)
+            fulls = [patch.blend(patch.V, X)]
         spent += time.perf_counter() - start
         done = count
-        rms, width = measure(case, full)
-        if best is None or rms < best[0]:
-            best = (rms, width, count, spent)
+        for full in fulls:
+            rms, width = measure(case, full)
+            if best is None or rms < best[0]:
+                best = (rms, width, count, spent)
     return best
 
 

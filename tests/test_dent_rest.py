@@ -9,10 +9,10 @@ from palooza import PaloozaError
 from palooza.dent import Puller, pull
 
 
-def bumpy_sheet(n=41, seed=4):
+def bumpy_sheet(n=41, seed=4, centre=(0.1, -0.05)):
     """A sheet with wrinkles (the rest's detail), a pose bending it over a cylinder, and
-    a pit pressed into the posed sheet along its normals; returns rest, posed, dented,
-    faces and the region around the pit."""
+    a pit pressed into the posed sheet along its normals at ``centre``; returns rest,
+    posed, dented, faces and the region around the pit."""
     rng = np.random.default_rng(seed)
     x, y = (c.ravel() for c in np.meshgrid(np.linspace(-1, 1, n), np.linspace(-1, 1, n)))
     k = rng.normal(size=(12, 2)) * 9.0
@@ -22,7 +22,7 @@ def bumpy_sheet(n=41, seed=4):
     a, r = bend * rest[:, 0], 1.0 / bend - rest[:, 2]
     posed = np.c_[r * np.sin(a), rest[:, 1], 1.0 / bend - r * np.cos(a)]
     normal = np.c_[-np.sin(a), np.zeros_like(a), np.cos(a)]
-    d2 = (x - 0.1) ** 2 + (y + 0.05) ** 2
+    d2 = (x - centre[0]) ** 2 + (y - centre[1]) ** 2
     dented = posed - (0.06 * np.clip(1 - d2 / 0.09, 0, None) ** 3)[:, None] * normal
     return rest, posed, dented, grid_faces(n, n), d2 < 0.2
 
@@ -51,6 +51,27 @@ def test_rest_mode_removes_the_dent_and_keeps_the_wrinkles_far_better_than_delta
     assert kept < 0.05 * dent
     assert kept < 0.2 * mush < 0.2 * dent
     assert kept < 0.2 * free
+
+
+@pytest.mark.parametrize("method", ["fair", "deltamush"])
+def test_the_rest_modes_pull_a_dent_that_runs_to_the_meshs_open_border(method):
+    """The pit sits on the sheet's edge, and the region runs over it: the region's own
+    border vertices move too (they were held, and kept the dent's full depth there)."""
+    rest, posed, dented, F, region = bumpy_sheet(centre=(0.95, 0.0))
+    on_border = region & (np.abs(rest[:, 0]) == 1.0)
+    depth = np.linalg.norm(dented - posed, axis=1)
+    assert depth[on_border].max() > 0.5 * depth.max()
+    iterations = {"fair": None, "deltamush": 200}[method]
+    error = np.linalg.norm(pull(dented, F, region, method, iterations, rest) - posed, axis=1)
+    assert error[on_border].max() < {"fair": 0.05, "deltamush": 0.5}[method] * depth.max()
+
+
+def test_delta_mush_with_its_border_pinned_holds_the_regions_border_vertices():
+    rest, _, dented, F, region = bumpy_sheet(centre=(0.95, 0.0))
+    on_border = region & (np.abs(rest[:, 0]) == 1.0)
+    pinned = pull(dented, F, region, "deltamush", 200, rest, pin_border=True)
+    np.testing.assert_array_equal(pinned[on_border], dented[on_border])
+    assert np.abs(pinned - dented)[region & ~on_border].max() > 1e-3
 
 
 def test_a_dent_running_past_the_region_is_not_carried_in_by_the_rings_slope():

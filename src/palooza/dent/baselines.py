@@ -18,7 +18,7 @@ from palooza.dent.operators import (
     vertex_normals,
 )
 from palooza.errors import PaloozaError
-from palooza.polymesh import adjacency
+from palooza.polymesh import adjacency, border_vertices
 
 
 def laplacian_smooth(V: Points, F: Triangles, free: Mask, iterations: int = 10,
@@ -91,16 +91,16 @@ def _mean_edge_squared(V, F):
 
 
 def delta_mush(V: Points, F: Triangles, free: Mask, rest: Points | None = None,
-               iterations: int = 20, step: float = 0.5) -> Points:
+               iterations: int = 20, step: float = 0.5, pin_border: bool = False) -> Points:
     """Delta Mush (Mancewicz et al. 2014, "Delta Mush: smoothing deformations while
     preserving detail"): smooth the frame, then add back the rest pose's detail.
 
-    rest: (n, 3) rest positions (required). See :class:`DeltaMush`; iterations and
-    step are its smoothing's.
+    rest: (n, 3) rest positions (required). See :class:`DeltaMush`; iterations, step
+    and pin_border are its smoothing's.
     """
     if rest is None:
         raise PaloozaError("delta mush needs the rest pose: pull(..., rest=V_rest)")
-    return DeltaMush(rest, F, free, iterations, step)(V)
+    return DeltaMush(rest, F, free, iterations, step, pin_border)(V)
 
 
 class DeltaMush:
@@ -113,12 +113,16 @@ class DeltaMush:
     normal and the tangent toward its first neighbour). A frame is smoothed the same
     way and the deltas are added back in its own frames, so a rigid motion comes back
     exactly and the dent, which smoothing removes, does not return. Too few iterations
-    leave part of the dent; more spread the correction.
+    leave part of the dent; more spread the correction. ``pin_border`` holds the free
+    vertices on the open border of F (Blender's ``use_pin_boundary``, off by default as
+    there): they no longer shrink along it, but a dent that runs to the border stays.
     """
 
     def __init__(self, rest: ArrayLike, F: Triangles, free: Mask, iterations: int = 20,
-                 step: float = 0.5) -> None:
+                 step: float = 0.5, pin_border: bool = False) -> None:
         rest = np.asarray(rest, dtype=np.float64)
+        if pin_border:
+            free = free & ~border_vertices(F, len(rest))
         A = adjacency(F, len(rest)).tocsr()
         self.F, self.free = F, free
         self.U = uniform_laplacian(A).tocsr()[free]

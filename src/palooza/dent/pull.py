@@ -64,9 +64,10 @@ def pull(V: ArrayLike, F: Faces, region: ArrayLike, method: str = DEFAULT,
     are the same). region: integer vertex indices (weight 1), or (n,) floats in [0, 1]
     (a soft falloff: each vertex moves that fraction of the way to the pulled surface),
     or an (n,) boolean mask. Vertices with weight 0 never move, and neither do those on
-    an open border of the mesh, but that the rest-free default moves the region's own
-    ones onto the base it fills their part from where they are dented
-    (:func:`palooza.dent.fairing.border_fill`). method: one of :data:`METHODS`
+    an open border of the mesh, but the region's own ones there: the rest-free default
+    moves them onto the base it fills their part from where they are dented
+    (:func:`palooza.dent.fairing.border_fill`), and the rest-pose modes fill them with
+    the rest of the region. method: one of :data:`METHODS`
     ("fair", the default, measured on ``benchmarks/bench_dent_family.py``; "geodesic",
     the talk's method; and the baselines). iterations: the method's own count (None:
     its default); options go to the method (see each function's docstring). rest: the
@@ -112,7 +113,7 @@ class Puller:
         if method == "fair" and rest is None:
             self.options["edge"] = patch.edge
         local = patch.V[patch.vertices]
-        self._fill = _operator(method, local, patch.faces, patch.free, rest, self.options)
+        self._fill = _operator(method, local, patch, rest, self.options)
         # Polygons are fanned from corners chosen on the positions, so a frame may fan
         # them differently; triangles fan one way only.
         self._faces = F
@@ -135,13 +136,19 @@ class Puller:
                                                    **self.options))
 
 
-def _operator(method, V, F, free, rest, options):
-    """The set-up-once operator of ``method`` on the patch V, F, or None (per frame)."""
+def _operator(method, V, patch, rest, options):
+    """The set-up-once operator of ``method`` on the patch's positions V, or None (per
+    frame). The rest-pose modes fill the region's vertices on the mesh's open border
+    with the rest of it, as Blender's Corrective Smooth smooths them unless its boundary
+    is pinned (``use_pin_boundary``, off by default): held, they kept a dent that runs
+    to the border (on posed plane cases, 20 times the rest mode's error with them
+    moved)."""
+    F, free = patch.faces, patch.free
     if rest is not None:
         if method == "fair":
-            return RestFill(rest, F, free, V)
+            return RestFill(rest, F, free | patch.edge, V)
         if method == "deltamush":
-            return DeltaMush(rest, F, free, **options)
+            return DeltaMush(rest, F, free | patch.edge, **options)
         raise PaloozaError(f"method {method!r} takes no rest pose (fair and deltamush do)")
     if method == "deltamush":
         raise PaloozaError("delta mush needs the rest pose: rest=V_rest")
@@ -158,7 +165,8 @@ class DentPatch:
     ``vertices``, its triangles ``faces`` in local indices (oriented alike, see
     :func:`palooza.polymesh.orient`: the input's winding may vary), the local mask ``free`` of
     the vertices a fill moves, the mask ``edge`` of the region's vertices on the mesh's
-    open border (which only the default may move) and the ``weights`` of both.
+    open border (which only the default and the rest-pose modes move) and the
+    ``weights`` of both.
     """
 
     def __init__(self, V: ArrayLike, F: Faces, region: ArrayLike) -> None:
