@@ -7,6 +7,8 @@ from dent_cases import grid_faces
 
 from palooza import PaloozaError
 from palooza.dent import Puller, pull
+from palooza.dent.rest import RestFill
+from palooza.polymesh import triangulate
 
 
 def bumpy_sheet(n=41, seed=4, centre=(0.1, -0.05)):
@@ -86,6 +88,19 @@ def test_a_dent_running_past_the_region_is_not_carried_in_by_the_rings_slope():
     puller = Puller(dented, F, region, rest=rest)
     for P in (posed + t * (dented - posed) for t in (1.0, 0.5, 1.5)):
         np.testing.assert_allclose(puller(P), pull(P, F, region, rest=rest), rtol=0, atol=1e-13)
+
+
+def test_the_rest_mode_fits_a_cubic_map_where_it_validates_better():
+    """A twist about the sheet's x axis by 0.6 x radians takes y to y cos(0.6 x): past a
+    quadratic map of the rest that leaves a cubic term, which the cubic map takes. On
+    the undented, twisted sheet the region comes back ten times nearer the frame."""
+    rest, _, _, F, region = bumpy_sheet()
+    x, y, z = rest.T
+    a = 0.6 * x
+    twisted = np.c_[x, y * np.cos(a) - z * np.sin(a), y * np.sin(a) + z * np.cos(a)]
+    quadratic = RestFill(rest, triangulate(F), region, twisted, degree=2)(twisted)
+    assert rms(pull(twisted, F, region, rest=rest), twisted, region) \
+        < 0.2 * rms(quadratic, twisted, region)
 
 
 def test_rest_mode_with_soft_weights_scales_how_far_each_vertex_moves():

@@ -1,12 +1,15 @@
 """The rest-pose mode of the default pull: the dent goes, the rest pose's detail stays.
 
 In a rig the dent comes from deforming a rest (bind) pose that has none. Per connected
-part of the region, the pose's deformation of the rest is split into an affine map
-fitted on the undented rings around the part and a remainder; the remainder, smooth
-where the pose is, is filled across the part by a k-harmonic fill on the rest surface.
+part of the region, the pose's deformation of the rest is split into a polynomial map
+(quadratic or cubic) fitted on the undented rings around the part and a remainder; the
+remainder, smooth where the pose is, is filled across the part by a k-harmonic fill on
+the rest surface.
 Where the dent runs past the part into those rings, the remainder is filled from the
 rings beyond them instead, and what that misses on the near rings is tapered in.
 """
+
+from itertools import combinations_with_replacement
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -46,8 +49,9 @@ class RestFill:
 
         A(rest) + fill(X - A(rest))
 
-    where A is the polynomial map of the rest positions (affine, or quadratic with
-    ``degree`` 2, the default) that best takes the rest to X on the ``band`` rings
+    where A is the polynomial map of the rest positions of ``degree`` 1 to 3 (by
+    default 2, or 3 where :func:`_degree` finds the cubic map better on V) that best
+    takes the rest to X on the ``band`` rings
     around the part (least squares) and fill the k-harmonic fill of the
     remainder over the rest surface, factored once (Botsch & Kobbelt 2004; on the
     displacement, as in Botsch & Sorkine 2008, "On linear variational surface
@@ -60,23 +64,25 @@ class RestFill:
     candidate, and by the fill's sensitivity to the part's first ring
     (:meth:`_order`). Where the dent runs past the part into its first rings
     (:func:`_dented_rings`, read on V), which the pull does not move, a fill from them
-    would carry the dent's slope inward: there the map is fitted on the rings beyond
-    them, the remainder is filled from there over the part and those rings (of the
-    order picked for the part), and what that misses on them is filled over the part
-    as a membrane (harmonic), so the part meets them where they are without their slope.
+    would carry the dent's slope inward: there the map (quadratic unless ``degree``
+    says) is fitted on the rings beyond them, the remainder is filled from there over
+    the part and those rings (of the order picked for the part), and what that misses
+    on them is filled over the part as a membrane (harmonic), so the part meets them
+    where they are without their slope.
     """
 
     def __init__(self, rest: ArrayLike, F: Triangles, free: Mask, V: Points, band: int = 3,
-                 degree: int = 2) -> None:
+                 degree: int | None = None) -> None:
         rest = np.asarray(rest, dtype=np.float64)
         A = adjacency(F, len(rest))
         self.parts: list[tuple[Mask, Mask, Points, PolyharmonicFill, PolyharmonicFill | None]] = []
         for part in region_parts(F, free):
             layers = rings(A, part, 2 * max(band, _NEAR))
             ring = np.any(layers[:band], axis=0)
-            terms = _terms(rest, ring, degree)
-            order, fills = self._order(rest, F, part, layers, band, V, terms, degree)
-            tapered = self._tapered(rest, F, part, layers, V, degree, order)
+            chosen = degree or _degree(rest, F, part, layers, band, V)
+            terms = _terms(rest, ring, chosen)
+            order, fills = self._order(rest, F, part, layers, band, V, terms, chosen)
+            tapered = self._tapered(rest, F, part, layers, V, degree or 2, order)
             if tapered:
                 self.parts.append(tapered)
                 continue
@@ -102,20 +108,15 @@ class RestFill:
             return 2, {}
         test = part | ring
         remainder = _remainder(V, terms, beyond)
-        scores = {}
-        for k in (2, 3):
-            X = PolyharmonicFill(rest, F, test, k)(remainder)
-            scores[k] = np.sqrt(np.mean(np.sum((X - remainder)[ring] ** 2, axis=1)))
+        scores = {k: _rms(PolyharmonicFill(rest, F, test, k)(remainder) - remainder, ring)
+                  for k in (2, 3)}
         if not (np.isfinite(scores[3]) and scores[3] < scores[2]):
             return 2, {}
         fills = {k: PolyharmonicFill(rest, F, part, k) for k in (2, 3)}
         after = np.any(layers[1:band + 1], axis=0)
         near, far = _remainder(V, terms, ring), _remainder(V, _terms(rest, after, degree), after)
-        moved = {}
-        for k in (2, 3):
-            widened = PolyharmonicFill(rest, F, part | layers[0], k)(far) - far
-            moved[k] = np.sqrt(np.mean(np.sum((widened - fills[k](near) + near)[part] ** 2,
-                                              axis=1)))
+        moved = {k: _shift(fills[k], PolyharmonicFill(rest, F, part | layers[0], k), near, far,
+                           part) for k in (2, 3)}
         return (3 if moved[3] <= moved[2] else 2), fills
 
     def _tapered(self, rest, F, part, layers, V, degree, order):
@@ -181,14 +182,53 @@ def _dented_rings(miss, normals, part, near):
     return float(np.sum(signed)) >= _DENTED_SIGN * total and share >= _DENTED_ALONG
 
 
+def _degree(rest, F, part, layers, band, V):
+    """The degree of the part's map: 3 where the cubic map validates better than the
+    quadratic and is no more sensitive than it to the first ring, else 2.
+
+    Validation, as :meth:`RestFill._order`'s: the map is fitted on the ``band`` rings
+    beyond the part's first ``band`` rings, and the biharmonic fill of its remainder
+    over the part and those rings is scored on them. The sensitivity is how far the
+    part moves when the first ring is left out of the fit and the fill
+    (:func:`_shift`): a dent at the region's edge reaches that ring, and the cubic's
+    ten more monomials follow it further."""
+    ring = np.any(layers[:band], axis=0)
+    beyond = np.any(layers[band:2 * band], axis=0)
+    if beyond.sum() < 2 * 20:  # too few points to fit the cubic's 20 monomials
+        return 2
+    fill = PolyharmonicFill(rest, F, part | ring, 2)
+    remainders = [_remainder(V, _terms(rest, beyond, d), beyond) for d in (2, 3)]
+    misses = [_rms(fill(R) - R, ring) for R in remainders]
+    if not misses[1] < misses[0]:
+        return 2
+    after = np.any(layers[1:band + 1], axis=0)
+    inner, wide = PolyharmonicFill(rest, F, part, 2), PolyharmonicFill(rest, F, part | layers[0], 2)
+    moved = [_shift(inner, wide, _remainder(V, _terms(rest, ring, d), ring),
+                    _remainder(V, _terms(rest, after, d), after), part) for d in (2, 3)]
+    return 3 if moved[1] <= moved[0] else 2
+
+
+def _shift(inner, wide, near, far, part):
+    """How far (RMS) the part moves when its first ring is left out: ``wide``, the fill
+    over the part and that ring, of the remainder ``far`` fitted past the ring, against
+    ``inner``, the part's own fill, of the remainder ``near`` fitted on it."""
+    return _rms(wide(far) - far - inner(near) + near, part)
+
+
+def _rms(D, mask):
+    """RMS length of the rows of D on the mask."""
+    return np.sqrt(np.mean(np.sum(D[mask] ** 2, axis=1)))
+
+
 def _terms(rest, ring, degree):
-    """(n, t) monomials of the rest positions up to ``degree`` (1 or 2), centred and
+    """(n, t) monomials of the rest positions up to ``degree`` (1 to 3), centred and
     scaled on the ring so the least-squares fit is well conditioned."""
     Q = rest - rest[ring].mean(axis=0)
     Q /= np.sqrt(np.mean(np.sum(Q[ring] ** 2, axis=1))) or 1.0  # one vertex: no spread
-    columns = [np.ones(len(Q)), *Q.T]
-    if degree == 2:
-        columns += [Q[:, i] * Q[:, j] for i in range(3) for j in range(i, 3)]
+    columns = [np.ones(len(Q))]
+    for d in range(1, degree + 1):
+        columns += [np.prod(Q[:, list(c)], axis=1)
+                    for c in combinations_with_replacement(range(3), d)]
     return np.stack(columns, axis=1)
 
 
