@@ -29,6 +29,7 @@ from palooza.dent.operators import mass_matrix
 from palooza.dent.polyharmonic import PolyharmonicFill
 from palooza.dent.pull import DentPatch
 from palooza.dent.quadric import QuadricBase
+from palooza.dent.rest import RestFill
 from palooza.polymesh import adjacency, border_vertices, rings, triangulate
 
 AXES = np.array([1.0, 0.75, 1.25])
@@ -587,8 +588,8 @@ def test_the_rest_mode_does_not_take_order_3_where_a_dent_in_the_first_ring_swel
     # it pulls them now), the rule still takes order 2, which ends 2.9 times farther
     # than order 3 would: a cost of the rule, set down in docs/benchmarks.md. On the
     # region short of the border, order 3 ends 6 times the biharmonic fill's error and
-    # order 2 0.75 of it (with the cubic map the degree rule picks; 0.62 with the
-    # quadratic).
+    # order 2 0.62 of it with the quadratic map; with the cubic map, which the degree
+    # rule picks here, 0.75 (a cost of that rule).
     case = drawn_case(13, 305304392792407639337643551495285287774,
                       141594020766391051164819261345714058667, 3324380166, has_uint32=0,
                       posed=True)
@@ -597,6 +598,9 @@ def test_the_rest_mode_does_not_take_order_3_where_a_dent_in_the_first_ring_swel
     assert (case.region & border).sum() > 100
     case.region = case.region & ~border
     kept, mush, free = rest_mode_errors(case)
+    quadratic = RestFill(case.rest, triangulate(case.faces), case.region, case.dented,
+                         degree=2)(case.dented)
+    assert np.sqrt(np.mean(case.distance(quadratic)[case.region] ** 2)) < 0.7 * free
     assert kept < 0.8 * free
     assert kept < 0.5 * min(mush, np.sqrt(np.mean(case.distance(case.dented)[case.region] ** 2)))
 
