@@ -9,6 +9,7 @@ Where the dent runs past the part into those rings, the remainder is filled from
 rings beyond them instead, and what that misses on the near rings is tapered in.
 """
 
+from functools import cache
 from itertools import combinations_with_replacement
 
 import numpy as np
@@ -17,7 +18,7 @@ from numpy.typing import ArrayLike
 from palooza.dent.arrays import Mask, Points, Triangles
 from palooza.dent.fairing import region_parts
 from palooza.dent.operators import vertex_normals
-from palooza.dent.polyharmonic import PolyharmonicFill
+from palooza.dent.polyharmonic import PolyharmonicFill, fill_operators
 from palooza.errors import PaloozaError
 from palooza.polymesh import adjacency, rings
 
@@ -75,25 +76,27 @@ class RestFill:
                  degree: int | None = None) -> None:
         rest = np.asarray(rest, dtype=np.float64)
         A = adjacency(F, len(rest))
+        operators = fill_operators(rest, F)
         self.parts: list[tuple[Mask, Mask, Points, PolyharmonicFill, PolyharmonicFill | None]] = []
         for part in region_parts(F, free):
             layers = rings(A, part, 2 * max(band, _NEAR))
             ring = np.any(layers[:band], axis=0)
-            chosen = degree or _degree(rest, F, part, layers, band, V)
+            fills = _fills(rest, F, operators, {
+                "part": part, "first": part | layers[0],
+                "near": part | np.any(layers[:_NEAR], axis=0), "band": part | ring})
+            chosen = degree or _degree(rest, part, layers, band, V, fills)
             terms = _terms(rest, ring, chosen)
-            order, fills = self._order(rest, F, part, layers, band, V, terms, chosen)
-            tapered = self._tapered(rest, F, part, layers, V, degree or 2, order)
+            order = self._order(rest, part, layers, band, V, terms, chosen, fills)
+            tapered = self._tapered(rest, F, part, layers, V, degree or 2, order, fills)
             if tapered:
                 self.parts.append(tapered)
                 continue
-            fill = fills[order] if order in fills else PolyharmonicFill(rest, F, part, order)
-            self.parts.append((part, ring, terms, fill, None))
+            self.parts.append((part, ring, terms, fills("part", order), None))
 
-    def _order(self, rest, F, part, layers, band, V, terms, degree):
-        """(order, fills): the order of the part's fill, 3 where that validates better
-        than order 2 and is no more sensitive than it to the first ring, else 2, and the
-        part's fills that the choice factored already (by order; none where order 3
-        does not validate better).
+    def _order(self, rest, part, layers, band, V, terms, degree, fills):
+        """The order of the part's fill: 3 where that validates better than order 2 and
+        is no more sensitive than it to the first ring, else 2 (``fills``: the part's
+        fills, as :func:`_fills`).
 
         Validation leaves out the part and its ``band`` rings, fills them from the rings
         beyond and scores the fill on the rings. The sensitivity is how far the part
@@ -105,21 +108,17 @@ class RestFill:
         ring = np.any(layers[:band], axis=0)
         beyond = np.any(layers[band:2 * band], axis=0)
         if not beyond.any():  # a small piece of the mesh: nothing to validate on
-            return 2, {}
-        test = part | ring
+            return 2
         remainder = _remainder(V, terms, beyond)
-        scores = {k: _rms(PolyharmonicFill(rest, F, test, k)(remainder) - remainder, ring)
-                  for k in (2, 3)}
+        scores = {k: _rms(fills("band", k)(remainder) - remainder, ring) for k in (2, 3)}
         if not (np.isfinite(scores[3]) and scores[3] < scores[2]):
-            return 2, {}
-        fills = {k: PolyharmonicFill(rest, F, part, k) for k in (2, 3)}
+            return 2
         after = np.any(layers[1:band + 1], axis=0)
         near, far = _remainder(V, terms, ring), _remainder(V, _terms(rest, after, degree), after)
-        moved = {k: _shift(fills[k], PolyharmonicFill(rest, F, part | layers[0], k), near, far,
-                           part) for k in (2, 3)}
-        return (3 if moved[3] <= moved[2] else 2), fills
+        moved = {k: _shift(fills("part", k), fills("first", k), near, far, part) for k in (2, 3)}
+        return 3 if moved[3] <= moved[2] else 2
 
-    def _tapered(self, rest, F, part, layers, V, degree, order):
+    def _tapered(self, rest, F, part, layers, V, degree, order, fills):
         """The part's tapered fill where its :data:`_NEAR` rings, or its first ring
         alone, are dented (else None): the map fitted on the next :data:`_NEAR` rings,
         the fill of the remainder over the part and its near rings from beyond them (of
@@ -134,14 +133,16 @@ class RestFill:
         if not beyond.any():  # a small piece of the mesh: nothing beyond the near rings
             return None
         try:
-            terms, far, dented = _ring_test(rest, F, part, near, beyond, V, degree)
+            terms, far, dented = _ring_test(rest, F, fills("near", 3), part, near, beyond, V,
+                                            degree)
         except PaloozaError:  # too little is fixed beyond the near rings
             return None
-        if not (dented or _ring_test(rest, F, part, layers[0], layers[1], V, degree)[2]):
+        if not (dented or _ring_test(rest, F, fills("first", 3), part, layers[0], layers[1], V,
+                                     degree)[2]):
             return None
         if order != 3:  # the test reads order 3's miss; the fill takes the part's order
-            far = PolyharmonicFill(rest, F, part | near, order)
-        return part, beyond, terms, far, PolyharmonicFill(rest, F, part, 1)
+            far = fills("near", order)
+        return part, beyond, terms, far, fills("part", 1)
 
     def __call__(self, V: ArrayLike) -> Points:
         """(n, 3) positions with every region part pulled, each over the others."""
@@ -155,14 +156,14 @@ class RestFill:
         return X
 
 
-def _ring_test(rest, F, part, near, beyond, V, degree):
-    """(terms, fill, dented): the map's monomials fitted on ``beyond``, the triharmonic
-    fill of the remainder over the part and ``near`` from beyond them, and whether what
-    it misses of the remainder on ``near`` shows the part's dent (:func:`_dented_rings`),
-    read along the normals of V with the miss taken out, which is undented: a dented
-    frame's normals tilt with the dent's slope, and the test would tilt with them."""
+def _ring_test(rest, F, fill, part, near, beyond, V, degree):
+    """(terms, fill, dented): the map's monomials fitted on ``beyond``, ``fill`` (the
+    triharmonic fill over the part and ``near``), and whether what it misses of the
+    remainder on ``near``, filled from beyond them, shows the part's dent
+    (:func:`_dented_rings`), read along the normals of V with the miss taken out, which
+    is undented: a dented frame's normals tilt with the dent's slope, and the test would
+    tilt with them."""
     terms = _terms(rest, beyond, degree)
-    fill = PolyharmonicFill(rest, F, part | near, 3)
     remainder = _remainder(V, terms, beyond)
     miss = remainder - fill(remainder)
     return terms, fill, _dented_rings(miss, vertex_normals(V - miss, F), part, near)
@@ -182,7 +183,18 @@ def _dented_rings(miss, normals, part, near):
     return float(np.sum(signed)) >= _DENTED_SIGN * total and share >= _DENTED_ALONG
 
 
-def _degree(rest, F, part, layers, band, V):
+def _fills(rest, F, operators, masks):
+    """fill(name, k): the k-harmonic fill over the rest surface of ``masks[name]`` (a part
+    with some of its rings), factored the first time it is asked for and then kept: the
+    degree's, the order's and the taper's tests ask for the same fills. ``operators``:
+    the rest's :func:`palooza.dent.polyharmonic.fill_operators`, built once for all."""
+    @cache
+    def fill(name, k):
+        return PolyharmonicFill(rest, F, masks[name], k, operators)
+    return fill
+
+
+def _degree(rest, part, layers, band, V, fills):
     """The degree of the part's map: 3 where the cubic map validates better than the
     quadratic and is no more sensitive than it to the first ring, else 2.
 
@@ -196,13 +208,13 @@ def _degree(rest, F, part, layers, band, V):
     beyond = np.any(layers[band:2 * band], axis=0)
     if beyond.sum() < 2 * 20:  # too few points to fit the cubic's 20 monomials
         return 2
-    fill = PolyharmonicFill(rest, F, part | ring, 2)
+    fill = fills("band", 2)
     remainders = [_remainder(V, _terms(rest, beyond, d), beyond) for d in (2, 3)]
     misses = [_rms(fill(R) - R, ring) for R in remainders]
     if not misses[1] < misses[0]:
         return 2
     after = np.any(layers[1:band + 1], axis=0)
-    inner, wide = PolyharmonicFill(rest, F, part, 2), PolyharmonicFill(rest, F, part | layers[0], 2)
+    inner, wide = fills("part", 2), fills("first", 2)
     moved = [_shift(inner, wide, _remainder(V, _terms(rest, ring, d), ring),
                     _remainder(V, _terms(rest, after, d), after), part) for d in (2, 3)]
     return 3 if moved[1] <= moved[0] else 2
